@@ -1,0 +1,18 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>ipmc_control</name>
+  <version>0.1.0</version>
+  <description>PID, gain-scheduled control and Iterative Feedback Tuning for IPMC actuators.</description>
+  <maintainer email="maintainers@ipmc-toolkit.org">IPMC toolkit maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>ipmc_interfaces</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

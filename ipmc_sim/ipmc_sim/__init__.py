@@ -1,0 +1,1 @@
+"""IPMC simulation: the scalable electromechanical model and the tools built on it."""

@@ -1,0 +1,146 @@
+"""Nonlinear electric circuit of the IPMC (chapter section 2.2.1, Fig. 2.6, eqs. 2.1-2.12).
+
+The strip is two electrode sections in parallel across the input voltage V:
+
+* the clamped section (length L_C), fed directly by the clamp electrodes;
+* the free beam section (length L_B), fed through the electrode surface resistance, the two
+  R_e/2 shunts (one per face) in series, R_e = R_S L_B / w (eq. 2.1).
+
+Each section is a steady-state resistor R_ss in parallel with a fast and a slow RC branch.
+All elements scale with geometry through g = L w / t: R = rho / g, C = eps g (eqs. 2.3-2.12).
+The steady resistivity rho_ss(V) is not in Table 2.2; it follows from I_ss = a V^3 (eq. 2.2)
+by solving the steady-state circuit of the identification sample, then scales with geometry.
+
+With V held over a sample each section is linear with states x = [v_f, v_s] (the capacitor
+voltages of the fast and slow branch), dx/dt = A x + b V, and current I = d V + e . x.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import lti
+from .geometry import Geometry
+from .parameters import MaterialParameters
+from .signals import ExponentialSegments
+
+
+@dataclass(frozen=True)
+class SectionResponse:
+    """Response of one section to a held-voltage series of n samples.
+
+    Sample k is the state x[k] and the outputs just after the input switched to V[k].
+    """
+
+    states: np.ndarray          # (n + 1, 2) capacitor voltages [V]; last row after the series
+    current: np.ndarray         # (n,) section current [A]
+    section_voltage: np.ndarray  # (n,) voltage across the section's polymer [V]
+    current_segments: ExponentialSegments  # exact current within every sample interval [A]
+
+
+class ElectrodeSection:
+    """One section: R_series, then R_ss || (R_f + C_f) || (R_s + C_s) across the polymer."""
+
+    def __init__(self, length_m: float, geometry: Geometry, params: MaterialParameters,
+                 series_resistance_ohm: float):
+        self.shape_factor_m = length_m * geometry.width_m / geometry.thickness_m  # g = L w / t
+        self.series_resistance_ohm = series_resistance_ohm
+        self.params = params
+
+    def elements(self, voltage_abs: np.ndarray, steady_conductivity_s_per_m: np.ndarray):
+        """Conductances [S] and capacitances [F] of the section at |V| (arrays of n)."""
+        p, g = self.params, self.shape_factor_m
+        G_f = g / p.rho_f_ohm_m(voltage_abs)
+        G_s = g / p.rho_s_ohm_m(voltage_abs)
+        C_f = g * p.eps_f_f_per_m(voltage_abs)
+        C_s = g * p.eps_s_f_per_m(voltage_abs)
+        G_ss = g * steady_conductivity_s_per_m
+        return G_ss, G_f, G_s, C_f, C_s
+
+    def respond(self, voltage: np.ndarray, steady_conductivity: np.ndarray, h: float,
+                x0: np.ndarray) -> SectionResponse:
+        """Exact response to V held for h seconds at each of its n samples, from state x0."""
+        G_ss, G_f, G_s, C_f, C_s = self.elements(np.abs(voltage), steady_conductivity)
+        R = self.series_resistance_ohm
+        G_branches = np.stack([G_f, G_s], axis=1)                 # (n, 2)
+        rate = G_branches / np.stack([C_f, C_s], axis=1)          # 1 / (R C) per branch [1/s]
+        D = 1.0 + R * (G_ss + G_f + G_s)
+        # Section voltage V_sec = v_gain V + v_state . x (node equation at the polymer).
+        v_gain = 1.0 / D
+        v_state = R * G_branches / D[:, None]
+        # Branch k: C_k dv_k/dt = G_k (V_sec - v_k).
+        A = rate[:, :, None] * (v_state[:, None, :] - np.eye(2))
+        x_ss = (voltage / (1.0 + R * G_ss))[:, None] * np.ones(2)  # capacitors charged to V_sec
+        # Current into the section: I = G_total V_sec - G_branches . x.
+        G_total = G_ss + G_f + G_s
+        d = G_total * v_gain
+        e = G_total[:, None] * v_state - G_branches
+
+        lam = lti.eigenvalues_2x2(A, 'electrode section')
+        P = lti.spectral_projectors(A, lam)
+        Phi = lti.transition(P, lam, h)
+        states = lti.affine_scan(Phi, np.einsum('nab,nb->na', np.eye(2) - Phi, x_ss), x0)
+        x = states[:-1]
+        current = d * voltage + np.einsum('na,na->n', e, x)
+        section_voltage = v_gain * voltage + np.einsum('na,na->n', v_state, x)
+        # I(s) = d V + e . (x_ss + sum_j exp(lam_j s) P_j (x_k - x_ss)).
+        amplitude = np.einsum('na,njab,nb->nj', e, P, x - x_ss)
+        segments = ExponentialSegments(d * voltage + np.einsum('na,na->n', e, x_ss),
+                                       amplitude, lam)
+        return SectionResponse(states, current, section_voltage, segments)
+
+
+@dataclass(frozen=True)
+class CircuitResponse:
+    clamped: SectionResponse
+    beam: SectionResponse
+
+    @property
+    def current(self) -> np.ndarray:
+        """Total current drawn [A]."""
+        return self.clamped.current + self.beam.current
+
+
+class Circuit:
+    """Both sections of one IPMC strip, scaled from its geometry."""
+
+    def __init__(self, geometry: Geometry, params: MaterialParameters):
+        self.geometry = geometry
+        self.params = params
+        self.electrode_resistance_ohm = electrode_resistance(geometry, params)
+        self.clamped = ElectrodeSection(geometry.length_clamped_m, geometry, params, 0.0)
+        self.beam = ElectrodeSection(geometry.length_beam_m, geometry, params,
+                                     self.electrode_resistance_ohm)
+
+    def steady_conductivity(self, voltage_abs: np.ndarray) -> np.ndarray:
+        return steady_conductivity(self.params, voltage_abs)
+
+    def respond(self, voltage: np.ndarray, h: float, clamped_x0: np.ndarray,
+                beam_x0: np.ndarray) -> CircuitResponse:
+        sigma_ss = self.steady_conductivity(np.abs(voltage))
+        return CircuitResponse(self.clamped.respond(voltage, sigma_ss, h, clamped_x0),
+                               self.beam.respond(voltage, sigma_ss, h, beam_x0))
+
+
+def electrode_resistance(geometry: Geometry, params: MaterialParameters) -> float:
+    """R_e = R_S L_B / w (eq. 2.1) [ohm]."""
+    return params.sheet_resistance_ohm_per_square * geometry.length_beam_m / geometry.width_m
+
+
+def steady_conductivity(params: MaterialParameters, voltage_abs) -> np.ndarray:
+    """1 / rho_ss [S/m] at |V|, from I_ss = a V^3 on the identification sample (eqs. 2.2-2.4).
+
+    At steady state the capacitors carry no current, so with y = 1 / rho_ss
+        a V^2 = g_C y + 1 / (1 / (g_B y) + R_e),
+    a quadratic in y whose positive root is taken. y = 0 at V = 0: R_ss is an open circuit.
+    """
+    geo = params.identification_geometry
+    g_C = geo.length_clamped_m * geo.width_m / geo.thickness_m
+    g_B = geo.length_beam_m * geo.width_m / geo.thickness_m
+    R_e = electrode_resistance(geo, params)
+    c = params.steady_current_coefficient_a_per_v3 * np.asarray(voltage_abs, dtype=float) ** 2
+    qa = g_C * g_B * R_e
+    qb = g_C + g_B - c * R_e * g_B
+    root = np.sqrt(qb * qb + 4.0 * qa * c)
+    # The two algebraically equal forms avoid cancellation for either sign of qb.
+    return np.where(qb >= 0, 2.0 * c / np.where(qb + root > 0, qb + root, 1.0),
+                    (root - qb) / (2.0 * qa))

@@ -1,0 +1,179 @@
+"""Material parameters of the gray-box model (chapter Table 2.2) and their voltage dependence.
+
+Six parameters are linear functions of the input voltage, p(V) = slope * V + intercept.
+They were identified for 0 <= V <= 3 V on one sample. Two choices the chapter leaves open
+are made here, and only here:
+
+* Negative inputs use the magnitude: p(V) = slope * |V| + intercept. The IPMC is symmetric
+  through its thickness, so reversing the voltage reverses currents and stress but not the
+  material's resistivities or time constants.
+* Outside the identified range the parameters are extrapolated only on request, and never
+  where a resistivity, permittivity or pole coefficient would reach zero (rho_s and rho_f do
+  near 3.5 V).
+"""
+from dataclasses import dataclass, fields
+import math
+import pathlib
+
+import numpy as np
+import yaml
+
+from .errors import ConfigError, ExtrapolationError
+from .geometry import Geometry
+
+
+@dataclass(frozen=True)
+class LinearInVoltage:
+    """p(V) = slope * |V| + intercept; slope in [unit]/V, intercept in [unit]."""
+
+    slope: float
+    intercept: float
+
+    def __call__(self, voltage_abs):
+        return self.slope * voltage_abs + self.intercept
+
+
+@dataclass(frozen=True)
+class MaterialParameters:
+    """Table 2.2, with units. The voltage-dependent entries take |V| in volts."""
+
+    sheet_resistance_ohm_per_square: float   # R_S
+    steady_current_coefficient_a_per_v3: float  # a in I_ss = a V^3 [A/V^3]
+    rho_s_ohm_m: LinearInVoltage             # resistivity, slow charges [ohm m]
+    rho_f_ohm_m: LinearInVoltage             # resistivity, fast charges [ohm m]
+    eps_s_f_per_m: LinearInVoltage           # permittivity, slow charges [F/m]
+    eps_f_f_per_m: LinearInVoltage           # permittivity, fast charges [F/m]
+    coupling_gain_k: LinearInVoltage         # K of C_EM(s) [Pa s^-1 per (A/m)]
+    coupling_zero_z_per_s: LinearInVoltage   # Z [1/s]
+    coupling_p1_per_s: LinearInVoltage       # P1 [1/s]
+    coupling_p2_per_s2: LinearInVoltage      # P2 [1/s^2]
+    youngs_modulus_pa: float                 # E [Pa]
+    identification_geometry: Geometry        # the sample Table 2.2 was identified on
+    identified_voltage_max_v: float          # |V| up to which Table 2.2 holds [V]
+
+    def voltage_dependent(self):
+        """Name and function of every voltage-dependent parameter."""
+        return {f.name: getattr(self, f.name) for f in fields(self)
+                if isinstance(getattr(self, f.name), LinearInVoltage)}
+
+    def physical_limit_v(self) -> float:
+        """Largest |V| at which every voltage-dependent parameter is still positive [V]."""
+        limit = math.inf
+        for p in self.voltage_dependent().values():
+            if p.slope < 0:
+                limit = min(limit, -p.intercept / p.slope)
+        return limit
+
+    def check_voltage(self, voltage, allow_extrapolation: bool = False) -> np.ndarray:
+        """Validate an input voltage series [V]; returns True where it lies beyond the identified
+        range (only possible with allow_extrapolation)."""
+        voltage = np.asarray(voltage, dtype=float)
+        if not np.all(np.isfinite(voltage)):
+            bad = int(np.flatnonzero(~np.isfinite(voltage))[0])
+            raise ConfigError(f"'voltage' must be finite, got {voltage[bad]!r} at sample {bad}")
+        magnitude = np.abs(voltage)
+        beyond = magnitude > self.identified_voltage_max_v
+        vmax = float(magnitude.max(initial=0.0))
+        if beyond.any() and not allow_extrapolation:
+            raise ExtrapolationError(
+                f"'voltage' must be in [-{self.identified_voltage_max_v:g}, "
+                f"{self.identified_voltage_max_v:g}] V, the range Table 2.2 was identified on; "
+                f"got |V| = {vmax:g} V (allow_extrapolation permits up to "
+                f"{self.physical_limit_v():.3g} V, flagged in the result)")
+        # Keep a margin from the voltage at which a parameter reaches zero.
+        hard_limit = 0.98 * self.physical_limit_v()
+        if vmax > hard_limit:
+            raise ExtrapolationError(
+                f"'voltage' must be in [-{hard_limit:.3g}, {hard_limit:.3g}] V even when "
+                f"extrapolating (a resistivity reaches zero at {self.physical_limit_v():.3g} V); "
+                f"got |V| = {vmax:g} V")
+        return beyond
+
+
+# YAML keys of the parameter file and the dataclass fields they fill.
+_SCALARS = {
+    'R_S_ohm_per_square': 'sheet_resistance_ohm_per_square',
+    'a_A_per_V3': 'steady_current_coefficient_a_per_v3',
+    'E_Pa': 'youngs_modulus_pa',
+    'identified_voltage_max_V': 'identified_voltage_max_v',
+}
+_LINEAR = {
+    'rho_s_ohm_m': 'rho_s_ohm_m',
+    'rho_f_ohm_m': 'rho_f_ohm_m',
+    'eps_s_F_per_m': 'eps_s_f_per_m',
+    'eps_f_F_per_m': 'eps_f_f_per_m',
+    'K': 'coupling_gain_k',
+    'Z_per_s': 'coupling_zero_z_per_s',
+    'P1_per_s': 'coupling_p1_per_s',
+    'P2_per_s2': 'coupling_p2_per_s2',
+}
+_OTHER = {'identification_geometry', 'description', 'units'}
+
+
+def _number(where: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"'{where}' must be a finite number, got {value!r}")
+    return float(value)
+
+
+def geometry_from_mapping(where: str, mapping) -> Geometry:
+    """Geometry from a YAML mapping; rejects unknown and missing keys."""
+    names = [f.name for f in fields(Geometry)]
+    if not isinstance(mapping, dict):
+        raise ConfigError(f"'{where}' must be a mapping with keys {names}, got {mapping!r}")
+    unknown = sorted(set(mapping) - set(names))
+    if unknown:
+        raise ConfigError(f"'{where}' has unknown key(s) {unknown}; accepted: {names}")
+    missing = [n for n in names if n not in mapping]
+    if missing:
+        raise ConfigError(f"'{where}' is missing key(s) {missing}")
+    try:
+        return Geometry(**mapping)
+    except ConfigError as err:
+        raise ConfigError(f"{where}: {err}") from err
+
+
+def parameters_from_mapping(data, source: str = 'parameters') -> MaterialParameters:
+    """MaterialParameters from the mapping of a parameter YAML (see config/materials/)."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: must be a mapping, got {type(data).__name__}")
+    unknown = sorted(set(data) - set(_SCALARS) - set(_LINEAR) - _OTHER)
+    if unknown:
+        raise ConfigError(f"{source}: unknown key(s) {unknown}; accepted: "
+                          f"{sorted(set(_SCALARS) | set(_LINEAR) | _OTHER)}")
+    missing = sorted((set(_SCALARS) | set(_LINEAR) | {'identification_geometry'}) - set(data))
+    if missing:
+        raise ConfigError(f"{source}: missing key(s) {missing}")
+    values = {field: _number(key, data[key]) for key, field in _SCALARS.items()}
+    for key, field in _LINEAR.items():
+        entry = data[key]
+        if not isinstance(entry, dict) or set(entry) != {'slope', 'intercept'}:
+            raise ConfigError(f"'{key}' must be a mapping {{slope, intercept}}, got {entry!r}")
+        values[field] = LinearInVoltage(_number(f'{key}.slope', entry['slope']),
+                                        _number(f'{key}.intercept', entry['intercept']))
+    values['identification_geometry'] = geometry_from_mapping(
+        'identification_geometry', data['identification_geometry'])
+    params = MaterialParameters(**values)
+    for key in ('R_S_ohm_per_square', 'a_A_per_V3', 'E_Pa', 'identified_voltage_max_V'):
+        if values[_SCALARS[key]] <= 0:
+            raise ConfigError(f"'{key}' must be > 0, got {values[_SCALARS[key]]!r}")
+    for key, field in _LINEAR.items():
+        at_zero = getattr(params, field).intercept
+        at_max = getattr(params, field)(params.identified_voltage_max_v)
+        if at_zero <= 0 or at_max <= 0:
+            raise ConfigError(
+                f"'{key}' must be > 0 over [0, {params.identified_voltage_max_v:g}] V, "
+                f"got {at_zero:g} at 0 V and {at_max:g} at the top of the range")
+    return params
+
+
+def load_parameters(path) -> MaterialParameters:
+    """Read a material parameter YAML file."""
+    path = pathlib.Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as err:
+        raise ConfigError(f"cannot read parameter file '{path}': {err.strerror}") from err
+    except yaml.YAMLError as err:
+        raise ConfigError(f"parameter file '{path}' is not valid YAML: {err}") from err
+    return parameters_from_mapping(data, source=str(path))

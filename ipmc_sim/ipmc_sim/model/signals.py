@@ -1,0 +1,29 @@
+"""Signals passed between model components within one sample.
+
+A component driven by a held input voltage produces, on each sample interval [t_k, t_k + h],
+an output of the form
+
+    y_k(s) = constant[k] + sum_j amplitude[k, j] * exp(rate[k, j] * s),   0 <= s <= h.
+
+Passing this form on (rather than one value per sample) lets the next linear component be
+discretised exactly, so results do not depend on the output rate.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ExponentialSegments:
+    """One exponential sum per sample interval; shapes (n,), (n, J), (n, J); units of y."""
+
+    constant: np.ndarray
+    amplitude: np.ndarray
+    rate: np.ndarray
+
+    def scaled(self, factor: float) -> 'ExponentialSegments':
+        return ExponentialSegments(self.constant * factor, self.amplitude * factor, self.rate)
+
+    def at_start(self) -> np.ndarray:
+        """Value at the start of every interval, s = 0."""
+        return self.constant + self.amplitude.sum(axis=1)
