@@ -21,7 +21,7 @@ import numpy as np
 from . import lti
 from .geometry import Geometry
 from .parameters import MaterialParameters
-from .signals import ExponentialSegments
+from .segments import ExponentialSegments
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,7 @@ class SectionResponse:
     Sample k is the state x[k] and the outputs just after the input switched to V[k].
     """
 
-    states: np.ndarray          # (n + 1, 2) capacitor voltages [V]; last row after the series
+    states: np.ndarray          # (2, n + 1) capacitor voltages [V]; last column after the series
     current: np.ndarray         # (n,) section current [A]
     section_voltage: np.ndarray  # (n,) voltage across the section's polymer [V]
     current_segments: ExponentialSegments  # exact current within every sample interval [A]
@@ -61,31 +61,30 @@ class ElectrodeSection:
         """Exact response to V held for h seconds at each of its n samples, from state x0."""
         G_ss, G_f, G_s, C_f, C_s = self.elements(np.abs(voltage), steady_conductivity)
         R = self.series_resistance_ohm
-        G_branches = np.stack([G_f, G_s], axis=1)                 # (n, 2)
-        rate = G_branches / np.stack([C_f, C_s], axis=1)          # 1 / (R C) per branch [1/s]
+        G_branches = np.stack([G_f, G_s])                 # (2, n)
+        rate = G_branches / np.stack([C_f, C_s])          # 1 / (R C) per branch [1/s]
         D = 1.0 + R * (G_ss + G_f + G_s)
         # Section voltage V_sec = v_gain V + v_state . x (node equation at the polymer).
         v_gain = 1.0 / D
-        v_state = R * G_branches / D[:, None]
+        v_state = R * G_branches / D
         # Branch k: C_k dv_k/dt = G_k (V_sec - v_k).
-        A = rate[:, :, None] * (v_state[:, None, :] - np.eye(2))
-        x_ss = (voltage / (1.0 + R * G_ss))[:, None] * np.ones(2)  # capacitors charged to V_sec
+        A = rate[:, None, :] * (v_state[None, :, :] - np.eye(2)[:, :, None])
+        x_ss = np.broadcast_to(voltage / (1.0 + R * G_ss), (2, voltage.size))  # = V_sec
         # Current into the section: I = G_total V_sec - G_branches . x.
         G_total = G_ss + G_f + G_s
         d = G_total * v_gain
-        e = G_total[:, None] * v_state - G_branches
+        e = G_total * v_state - G_branches
 
         lam = lti.eigenvalues_2x2(A, 'electrode section')
         P = lti.spectral_projectors(A, lam)
         Phi = lti.transition(P, lam, h)
-        states = lti.affine_scan(Phi, np.einsum('nab,nb->na', np.eye(2) - Phi, x_ss), x0)
-        x = states[:-1]
-        current = d * voltage + np.einsum('na,na->n', e, x)
-        section_voltage = v_gain * voltage + np.einsum('na,na->n', v_state, x)
+        states = lti.affine_scan(Phi, lti.matvec(np.eye(2)[:, :, None] - Phi, x_ss), x0)
+        x = states[:, :-1]
+        current = d * voltage + (e * x).sum(axis=0)
+        section_voltage = v_gain * voltage + (v_state * x).sum(axis=0)
         # I(s) = d V + e . (x_ss + sum_j exp(lam_j s) P_j (x_k - x_ss)).
-        amplitude = np.einsum('na,njab,nb->nj', e, P, x - x_ss)
-        segments = ExponentialSegments(d * voltage + np.einsum('na,na->n', e, x_ss),
-                                       amplitude, lam)
+        amplitude = np.stack([(e * lti.matvec(P[j], x - x_ss)).sum(axis=0) for j in (0, 1)])
+        segments = ExponentialSegments(d * voltage + (e * x_ss).sum(axis=0), amplitude, lam)
         return SectionResponse(states, current, section_voltage, segments)
 
 

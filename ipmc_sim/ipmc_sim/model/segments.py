@@ -3,7 +3,7 @@
 A component driven by a held input voltage produces, on each sample interval [t_k, t_k + h],
 an output of the form
 
-    y_k(s) = constant[k] + sum_j amplitude[k, j] * exp(rate[k, j] * s),   0 <= s <= h.
+    y_k(s) = constant[k] + sum_j amplitude[j, k] * exp(rate[j, k] * s),   0 <= s <= h.
 
 Passing this form on (rather than one value per sample) lets the next linear component be
 discretised exactly, so results do not depend on the output rate.
@@ -11,11 +11,12 @@ discretised exactly, so results do not depend on the output rate.
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.special import exprel
 
 
 @dataclass(frozen=True)
 class ExponentialSegments:
-    """One exponential sum per sample interval; shapes (n,), (n, J), (n, J); units of y."""
+    """One exponential sum per sample interval; shapes (n,), (J, n), (J, n); units of y."""
 
     constant: np.ndarray
     amplitude: np.ndarray
@@ -24,6 +25,10 @@ class ExponentialSegments:
     def scaled(self, factor: float) -> 'ExponentialSegments':
         return ExponentialSegments(self.constant * factor, self.amplitude * factor, self.rate)
 
+    def integral(self, h: float) -> np.ndarray:
+        """Integral over every interval [units of y times s], exact."""
+        return h * (self.constant + (self.amplitude * exprel(self.rate * h)).sum(axis=0))
+
     def at_start(self) -> np.ndarray:
         """Value at the start of every interval, s = 0."""
-        return self.constant + self.amplitude.sum(axis=1)
+        return self.constant + self.amplitude.sum(axis=0)

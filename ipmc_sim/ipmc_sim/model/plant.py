@@ -1,0 +1,126 @@
+"""The IPMC plant: driver -> circuit -> coupling -> beam -> sensor, composed.
+
+Each component is its own module with one job; this module wires them together and owns
+the plant state, so that physics the model leaves out can be added as another component.
+
+Time convention: the input series V[k] is held over [t_k, t_k + h), t_k = k h. Every output
+at index k is the value at t_k just after the input switched to V[k] (as scipy.signal.dlsim
+reports). The result is exact for that held input: it does not depend on h except through
+the input itself.
+"""
+from dataclasses import dataclass, field
+import math
+from typing import Optional
+
+import numpy as np
+
+from .beam import Beam, ElasticCurve
+from .circuit import Circuit
+from .coupling import Coupling, coupling_input
+from .driver import VoltageDriver
+from .errors import ConfigError
+from .geometry import Geometry
+from .parameters import MaterialParameters
+from .sensor import LaserSensor
+
+
+@dataclass(frozen=True)
+class PlantState:
+    """Everything the plant remembers between samples; zeros is the strip at rest."""
+
+    clamped_v: np.ndarray = field(default_factory=lambda: np.zeros(2))   # capacitor voltages [V]
+    beam_v: np.ndarray = field(default_factory=lambda: np.zeros(2))      # capacitor voltages [V]
+    coupling: np.ndarray = field(default_factory=lambda: np.zeros(2))    # C_EM states
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """One simulated run; every array has one entry per sample (index k at t_k)."""
+
+    time_s: np.ndarray
+    command_v: np.ndarray            # commanded voltage [V]
+    voltage_v: np.ndarray            # voltage applied to the electrodes [V]
+    clipped: np.ndarray              # True where the driver clipped the command
+    extrapolated: np.ndarray         # True where |V| exceeded the identified range
+    current_a: np.ndarray            # total current [A]
+    current_clamped_a: np.ndarray    # clamped-section current I_C [A]
+    current_beam_a: np.ndarray       # beam-section current I_B [A]
+    beam_voltage_v: np.ndarray       # V_B, polymer voltage of the beam section [V]
+    power_w: np.ndarray              # electrical input power V I [W]
+    energy_j: float                  # exact integral of V I over the run [J]
+    stress_pa: np.ndarray            # induced stress along the free section [Pa]
+    moment_nm: np.ndarray            # electrically induced moment EIM [N m]
+    curve: ElasticCurve              # free elastic curve, (n, nodes)
+    sensor_m: Optional[np.ndarray]   # laser reading [m] (None without a sensor)
+    blocked_force_n: Optional[np.ndarray]  # force on a stop holding the tip at 0 [N]
+    final_state: PlantState
+
+    @property
+    def tip_displacement_m(self) -> np.ndarray:
+        return self.curve.tip_displacement
+
+    @property
+    def tip_angle_rad(self) -> np.ndarray:
+        return self.curve.tip_angle
+
+
+class Plant:
+    """A cantilevered IPMC strip with its driver and an optional laser sensor."""
+
+    def __init__(self, geometry: Geometry, params: MaterialParameters,
+                 segment_length_m: float = 1e-3, driver: Optional[VoltageDriver] = None,
+                 sensor: Optional[LaserSensor] = None, allow_extrapolation: bool = False):
+        if sensor is not None and sensor.position_m > geometry.length_beam_m:
+            raise ConfigError(f"laser 'position_m' must be in (0, L_B = "
+                              f"{geometry.length_beam_m:g}] m, got {sensor.position_m:g}")
+        self.geometry = geometry
+        self.params = params
+        self.driver = driver or VoltageDriver()
+        self.circuit = Circuit(geometry, params)
+        self.coupling = Coupling(params)
+        self.beam = Beam(geometry, params.youngs_modulus_pa, segment_length_m)
+        self.sensor = sensor
+        self.allow_extrapolation = allow_extrapolation
+
+    def simulate(self, command_v, sample_period_s: float, state: Optional[PlantState] = None,
+                 blocked_force: bool = False) -> SimulationResult:
+        """Run the plant on a held input series [V] sampled every `sample_period_s` [s]."""
+        h = sample_period_s
+        if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
+            raise ConfigError(f"'sample_period_s' must be in (0, inf) s, got {h!r}")
+        command_v = np.atleast_1d(np.asarray(command_v, dtype=float))
+        if command_v.ndim != 1 or command_v.size == 0:
+            raise ConfigError(f"'voltage' must be a non-empty 1-D series, got shape "
+                              f"{command_v.shape}")
+        state = state or PlantState()
+        voltage, clipped = self.driver.apply(command_v)
+        extrapolated = self.params.check_voltage(voltage, self.allow_extrapolation)
+
+        circuit = self.circuit.respond(voltage, h, state.clamped_v, state.beam_v)
+        u = coupling_input(circuit.beam.current_segments, self.geometry)
+        coupling_states, stress = self.coupling.respond(voltage, u, h, state.coupling)
+        moment = self.beam.moment_from_stress(stress)
+        curve = self.beam.shape(moment)
+        charge = (circuit.clamped.current_segments.integral(h)
+                  + circuit.beam.current_segments.integral(h))
+        current = circuit.current
+        return SimulationResult(
+            time_s=np.arange(voltage.size) * h,
+            command_v=command_v,
+            voltage_v=voltage,
+            clipped=clipped,
+            extrapolated=extrapolated,
+            current_a=current,
+            current_clamped_a=circuit.clamped.current,
+            current_beam_a=circuit.beam.current,
+            beam_voltage_v=circuit.beam.section_voltage,
+            power_w=voltage * current,
+            energy_j=float(np.sum(voltage * charge)),
+            stress_pa=stress,
+            moment_nm=moment,
+            curve=curve,
+            sensor_m=self.sensor.measure(curve) if self.sensor else None,
+            blocked_force_n=self.beam.blocked_force(moment) if blocked_force else None,
+            final_state=PlantState(circuit.clamped.states[:, -1], circuit.beam.states[:, -1],
+                                   coupling_states[:, -1]),
+        )

@@ -1,0 +1,42 @@
+"""Laser displacement sensor looking at the beam (the chapter's rig: Banner LG10A65PU)."""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from .beam import ElasticCurve
+from .errors import ConfigError
+
+
+@dataclass(frozen=True)
+class LaserSensor:
+    """A laser spot fixed at distance `position_m` from the clamp edge along the undeformed
+    beam, measuring the beam's displacement perpendicular to it.
+
+    resolution_m: quantisation step of the reading [m] (0: none; the LG10A65PU: 3e-6).
+    noise_std_m: standard deviation of white Gaussian noise added before quantisation [m].
+    seed: seed of the noise generator, so a run can be repeated exactly.
+    """
+
+    position_m: float
+    resolution_m: float = 0.0
+    noise_std_m: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self):
+        for name in ('position_m', 'resolution_m', 'noise_std_m'):
+            value = getattr(self, name)
+            low_ok = value > 0 if name == 'position_m' else value >= 0
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and low_ok):
+                bound = '(0, L_B]' if name == 'position_m' else '[0, inf)'
+                raise ConfigError(f"'{name}' must be in {bound} m, got {value!r}")
+
+    def measure(self, curve: ElasticCurve) -> np.ndarray:
+        """Readings [m], one per sample; NaN where the beam has curled away from the spot."""
+        reading = curve.displacement_at_x(self.position_m)
+        if self.noise_std_m > 0:
+            rng = np.random.default_rng(self.seed)
+            reading = reading + rng.normal(0.0, self.noise_std_m, reading.shape)
+        if self.resolution_m > 0:
+            reading = np.round(reading / self.resolution_m) * self.resolution_m
+        return reading
