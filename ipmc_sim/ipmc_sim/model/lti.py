@@ -60,8 +60,13 @@ def transition(projectors: np.ndarray, lam: np.ndarray, h: float) -> np.ndarray:
 
 
 def exp_convolution(a: np.ndarray, b: np.ndarray, h: float) -> np.ndarray:
-    """Integral over s in [0, h] of exp(a (h - s)) exp(b s), elementwise; stable for a == b."""
-    return h * np.exp(a * h) * exprel((b - a) * h)
+    """Integral over s in [0, h] of exp(a (h - s)) exp(b s), elementwise.
+
+    Equal to h exp(m h) exprel((l - m) h) with m the larger and l the smaller of a, b; in that
+    form nothing overflows for long samples and a == b needs no special case.
+    """
+    larger, smaller = np.maximum(a, b), np.minimum(a, b)
+    return h * np.exp(larger * h) * exprel((smaller - larger) * h)
 
 
 def affine_scan(Phi: np.ndarray, g: np.ndarray, x0: np.ndarray) -> np.ndarray:

@@ -1,0 +1,42 @@
+"""simulate: run the IPMC model on an experiment file; write CSV, PNG and summary.json.
+
+    ros2 run ipmc_sim simulate --config config/simulate_step_3v.yaml --out out/step_3v
+"""
+import argparse
+import sys
+
+from .. import report
+from ..experiment import load_experiment
+from ..model.errors import ModelError
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog='simulate', description=__doc__.splitlines()[0])
+    parser.add_argument('--config', required=True, help='experiment YAML (node "simulate")')
+    parser.add_argument('--out', required=True, help='output folder (created if missing)')
+    args = parser.parse_args(argv)
+    try:
+        experiment = load_experiment(args.config)
+        plant = experiment.plant()
+        result = plant.simulate(experiment.command(), 1.0 / experiment.output_rate_hz,
+                                blocked_force=experiment.blocked_force)
+    except ModelError as err:
+        print(f'simulate: {err}', file=sys.stderr)
+        return 2
+    out = report.OutputFolder(args.out)
+    try:
+        out.write_csv('signals.csv', report.columns(result))
+        report.plot_result(out.file('signals.png'), result, experiment.source.name)
+        data = report.summary(result)
+        data['experiment'] = str(experiment.source)
+        out.write_json('summary.json', data)
+        out.commit()
+    except BaseException:
+        out.discard()
+        raise
+    print(f'simulate: wrote signals.csv, signals.png, summary.json to {out.path}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
