@@ -27,7 +27,7 @@ class VoltageDriver:
         command_v = np.asarray(command_v, dtype=float)
         if not np.all(np.isfinite(command_v)):
             k = int(np.flatnonzero(~np.isfinite(command_v))[0])
-            raise ConfigError(f"'voltage' command must be finite, got {command_v[k]!r} "
+            raise ConfigError(f"'voltage' command must be finite, got {float(command_v[k])!r} "
                               f"at sample {k}")
         applied = np.clip(command_v, -self.limit_v, self.limit_v)
         return applied, applied != command_v

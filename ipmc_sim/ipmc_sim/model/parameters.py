@@ -70,7 +70,7 @@ class MaterialParameters:
         voltage = np.asarray(voltage, dtype=float)
         if not np.all(np.isfinite(voltage)):
             bad = int(np.flatnonzero(~np.isfinite(voltage))[0])
-            raise ConfigError(f"'voltage' must be finite, got {voltage[bad]!r} at sample {bad}")
+            raise ConfigError(f"'voltage' must be finite, got {float(voltage[bad])!r} at sample {bad}")
         magnitude = np.abs(voltage)
         beyond = magnitude > self.identified_voltage_max_v
         vmax = float(magnitude.max(initial=0.0))
