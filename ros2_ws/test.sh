@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Run every test: the package tests and the cross-package tests in test/, against the
+# installed workspace. Builds it first (ros2_ws/setup.sh), so it works on a fresh clone.
+# Extra arguments go to pytest. Exits non-zero on any failure.
+set -euo pipefail
+WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+REPO="$(cd "$WS/.." && pwd)"
+"$WS/setup.sh"
+# shellcheck disable=SC1091
+. "$WS/.venv/bin/activate"
+set +u
+# shellcheck disable=SC1091
+. "$WS/install/setup.sh"
+set -u
+export MPLBACKEND=Agg
+# Tests that start DDS participants stay on this machine and on a domain of their own.
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 100 ))}"
+cd "$REPO"
+tests=()
+for d in ipmc_*/test test; do
+    [ -d "$d" ] && tests+=("$d")
+done
+exec pytest -p no:cacheprovider "${tests[@]}" "$@"
