@@ -28,7 +28,7 @@ def columns(result) -> dict:
         'moment_nm': result.moment_nm,
         'tip_displacement_m': result.tip_displacement_m,
         'tip_angle_rad': result.tip_angle_rad,
-        'tip_x_m': result.curve.x[:, -1],
+        'tip_x_m': result.tip_x_m,
     }
     if result.sensor_m is not None:
         table['sensor_displacement_m'] = result.sensor_m

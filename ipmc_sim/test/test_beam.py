@@ -89,3 +89,12 @@ def test_laser_spot_reads_the_arc(beam):
     # A spot beyond the curled tip gets no reading.
     assert np.isnan(beam.shape(3.0 / beam.length_m * beam.flexural_rigidity)
                     .displacement_at_x(beam.length_m * 0.9)[0])
+
+
+def test_closed_form_tip_equals_chained_segments(beam):
+    M = np.array([0.0, 1e-7, -3e-4, 2e-3, 8e-3])   # up to a curled, > 180 degree beam
+    x, y, theta = beam.free_tip(M)
+    curve = beam.shape(M, [PointForce(beam.length_m, 0.0)])   # the general chaining path
+    np.testing.assert_allclose(y, curve.tip_displacement, rtol=1e-10, atol=1e-16)
+    np.testing.assert_allclose(x, curve.x[:, -1], rtol=1e-10, atol=1e-16)
+    np.testing.assert_allclose(theta, curve.tip_angle, rtol=1e-12, atol=1e-16)

@@ -14,7 +14,7 @@ def test_clamped_rc_branches_follow_closed_form(params):
     v = 2.0
     h, n = 0.01, 3000
     sigma_ss = steady_conductivity(params, np.full(n, v))
-    r = section.respond(np.full(n, v), sigma_ss, h, np.zeros(2))
+    r = section.respond(np.full(n, v), h, np.zeros(2))
     t = np.arange(n + 1) * h
     g = geo.length_clamped_m * geo.width_m / geo.thickness_m
     tau_f = params.rho_f_ohm_m(v) * params.eps_f_f_per_m(v)

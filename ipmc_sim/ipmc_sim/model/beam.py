@@ -122,6 +122,25 @@ class Beam:
         raise ConvergenceError(f'beam shape under point forces did not converge in '
                                f'{_MAX_ITERATIONS} iterations (last change {change:.3g} m)')
 
+    def free_tip(self, moment_nm):
+        """Tip x [m], y [m] and angle [rad] under the moment alone, per sample.
+
+        The chained segments in closed form: segment k turns by k phi, phi = M ds / (E I), so
+        the tip is the segment chord times sum_k exp(i k phi)
+        = exp(i (N - 1) phi / 2) sin(N phi / 2) / sin(phi / 2). Same result as `shape`,
+        without building the whole curve.
+        """
+        moment = np.atleast_1d(np.asarray(moment_nm, dtype=float))
+        s = self.nodes()
+        count, ds = s.size - 1, s[1] - s[0]
+        phi = moment * (ds / self.flexural_rigidity)
+        chord = ds + 1j * moment * (ds ** 2 / (2 * self.flexural_rigidity))
+        with np.errstate(invalid='ignore', divide='ignore'):
+            ratio = np.where(phi == 0.0, float(count),
+                             np.sin(0.5 * count * phi) / np.sin(0.5 * phi))
+        tip = chord * np.exp(0.5j * (count - 1) * phi) * ratio
+        return tip.real, tip.imag, count * phi
+
     def _chain_uniform(self, s, moment) -> ElasticCurve:
         """The same chaining under the moment alone: with equal segments every one turns by
         the same angle, so directions follow by complex rotation instead of trigonometry."""

@@ -56,12 +56,13 @@ class ElectrodeSection:
         G_ss = g * steady_conductivity_s_per_m
         return G_ss, G_f, G_s, C_f, C_s
 
-    def respond(self, voltage: np.ndarray, steady_conductivity: np.ndarray, h: float,
-                x0: np.ndarray) -> SectionResponse:
+    def respond(self, voltage: np.ndarray, h: float, x0: np.ndarray) -> SectionResponse:
         """Exact response to V held for h seconds at each of its n samples, from state x0."""
-        G_ss, G_f, G_s, C_f, C_s = self.elements(np.abs(voltage), steady_conductivity)
+        # Coefficients depend on |V| only: work them out once per distinct level.
+        levels, inverse = np.unique(np.abs(voltage), return_inverse=True)
+        G_ss, G_f, G_s, C_f, C_s = self.elements(levels, steady_conductivity(self.params, levels))
         R = self.series_resistance_ohm
-        G_branches = np.stack([G_f, G_s])                 # (2, n)
+        G_branches = np.stack([G_f, G_s])                 # (2, levels)
         rate = G_branches / np.stack([C_f, C_s])          # 1 / (R C) per branch [1/s]
         D = 1.0 + R * (G_ss + G_f + G_s)
         # Section voltage V_sec = v_gain V + v_state . x (node equation at the polymer).
@@ -69,22 +70,29 @@ class ElectrodeSection:
         v_state = R * G_branches / D
         # Branch k: C_k dv_k/dt = G_k (V_sec - v_k).
         A = rate[:, None, :] * (v_state[None, :, :] - np.eye(2)[:, :, None])
-        x_ss = np.broadcast_to(voltage / (1.0 + R * G_ss), (2, voltage.size))  # = V_sec
         # Current into the section: I = G_total V_sec - G_branches . x.
         G_total = G_ss + G_f + G_s
         d = G_total * v_gain
         e = G_total * v_state - G_branches
-
         lam = lti.eigenvalues_2x2(A, 'electrode section')
         P = lti.spectral_projectors(A, lam)
         Phi = lti.transition(P, lam, h)
+        # Steady state for a held V: capacitors charged to V_sec = V / (1 + R G_ss).
+        steady_gain = 1.0 / (1.0 + R * G_ss)
+
+        # From here on, one entry per sample.
+        v_gain, v_state, d, e, lam, P, Phi, steady_gain = (
+            q[..., inverse] for q in (v_gain, v_state, d, e, lam, P, Phi, steady_gain))
+        x_ss = np.broadcast_to(voltage * steady_gain, (2, voltage.size))
         states = lti.affine_scan(Phi, lti.matvec(np.eye(2)[:, :, None] - Phi, x_ss), x0)
         x = states[:, :-1]
-        current = d * voltage + (e * x).sum(axis=0)
-        section_voltage = v_gain * voltage + (v_state * x).sum(axis=0)
+        current = d * voltage + e[0] * x[0] + e[1] * x[1]
+        section_voltage = v_gain * voltage + v_state[0] * x[0] + v_state[1] * x[1]
         # I(s) = d V + e . (x_ss + sum_j exp(lam_j s) P_j (x_k - x_ss)).
-        amplitude = np.stack([(e * lti.matvec(P[j], x - x_ss)).sum(axis=0) for j in (0, 1)])
-        segments = ExponentialSegments(d * voltage + (e * x_ss).sum(axis=0), amplitude, lam)
+        offset = x - x_ss
+        amplitude = np.stack([e[0] * Po[0] + e[1] * Po[1]
+                              for Po in (lti.matvec(P[j], offset) for j in (0, 1))])
+        segments = ExponentialSegments(d * voltage + (e[0] + e[1]) * x_ss[0], amplitude, lam)
         return SectionResponse(states, current, section_voltage, segments)
 
 
@@ -110,14 +118,13 @@ class Circuit:
         self.beam = ElectrodeSection(geometry.length_beam_m, geometry, params,
                                      self.electrode_resistance_ohm)
 
-    def steady_conductivity(self, voltage_abs: np.ndarray) -> np.ndarray:
-        return steady_conductivity(self.params, voltage_abs)
-
     def respond(self, voltage: np.ndarray, h: float, clamped_x0: np.ndarray,
                 beam_x0: np.ndarray) -> CircuitResponse:
-        sigma_ss = self.steady_conductivity(np.abs(voltage))
-        return CircuitResponse(self.clamped.respond(voltage, sigma_ss, h, clamped_x0),
-                               self.beam.respond(voltage, sigma_ss, h, beam_x0))
+        return CircuitResponse(self.clamped.respond(voltage, h, clamped_x0),
+                               self.beam.respond(voltage, h, beam_x0))
+
+    def steady_conductivity(self, voltage_abs: np.ndarray) -> np.ndarray:
+        return steady_conductivity(self.params, voltage_abs)
 
 
 def electrode_resistance(geometry: Geometry, params: MaterialParameters) -> float:

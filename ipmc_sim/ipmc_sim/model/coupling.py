@@ -48,15 +48,16 @@ class Coupling:
 
         Returns (states (2, n + 1), stress (n,) [Pa] at the start of every sample).
         """
-        K, Z, P1, P2 = self.coefficients(np.abs(voltage))
-        n = voltage.shape[0]
-        A = np.zeros((2, 2, n))
+        levels, inverse = np.unique(np.abs(voltage), return_inverse=True)
+        K, Z, P1, P2 = self.coefficients(levels)
+        A = np.zeros((2, 2, levels.size))
         A[0, 1] = 1.0
         A[1, 0] = -P2
         A[1, 1] = -P1
         mu = lti.eigenvalues_2x2(A, 'coupling C_EM')
         P = lti.spectral_projectors(A, mu)
         Phi = lti.transition(P, mu, h)
+        K, Z, mu, P, Phi = (q[..., inverse] for q in (K, Z, mu, P, Phi))
         # Forced part: sum_i P_i b * integral of exp(mu_i (h - s)) u(s) ds, b = [0, 1].
         weight = lti.exp_convolution(mu, np.zeros_like(mu), h) * u.constant
         for j in range(u.rate.shape[0]):

@@ -9,8 +9,8 @@ Over one sample of length h its state moves exactly as
 with the spectral projectors P_1 = (A - lam_2 I)/(lam_1 - lam_2), P_2 = I - P_1.
 
 Everything here works on stacks over the n samples of a series, stored component-major so
-that each matrix entry is one contiguous array: vectors (m, n), matrices (m, m, n), and
-projector pairs (2, m, m, n). The time-varying affine recurrence that results is solved by a
+that each matrix entry is one contiguous array: vectors (2, n), matrices (2, 2, n), and
+projector pairs (2, 2, 2, n). The time-varying affine recurrence that results is solved by a
 parallel prefix scan instead of a Python loop over samples.
 """
 import numpy as np
@@ -20,13 +20,13 @@ from .errors import ModelError
 
 
 def matvec(M: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """(m, m, n) x (m, n) -> (m, n)."""
-    return (M * v[None, :, :]).sum(axis=1)
+    """(2, 2, n) x (2, n) -> (2, n), written out: faster than a reduction over axis 1."""
+    return np.stack([M[0, 0] * v[0] + M[0, 1] * v[1], M[1, 0] * v[0] + M[1, 1] * v[1]])
 
 
 def matmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """(m, m, n) x (m, m, n) -> (m, m, n)."""
-    return (A[:, :, None, :] * B[None, :, :, :]).sum(axis=1)
+    """(2, 2, n) x (2, 2, n) -> (2, 2, n)."""
+    return np.stack([matvec(A, B[:, 0]), matvec(A, B[:, 1])], axis=1)
 
 
 def eigenvalues_2x2(A: np.ndarray, what: str) -> np.ndarray:
@@ -56,7 +56,8 @@ def spectral_projectors(A: np.ndarray, lam: np.ndarray) -> np.ndarray:
 
 def transition(projectors: np.ndarray, lam: np.ndarray, h: float) -> np.ndarray:
     """exp(A h) (2, 2, n) from the spectral decomposition."""
-    return (np.exp(lam * h)[:, None, None, :] * projectors).sum(axis=0)
+    decay = np.exp(lam * h)
+    return decay[0] * projectors[0] + decay[1] * projectors[1]
 
 
 def exp_convolution(a: np.ndarray, b: np.ndarray, h: float) -> np.ndarray:
@@ -70,7 +71,7 @@ def exp_convolution(a: np.ndarray, b: np.ndarray, h: float) -> np.ndarray:
 
 
 def affine_scan(Phi: np.ndarray, g: np.ndarray, x0: np.ndarray) -> np.ndarray:
-    """Solve x[k+1] = Phi[k] x[k] + g[k] for k = 0..n-1; returns x (m, n + 1).
+    """Solve x[k+1] = Phi[k] x[k] + g[k] for k = 0..n-1; returns x (2, n + 1).
 
     A work-efficient prefix scan: consecutive pairs of steps are fused into one affine map,
     the half-length problem is solved recursively, and the odd states are filled in. The work

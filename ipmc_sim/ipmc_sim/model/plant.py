@@ -9,6 +9,7 @@ reports). The result is exact for that held input: it does not depend on h excep
 the input itself.
 """
 from dataclasses import dataclass, field
+from functools import cached_property
 import math
 from typing import Optional
 
@@ -50,18 +51,18 @@ class SimulationResult:
     energy_j: float                  # exact integral of V I over the run [J]
     stress_pa: np.ndarray            # induced stress along the free section [Pa]
     moment_nm: np.ndarray            # electrically induced moment EIM [N m]
-    curve: ElasticCurve              # free elastic curve, (n, nodes)
+    tip_displacement_m: np.ndarray   # free tip, perpendicular to the undeformed beam [m]
+    tip_angle_rad: np.ndarray        # free tip slope [rad]
+    tip_x_m: np.ndarray              # free tip along the undeformed beam [m]
     sensor_m: Optional[np.ndarray]   # laser reading [m] (None without a sensor)
     blocked_force_n: Optional[np.ndarray]  # force on a stop holding the tip at 0 [N]
     final_state: PlantState
+    beam: Beam                       # the beam the curve belongs to
 
-    @property
-    def tip_displacement_m(self) -> np.ndarray:
-        return self.curve.tip_displacement
-
-    @property
-    def tip_angle_rad(self) -> np.ndarray:
-        return self.curve.tip_angle
+    @cached_property
+    def curve(self) -> ElasticCurve:
+        """The whole free elastic curve, (n, nodes); built on first use (it is large)."""
+        return self.beam.shape(self.moment_nm)
 
 
 class Plant:
@@ -100,7 +101,7 @@ class Plant:
         u = coupling_input(circuit.beam.current_segments, self.geometry)
         coupling_states, stress = self.coupling.respond(voltage, u, h, state.coupling)
         moment = self.beam.moment_from_stress(stress)
-        curve = self.beam.shape(moment)
+        tip_x, tip_y, tip_angle = self.beam.free_tip(moment)
         charge = (circuit.clamped.current_segments.integral(h)
                   + circuit.beam.current_segments.integral(h))
         current = circuit.current
@@ -118,9 +119,12 @@ class Plant:
             energy_j=float(np.sum(voltage * charge)),
             stress_pa=stress,
             moment_nm=moment,
-            curve=curve,
-            sensor_m=self.sensor.measure(curve) if self.sensor else None,
+            tip_displacement_m=tip_y,
+            tip_angle_rad=tip_angle,
+            tip_x_m=tip_x,
+            sensor_m=self.sensor.measure(self.beam.shape(moment)) if self.sensor else None,
             blocked_force_n=self.beam.blocked_force(moment) if blocked_force else None,
             final_state=PlantState(circuit.clamped.states[:, -1], circuit.beam.states[:, -1],
                                    coupling_states[:, -1]),
+            beam=self.beam,
         )
