@@ -19,12 +19,12 @@ import math
 import pathlib
 from typing import Optional
 
-import yaml
-
 from . import inputs
 from .model.errors import ConfigError
 from .model.geometry import Geometry
-from .model.parameters import MaterialParameters, geometry_from_mapping, load_parameters
+from .model.driver import VoltageDriver
+from .model.parameters import (MaterialParameters, geometry_from_mapping, load_parameters,
+                               read_yaml_file)
 from .model.plant import Plant
 from .model.sensor import LaserSensor
 
@@ -47,7 +47,6 @@ class Experiment:
     allow_extrapolation: bool
 
     def plant(self) -> Plant:
-        from .model.driver import VoltageDriver
         return Plant(self.geometry, self.params, self.segment_length_m,
                      VoltageDriver(self.driver_limit_v), self.laser, self.allow_extrapolation)
 
@@ -153,12 +152,7 @@ def _signal(section: _Section, base: pathlib.Path):
 
 def load_experiment(path) -> Experiment:
     path = pathlib.Path(path)
-    try:
-        document = yaml.safe_load(path.read_text())
-    except OSError as err:
-        raise ConfigError(f"cannot read experiment file '{path}': {err.strerror}") from err
-    except yaml.YAMLError as err:
-        raise ConfigError(f"experiment file '{path}' is not valid YAML: {err}") from err
+    document = read_yaml_file(path, 'experiment file')
     if not isinstance(document, dict) or set(document) != {NODE_NAME}:
         raise ConfigError(f"'{path}' must hold exactly one node section '{NODE_NAME}', got "
                           f"{sorted(document) if isinstance(document, dict) else document!r}")

@@ -98,3 +98,11 @@ def test_closed_form_tip_equals_chained_segments(beam):
     np.testing.assert_allclose(y, curve.tip_displacement, rtol=1e-10, atol=1e-16)
     np.testing.assert_allclose(x, curve.x[:, -1], rtol=1e-10, atol=1e-16)
     np.testing.assert_allclose(theta, curve.tip_angle, rtol=1e-12, atol=1e-16)
+
+
+def test_displacement_at_arc_length(beam):
+    curve = beam.shape(np.array([1e-4, 2e-3]))
+    np.testing.assert_allclose(curve.displacement_at_arc_length(beam.length_m),
+                               curve.tip_displacement, rtol=1e-12)
+    np.testing.assert_allclose(curve.displacement_at_arc_length(0.0105),
+                               0.5 * (curve.y[:, 10] + curve.y[:, 11]), rtol=1e-12)

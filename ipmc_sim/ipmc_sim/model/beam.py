@@ -56,7 +56,9 @@ class ElasticCurve:
 
     def displacement_at_arc_length(self, position_m: float) -> np.ndarray:
         """y of the material point at arc length `position_m` [m], per sample."""
-        return np.array([np.interp(position_m, self.s, row) for row in self.y])
+        i = int(np.clip(np.searchsorted(self.s, position_m), 1, self.s.size - 1))
+        frac = (position_m - self.s[i - 1]) / (self.s[i] - self.s[i - 1])
+        return self.y[:, i - 1] + frac * (self.y[:, i] - self.y[:, i - 1])
 
     def displacement_at_x(self, x_m: float) -> np.ndarray:
         """y where the curve crosses the line x = x_m (a fixed laser spot) [m]; NaN if the

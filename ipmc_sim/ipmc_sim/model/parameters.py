@@ -167,13 +167,17 @@ def parameters_from_mapping(data, source: str = 'parameters') -> MaterialParamet
     return params
 
 
-def load_parameters(path) -> MaterialParameters:
-    """Read a material parameter YAML file."""
+def read_yaml_file(path, what: str):
+    """The parsed document of a YAML file; `what` names the file in errors ('parameter file')."""
     path = pathlib.Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
+        return yaml.safe_load(path.read_text())
     except OSError as err:
-        raise ConfigError(f"cannot read parameter file '{path}': {err.strerror}") from err
+        raise ConfigError(f"cannot read {what} '{path}': {err.strerror}") from err
     except yaml.YAMLError as err:
-        raise ConfigError(f"parameter file '{path}' is not valid YAML: {err}") from err
-    return parameters_from_mapping(data, source=str(path))
+        raise ConfigError(f"{what} '{path}' is not valid YAML: {err}") from err
+
+
+def load_parameters(path) -> MaterialParameters:
+    """Read a material parameter YAML file."""
+    return parameters_from_mapping(read_yaml_file(path, 'parameter file'), source=str(path))

@@ -28,7 +28,3 @@ class ExponentialSegments:
     def integral(self, h: float) -> np.ndarray:
         """Integral over every interval [units of y times s], exact."""
         return h * (self.constant + (self.amplitude * exprel(self.rate * h)).sum(axis=0))
-
-    def at_start(self) -> np.ndarray:
-        """Value at the start of every interval, s = 0."""
-        return self.constant + self.amplitude.sum(axis=0)
