@@ -37,11 +37,6 @@ class Coupling:
         return (p.coupling_gain_k(voltage_abs), p.coupling_zero_z_per_s(voltage_abs),
                 p.coupling_p1_per_s(voltage_abs), p.coupling_p2_per_s2(voltage_abs))
 
-    def dc_gain(self, voltage_abs) -> np.ndarray:
-        """C_EM(0) = K Z / P2 [Pa per A/m]."""
-        K, Z, _, P2 = self.coefficients(np.asarray(voltage_abs, dtype=float))
-        return K * Z / P2
-
     def respond(self, voltage: np.ndarray, u: ExponentialSegments, h: float,
                 q0: np.ndarray):
         """Exact response to u (exponential sums per sample) with coefficients set by V.
