@@ -4,7 +4,8 @@
 on the chapter's identification sample. The reference integrates the same circuit and
 coupling equations, written out again here from the chapter (not imported from the model),
 with solve_ivp (LSODA, rtol 1e-8) under the same held input, and maps stress to tip
-displacement with the same beam. Prints per case: wall times, their ratio, the real-time
+displacement with the same beam. Both sides are timed as medians of repeated runs (the
+reference is repeated only while that costs under ~3 s). Prints per case: wall times, their ratio, the real-time
 factor, and the NRMSE of the tip displacement and current against the reference.
 
 Last line: speedup_vs_solve_ivp=<x> realtime_factor=<y> nrmse=<z> (worst case of the two).
@@ -114,12 +115,17 @@ def main():
             r = plant.simulate(v, h)
             times.append(time.perf_counter() - start)
         ours = statistics.median(times)
-        start = time.perf_counter()
-        ref_current, ref_tip = reference(plant, v, h)
-        ref_time = time.perf_counter() - start
+        # The reference is timed like the project (median of repeats) while a repeat is cheap.
+        ref_times = []
+        while not ref_times or (len(ref_times) < 5 and sum(ref_times) < 3.0):
+            start = time.perf_counter()
+            ref_current, ref_tip = reference(plant, v, h)
+            ref_times.append(time.perf_counter() - start)
+        ref_time = statistics.median(ref_times)
         err = max(nrmse(r.tip_displacement_m, ref_tip), nrmse(r.current_a, ref_current))
         speedup, rtf = ref_time / ours, DURATION_S / ours
-        print(f'{name}: project {1e3 * ours:.1f} ms (median of 7), solve_ivp {ref_time:.2f} s, '
+        print(f'{name}: project {1e3 * ours:.1f} ms (median of 7), solve_ivp {ref_time:.2f} s '
+              f'(median of {len(ref_times)}), '
               f'speedup {speedup:.0f}x, real-time factor {rtf:.0f}, nrmse {err:.2e}')
         worst = {'speedup': min(worst['speedup'], speedup), 'rtf': min(worst['rtf'], rtf),
                  'nrmse': max(worst['nrmse'], err)}

@@ -4,6 +4,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from ipmc_sim.model.circuit import Circuit, ElectrodeSection, steady_conductivity
+from ipmc_sim.model.runs import Runs
 
 
 def test_clamped_rc_branches_follow_closed_form(params):
@@ -14,7 +15,7 @@ def test_clamped_rc_branches_follow_closed_form(params):
     v = 2.0
     h, n = 0.01, 3000
     sigma_ss = steady_conductivity(params, np.full(n, v))
-    r = section.respond(np.full(n, v), h, np.zeros(2))
+    r = section.respond(Runs.of(np.full(n, v), h), np.zeros(2))
     t = np.arange(n + 1) * h
     g = geo.length_clamped_m * geo.width_m / geo.thickness_m
     tau_f = params.rho_f_ohm_m(v) * params.eps_f_f_per_m(v)
@@ -50,7 +51,7 @@ def test_beam_section_matches_independent_ode_solution(params):
     geo = params.identification_geometry
     circuit = Circuit(geo, params)
     v, h, n = -2.5, 0.05, 600
-    r = circuit.respond(np.full(n, v), h, np.zeros(2), np.zeros(2))
+    r = circuit.respond(Runs.of(np.full(n, v), h), np.zeros(2), np.zeros(2))
     rhs, current = _beam_section_rhs(params, geo, v)
     t = np.arange(n) * h
     sol = solve_ivp(rhs, (0, t[-1]), [0.0, 0.0], t_eval=t, method='Radau', rtol=1e-11,

@@ -3,6 +3,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ipmc_sim.model.coupling import Coupling
+from ipmc_sim.model.runs import Runs
 from ipmc_sim.model.segments import ExponentialSegments
 
 
@@ -20,8 +21,9 @@ def test_step_response_matches_partial_fractions(params):
     t = np.arange(n) * h
     expected = K * u0 * (Z / (m1 * m2) + (m1 + Z) / (m1 * (m1 - m2)) * np.exp(m1 * t)
                          + (m2 + Z) / (m2 * (m2 - m1)) * np.exp(m2 * t))
-    u = ExponentialSegments(np.full(n, u0), np.zeros((0, n)), np.zeros((0, n)))
-    _, stress = Coupling(params).respond(np.full(n, v), u, h, np.zeros(2))
+    # One run of held voltage: u is one constant segment over the whole series.
+    u = ExponentialSegments(np.array([u0]), np.zeros((0, 1)), np.zeros((0, 1)))
+    _, stress = Coupling(params).respond(Runs.of(np.full(n, v), h), u, np.zeros(2))
     np.testing.assert_allclose(stress, expected, rtol=1e-10, atol=1e-9 * abs(expected).max())
 
 
@@ -30,9 +32,8 @@ def test_exponential_input_matches_ode(params):
     v, h, n = 1.0, 0.1, 300
     K, Z, P1, P2 = _coefficients(params, v)
     t = np.arange(n) * h
-    amp = np.array([5.0, -1.0])[:, None] * np.exp(np.array([-0.3, -4.0])[:, None] * t)
-    u = ExponentialSegments(np.full(n, 2.0), amp, np.array([[-0.3] * n, [-4.0] * n]))
-    _, stress = Coupling(params).respond(np.full(n, v), u, h, np.zeros(2))
+    u = ExponentialSegments(np.array([2.0]), np.array([[5.0], [-1.0]]), np.array([[-0.3], [-4.0]]))
+    _, stress = Coupling(params).respond(Runs.of(np.full(n, v), h), u, np.zeros(2))
 
     def rhs(s, q):
         uu = 2 + 5 * np.exp(-0.3 * s) - np.exp(-4 * s)

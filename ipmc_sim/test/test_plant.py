@@ -30,6 +30,22 @@ def test_result_does_not_depend_on_sample_period(plant):
     assert coarse.energy_j == pytest.approx(fine.energy_j, rel=1e-9)
 
 
+def test_closed_form_within_runs_equals_stepping_sample_by_sample(plant):
+    # One call steps once per run of held voltage and fills in the samples in closed form;
+    # one call per sample steps every sample. Both are exact, so they agree to rounding.
+    v = inputs.Stairs((1.0, -2.0, 3.0, 0.0), 2.5).sample(12.0, 20.0)
+    whole = plant.simulate(v, 0.05)
+    state, tip, current = None, [], []
+    for vk in v:
+        r = plant.simulate(np.array([vk]), 0.05, state=state)
+        state = r.final_state
+        tip.append(r.tip_displacement_m[0])
+        current.append(r.current_a[0])
+    scale = np.abs(whole.tip_displacement_m).max()
+    np.testing.assert_allclose(whole.tip_displacement_m, tip, rtol=1e-9, atol=1e-12 * scale)
+    np.testing.assert_allclose(whole.current_a, current, rtol=1e-9)
+
+
 def test_state_carries_over_between_calls(plant):
     v = 3.0 * np.sin(2 * np.pi * 0.1 * np.arange(2000) * 0.01)
     whole = plant.simulate(v, 0.01)

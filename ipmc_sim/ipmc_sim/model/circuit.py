@@ -11,8 +11,9 @@ All elements scale with geometry through g = L w / t: R = rho / g, C = eps g (eq
 The steady resistivity rho_ss(V) is not in Table 2.2; it follows from I_ss = a V^3 (eq. 2.2)
 by solving the steady-state circuit of the identification sample, then scales with geometry.
 
-With V held over a sample each section is linear with states x = [v_f, v_s] (the capacitor
-voltages of the fast and slow branch), dx/dt = A x + b V, and current I = d V + e . x.
+With V held each section is linear with states x = [v_f, v_s] (the capacitor voltages of the
+fast and slow branch), dx/dt = A x + b V, and current I = d V + e . x; it is stepped exactly
+over every run of held voltage (runs.py).
 """
 from dataclasses import dataclass
 
@@ -21,6 +22,7 @@ import numpy as np
 from . import lti
 from .geometry import Geometry
 from .parameters import MaterialParameters
+from .runs import Runs, held_states
 from .segments import ExponentialSegments
 
 
@@ -34,7 +36,7 @@ class SectionResponse:
     states: np.ndarray          # (2, n + 1) capacitor voltages [V]; last column after the series
     current: np.ndarray         # (n,) section current [A]
     section_voltage: np.ndarray  # (n,) voltage across the section's polymer [V]
-    current_segments: ExponentialSegments  # exact current within every sample interval [A]
+    current_segments: ExponentialSegments  # exact current over every run of held voltage [A]
 
 
 class ElectrodeSection:
@@ -56,10 +58,9 @@ class ElectrodeSection:
         G_ss = g * steady_conductivity_s_per_m
         return G_ss, G_f, G_s, C_f, C_s
 
-    def respond(self, voltage: np.ndarray, h: float, x0: np.ndarray) -> SectionResponse:
-        """Exact response to V held for h seconds at each of its n samples, from state x0."""
-        # Coefficients depend on |V| only: work them out once per distinct level.
-        levels, inverse = np.unique(np.abs(voltage), return_inverse=True)
+    def respond(self, runs: Runs, x0: np.ndarray) -> SectionResponse:
+        """Exact response to the held series `runs`, from capacitor voltages x0."""
+        levels = runs.levels_v
         G_ss, G_f, G_s, C_f, C_s = self.elements(levels, steady_conductivity(self.params, levels))
         R = self.series_resistance_ohm
         G_branches = np.stack([G_f, G_s])                 # (2, levels)
@@ -76,23 +77,39 @@ class ElectrodeSection:
         e = G_total * v_state - G_branches
         lam = lti.eigenvalues_2x2(A, 'electrode section')
         P = lti.spectral_projectors(A, lam)
-        Phi = lti.transition(P, lam, h)
         # Steady state for a held V: capacitors charged to V_sec = V / (1 + R G_ss).
         steady_gain = 1.0 / (1.0 + R * G_ss)
 
-        # From here on, one entry per sample.
-        v_gain, v_state, d, e, lam, P, Phi, steady_gain = (
-            q[..., inverse] for q in (v_gain, v_state, d, e, lam, P, Phi, steady_gain))
-        x_ss = np.broadcast_to(voltage * steady_gain, (2, voltage.size))
-        states = lti.affine_scan(Phi, lti.matvec(np.eye(2)[:, :, None] - Phi, x_ss), x0)
+        # From here on, one entry per run.
+        v_gain, v_state, d, e, lam, P, steady_gain = (
+            runs.per_run(q) for q in (v_gain, v_state, d, e, lam, P, steady_gain))
+        x_ss = np.broadcast_to(runs.voltage * steady_gain, (2, runs.voltage.size))
+
+        def step(duration):
+            # x(s) = x_ss + exp(A s) (x(0) - x_ss)
+            Phi = lti.transition(P, lam, duration)
+            return Phi, lti.matvec(np.eye(2)[:, :, None] - Phi, x_ss)
+
+        def modes(x_start):
+            # (mode j, component, run): P_j (x_start - x_ss)
+            return np.stack([lti.matvec(P[j], x_start - x_ss) for j in (0, 1)])
+
+        def fill(x_start):
+            c = runs.per_sample(modes(x_start))
+            decay = np.exp(runs.per_sample(lam) * runs.offset_s)
+            return runs.per_sample(x_ss) + decay[0] * c[0] + decay[1] * c[1]
+
+        at_runs, states = held_states(step, fill, runs, x0)
+        # I(s) = d V + e . (x_ss + sum_j exp(lam_j s) P_j (x_run_start - x_ss)) over each run.
+        c = modes(at_runs[:, :-1])
+        amplitude = e[0] * c[:, 0] + e[1] * c[:, 1]
+        segments = ExponentialSegments(d * runs.voltage + (e[0] + e[1]) * x_ss[0], amplitude, lam)
+
+        voltage, v_gain, v_state, d, e = (
+            runs.per_sample(q) for q in (runs.voltage, v_gain, v_state, d, e))
         x = states[:, :-1]
         current = d * voltage + e[0] * x[0] + e[1] * x[1]
         section_voltage = v_gain * voltage + v_state[0] * x[0] + v_state[1] * x[1]
-        # I(s) = d V + e . (x_ss + sum_j exp(lam_j s) P_j (x_k - x_ss)).
-        offset = x - x_ss
-        amplitude = np.stack([e[0] * Po[0] + e[1] * Po[1]
-                              for Po in (lti.matvec(P[j], offset) for j in (0, 1))])
-        segments = ExponentialSegments(d * voltage + (e[0] + e[1]) * x_ss[0], amplitude, lam)
         return SectionResponse(states, current, section_voltage, segments)
 
 
@@ -118,10 +135,10 @@ class Circuit:
         self.beam = ElectrodeSection(geometry.length_beam_m, geometry, params,
                                      self.electrode_resistance_ohm)
 
-    def respond(self, voltage: np.ndarray, h: float, clamped_x0: np.ndarray,
+    def respond(self, runs: Runs, clamped_x0: np.ndarray,
                 beam_x0: np.ndarray) -> CircuitResponse:
-        return CircuitResponse(self.clamped.respond(voltage, h, clamped_x0),
-                               self.beam.respond(voltage, h, beam_x0))
+        return CircuitResponse(self.clamped.respond(runs, clamped_x0),
+                               self.beam.respond(runs, beam_x0))
 
     def steady_conductivity(self, voltage_abs: np.ndarray) -> np.ndarray:
         return steady_conductivity(self.params, voltage_abs)

@@ -18,6 +18,7 @@ import numpy as np
 from . import lti
 from .geometry import Geometry
 from .parameters import MaterialParameters
+from .runs import Runs, held_states
 from .segments import ExponentialSegments
 
 
@@ -37,28 +38,45 @@ class Coupling:
         return (p.coupling_gain_k(voltage_abs), p.coupling_zero_z_per_s(voltage_abs),
                 p.coupling_p1_per_s(voltage_abs), p.coupling_p2_per_s2(voltage_abs))
 
-    def respond(self, voltage: np.ndarray, u: ExponentialSegments, h: float,
-                q0: np.ndarray):
-        """Exact response to u (exponential sums per sample) with coefficients set by V.
+    def respond(self, runs: Runs, u: ExponentialSegments, q0: np.ndarray):
+        """Exact response to u (one exponential sum per run) with coefficients set by V.
 
-        Returns (states (2, n + 1), stress (n,) [Pa] at the start of every sample).
+        Returns (states (2, n + 1), stress (n,) [Pa] at every sample).
         """
-        levels, inverse = np.unique(np.abs(voltage), return_inverse=True)
-        K, Z, P1, P2 = self.coefficients(levels)
-        A = np.zeros((2, 2, levels.size))
+        K, Z, P1, P2 = self.coefficients(runs.levels_v)
+        A = np.zeros((2, 2, runs.levels_v.size))
         A[0, 1] = 1.0
         A[1, 0] = -P2
         A[1, 1] = -P1
         mu = lti.eigenvalues_2x2(A, 'coupling C_EM')
         P = lti.spectral_projectors(A, mu)
-        Phi = lti.transition(P, mu, h)
-        K, Z, mu, P, Phi = (q[..., inverse] for q in (K, Z, mu, P, Phi))
-        # Forced part: sum_i P_i b * integral of exp(mu_i (h - s)) u(s) ds, b = [0, 1].
-        weight = lti.exp_convolution(mu, np.zeros_like(mu), h) * u.constant
-        for j in range(u.rate.shape[0]):
-            weight += u.amplitude[j] * lti.exp_convolution(mu, u.rate[j], h)
-        forced = weight[0] * P[0, :, 1] + weight[1] * P[1, :, 1]
-        states = lti.affine_scan(Phi, forced, q0)
+        K, Z, mu, P = (runs.per_run(q) for q in (K, Z, mu, P))
+
+        Pb = P[:, :, 1]    # P_i b, b = [0, 1]: where the input enters each mode
+
+        def forcing(per_run, s):
+            # weight_i = integral over [0, s] of exp(mu_i (s - r)) u(r) dr, mode by mode;
+            # per_run maps run values onto the intervals s is given for.
+            m = per_run(mu)
+            weight = lti.exp_convolution(m, 0.0, s) * per_run(u.constant)
+            amplitude, rate = per_run(u.amplitude), per_run(u.rate)
+            for j in range(rate.shape[0]):
+                weight += amplitude[j] * lti.exp_convolution(m, rate[j], s)
+            return weight
+
+        def step(duration):
+            weight = forcing(lambda q: q, duration)
+            return lti.transition(P, mu, duration), weight[0] * Pb[0] + weight[1] * Pb[1]
+
+        def fill(q_start):
+            s = runs.offset_s
+            decay, weight = np.exp(runs.per_sample(mu) * s), forcing(runs.per_sample, s)
+            free = runs.per_sample(np.stack([lti.matvec(P[i], q_start) for i in (0, 1)]))
+            pb = runs.per_sample(Pb)
+            return (decay[0] * free[0] + decay[1] * free[1]
+                    + weight[0] * pb[0] + weight[1] * pb[1])
+
+        _, states = held_states(step, fill, runs, q0)
         q = states[:, :-1]
-        stress = K * (Z * q[0] + q[1])
+        stress = runs.per_sample(K) * (runs.per_sample(Z) * q[0] + q[1])
         return states, stress

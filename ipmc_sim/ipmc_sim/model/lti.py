@@ -2,19 +2,18 @@
 
 Every linear block of the model (an electrode section, the coupling C_EM) has two states and,
 while the input voltage is held, constant coefficients with two real distinct eigenvalues.
-Over one sample of length h its state moves exactly as
+Over an interval of length h its state moves exactly as
 
     x(s) = x_ss + sum_j exp(lam_j s) P_j (x0 - x_ss),      0 <= s <= h,
 
 with the spectral projectors P_1 = (A - lam_2 I)/(lam_1 - lam_2), P_2 = I - P_1.
 
-Everything here works on stacks over the n samples of a series, stored component-major so
+Everything here works on stacks over the n intervals of a series, stored component-major so
 that each matrix entry is one contiguous array: vectors (2, n), matrices (2, 2, n), and
 projector pairs (2, 2, 2, n). The time-varying affine recurrence that results is solved by a
 parallel prefix scan instead of a Python loop over samples.
 """
 import numpy as np
-from scipy.special import exprel
 
 from .errors import ModelError
 
@@ -55,19 +54,28 @@ def spectral_projectors(A: np.ndarray, lam: np.ndarray) -> np.ndarray:
 
 
 def transition(projectors: np.ndarray, lam: np.ndarray, h: float) -> np.ndarray:
-    """exp(A h) (2, 2, n) from the spectral decomposition."""
+    """exp(A h) (2, 2, n) from the spectral decomposition; h scalar or (n,) [s]."""
     decay = np.exp(lam * h)
     return decay[0] * projectors[0] + decay[1] * projectors[1]
 
 
-def exp_convolution(a: np.ndarray, b: np.ndarray, h: float) -> np.ndarray:
-    """Integral over s in [0, h] of exp(a (h - s)) exp(b s), elementwise.
+def exprel(x: np.ndarray) -> np.ndarray:
+    """(exp(x) - 1) / x, 1 at x = 0; accurate for every x because expm1 is (and several
+    times faster than scipy.special.exprel)."""
+    x = np.asarray(x, dtype=float)
+    return np.divide(np.expm1(x), x, out=np.ones_like(x), where=x != 0.0)
 
-    Equal to h exp(m h) exprel((l - m) h) with m the larger and l the smaller of a, b; in that
-    form nothing overflows for long samples and a == b needs no special case.
+
+def exp_convolution(a: np.ndarray, b: np.ndarray, h) -> np.ndarray:
+    """Integral over s in [0, h] of exp(a (h - s)) exp(b s), elementwise (h scalar or array).
+
+    Equal to exp(m h) (1 - exp(-|a - b| h)) / |a - b| with m the larger of a, b; in that form
+    nothing overflows for long intervals, and a == b (the limit h exp(a h)) is filled in.
     """
-    larger, smaller = np.maximum(a, b), np.minimum(a, b)
-    return h * np.exp(larger * h) * exprel((smaller - larger) * h)
+    gap = np.abs(a - b)
+    h = np.broadcast_to(h, gap.shape)
+    ratio = np.divide(-np.expm1(-gap * h), gap, out=np.array(h, dtype=float), where=gap != 0.0)
+    return ratio * np.exp(np.maximum(a, b) * h)
 
 
 def affine_scan(Phi: np.ndarray, g: np.ndarray, x0: np.ndarray) -> np.ndarray:

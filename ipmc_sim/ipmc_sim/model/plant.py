@@ -6,7 +6,8 @@ the plant state, so that physics the model leaves out can be added as another co
 Time convention: the input series V[k] is held over [t_k, t_k + h), t_k = k h. Every output
 at index k is the value at t_k just after the input switched to V[k] (as scipy.signal.dlsim
 reports). The result is exact for that held input: it does not depend on h except through
-the input itself.
+the input itself. Each run of constant input is one exact step (runs.py), so a long step
+costs little more than its output arrays.
 """
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -22,6 +23,7 @@ from .driver import VoltageDriver
 from .errors import ConfigError
 from .geometry import Geometry
 from .parameters import MaterialParameters
+from .runs import Runs
 from .sensor import LaserSensor
 
 
@@ -97,13 +99,14 @@ class Plant:
         voltage, clipped = self.driver.apply(command_v)
         extrapolated = self.params.check_voltage(voltage, self.allow_extrapolation)
 
-        circuit = self.circuit.respond(voltage, h, state.clamped_v, state.beam_v)
+        runs = Runs.of(voltage, h)
+        circuit = self.circuit.respond(runs, state.clamped_v, state.beam_v)
         u = coupling_input(circuit.beam.current_segments, self.geometry)
-        coupling_states, stress = self.coupling.respond(voltage, u, h, state.coupling)
+        coupling_states, stress = self.coupling.respond(runs, u, state.coupling)
         moment = self.beam.moment_from_stress(stress)
         tip_x, tip_y, tip_angle = self.beam.free_tip(moment)
-        charge = (circuit.clamped.current_segments.integral(h)
-                  + circuit.beam.current_segments.integral(h))
+        charge = (circuit.clamped.current_segments.integral(runs.duration_s)
+                  + circuit.beam.current_segments.integral(runs.duration_s))
         current = circuit.current
         return SimulationResult(
             time_s=np.arange(voltage.size) * h,
@@ -116,7 +119,7 @@ class Plant:
             current_beam_a=circuit.beam.current,
             beam_voltage_v=circuit.beam.section_voltage,
             power_w=voltage * current,
-            energy_j=float(np.sum(voltage * charge)),
+            energy_j=float(np.sum(runs.voltage * charge)),
             stress_pa=stress,
             moment_nm=moment,
             tip_displacement_m=tip_y,

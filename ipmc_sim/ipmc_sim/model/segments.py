@@ -1,9 +1,9 @@
-"""Signals passed between model components within one sample.
+"""Signals passed between model components over one interval of held input.
 
-A component driven by a held input voltage produces, on each sample interval [t_k, t_k + h],
-an output of the form
+A component driven by a held input voltage produces, on each interval [t_k, t_k + h_k] (a
+run of constant voltage, see runs.py), an output of the form
 
-    y_k(s) = constant[k] + sum_j amplitude[j, k] * exp(rate[j, k] * s),   0 <= s <= h.
+    y_k(s) = constant[k] + sum_j amplitude[j, k] * exp(rate[j, k] * s),   0 <= s <= h_k.
 
 Passing this form on (rather than one value per sample) lets the next linear component be
 discretised exactly, so results do not depend on the output rate.
@@ -11,12 +11,13 @@ discretised exactly, so results do not depend on the output rate.
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import exprel
+
+from .lti import exprel
 
 
 @dataclass(frozen=True)
 class ExponentialSegments:
-    """One exponential sum per sample interval; shapes (n,), (J, n), (J, n); units of y."""
+    """One exponential sum per interval; shapes (n,), (J, n), (J, n); units of y."""
 
     constant: np.ndarray
     amplitude: np.ndarray
@@ -25,6 +26,7 @@ class ExponentialSegments:
     def scaled(self, factor: float) -> 'ExponentialSegments':
         return ExponentialSegments(self.constant * factor, self.amplitude * factor, self.rate)
 
-    def integral(self, h: float) -> np.ndarray:
-        """Integral over every interval [units of y times s], exact."""
+    def integral(self, h) -> np.ndarray:
+        """Integral over every interval of length h [s] (scalar or one per interval) [units
+        of y times s], exact."""
         return h * (self.constant + (self.amplitude * exprel(self.rate * h)).sum(axis=0))
