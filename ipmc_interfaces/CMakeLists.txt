@@ -7,6 +7,14 @@ find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ActuatorState.msg"
+  "msg/ControllerState.msg"
+  "msg/ReferenceSpec.msg"
+  "msg/VoltageCommand.msg"
+  "srv/ResetPlant.srv"
+  "srv/StartExperiment.srv"
+  "srv/StartRecording.srv"
+  "srv/StopRecording.srv"
+  "action/RunExperiment.action"
   DEPENDENCIES std_msgs
 )
 

@@ -1,4 +1,5 @@
-"""PID, gain-scheduled control and Iterative Feedback Tuning for IPMC actuators.
+"""PID and gain-scheduled control of IPMC actuators, experiments and their bags.
 
-No nodes yet: they arrive with the node-graph issue (#3).
+Pure modules (no rclpy, no clock): pid, schedule, reference, cost, bags.
+Nodes: controller_node, experiment_runner_node, recorder_node.
 """

@@ -1,8 +1,12 @@
 # State of one cantilevered IPMC actuator at one sample, from the plant simulator or the
 # hardware driver (the two publish the same message, so consumers cannot tell them apart).
 
-# Time of the sample; frame_id names the actuator (e.g. "ipmc").
+# Time of the sample (simulated time in lockstep, wall clock otherwise); frame_id names the
+# actuator (e.g. "ipmc").
 std_msgs/Header header
+
+# Sample counter, +1 per sample since the publisher started; a gap means a lost sample.
+uint64 sequence
 
 # Voltage across the clamp electrodes at this sample [V].
 float64 applied_voltage

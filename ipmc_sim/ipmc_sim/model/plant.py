@@ -58,8 +58,16 @@ class SimulationResult:
     tip_x_m: np.ndarray              # free tip along the undeformed beam [m]
     sensor_m: Optional[np.ndarray]   # laser reading [m] (None without a sensor)
     blocked_force_n: Optional[np.ndarray]  # force on a stop holding the tip at 0 [N]
-    final_state: PlantState
+    states: tuple                    # (clamped, beam, coupling) state arrays, each (2, n + 1)
     beam: Beam                       # the beam the curve belongs to
+
+    def state_at(self, k: int) -> PlantState:
+        """The plant state at t_k (k = n: after the last sample), to continue from there."""
+        return PlantState(*(np.array(x[:, k]) for x in self.states))
+
+    @property
+    def final_state(self) -> PlantState:
+        return self.state_at(-1)
 
     @cached_property
     def curve(self) -> ElasticCurve:
@@ -127,7 +135,6 @@ class Plant:
             tip_x_m=tip_x,
             sensor_m=self.sensor.measure(self.beam.shape(moment)) if self.sensor else None,
             blocked_force_n=self.beam.blocked_force(moment) if blocked_force else None,
-            final_state=PlantState(circuit.clamped.states[:, -1], circuit.beam.states[:, -1],
-                                   coupling_states[:, -1]),
+            states=(circuit.clamped.states, circuit.beam.states, coupling_states),
             beam=self.beam,
         )

@@ -46,7 +46,7 @@ class Runs:
 
     def per_sample(self, per_run: np.ndarray) -> np.ndarray:
         """Repeat values (..., R) given per run along the last axis to (..., n) per sample."""
-        if self.length.size == 1:      # one run (a step): a read-only view, no copy
+        if self.length.size == 1 and self.offset_s.size > 64:   # a long step: a view, no copy
             return np.broadcast_to(per_run, per_run.shape[:-1] + (self.offset_s.size,))
         return np.repeat(per_run, self.length, axis=-1)
 

@@ -1,6 +1,7 @@
 """Laser displacement sensor looking at the beam (the chapter's rig: Banner LG10A65PU)."""
 from dataclasses import dataclass
 import math
+from typing import Optional
 
 import numpy as np
 
@@ -31,11 +32,15 @@ class LaserSensor:
                 bound = '(0, L_B]' if name == 'position_m' else '[0, inf)'
                 raise ConfigError(f"'{name}' must be in {bound} m, got {value!r}")
 
-    def measure(self, curve: ElasticCurve) -> np.ndarray:
-        """Readings [m], one per sample; NaN where the beam has curled away from the spot."""
+    def measure(self, curve: ElasticCurve, rng: Optional[np.random.Generator] = None) -> np.ndarray:
+        """Readings [m], one per sample; NaN where the beam has curled away from the spot.
+
+        The noise comes from `rng`, or from a generator seeded with `seed` when none is given
+        (a whole run at once); a caller reading sample by sample passes one generator along.
+        """
         reading = curve.displacement_at_x(self.position_m)
         if self.noise_std_m > 0:
-            rng = np.random.default_rng(self.seed)
+            rng = rng if rng is not None else np.random.default_rng(self.seed)
             reading = reading + rng.normal(0.0, self.noise_std_m, reading.shape)
         if self.resolution_m > 0:
             reading = np.round(reading / self.resolution_m) * self.resolution_m

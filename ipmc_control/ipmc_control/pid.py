@@ -1,0 +1,126 @@
+"""Discrete PID controller for the IPMC loop (chapter Fig. 2.20), pure and clock-free.
+
+    u_k = sat(P_k + I_k + D_k),   e_k = r_k - y_k,   P_k = Kp e_k
+    I_{k+1} = I_k + Ki T e_k                        (+ anti-windup, below)
+    D_k = -Kd v_k,  v_k = (tau v_{k-1} + y_k - y_{k-1}) / (tau + T)   (derivative on measurement)
+
+T is the sample period, tau the derivative filter time constant (0: plain backward
+difference). With `derivative_on='error'`, v_k filters e_k instead and D_k = +Kd v_k (the
+one-degree-of-freedom form of Fig. 2.20 that IFT's eq. 2.20 assumes).
+
+Anti-windup, as control_toolbox offers it:
+- 'clamping': the integrator stops while the output is saturated and the error would drive it
+  further into saturation;
+- 'back_calculation': I_{k+1} += (T / T_t) (u_k - (P_k + I_k + D_k)), tracking time T_t.
+
+The integral is stored in volts, so Ki changes do not bump the output; on any gain change the
+integrator is also re-based so that the output computed from the last sample is unchanged
+(bumpless parameter change).
+"""
+from dataclasses import dataclass
+import math
+
+from .checks import check_range
+from .errors import ConfigError
+
+GAIN_LIMIT = 1e6   # largest accepted gain, in its unit (V/m, V/(m s), V s/m)
+ANTI_WINDUP = ('clamping', 'back_calculation')
+DERIVATIVE_ON = ('measurement', 'error')
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Kp [V/m], Ki [V/(m s)], Kd [V s/m]."""
+
+    kp: float
+    ki: float
+    kd: float
+
+    def __post_init__(self):
+        for name, unit in (('kp', 'V/m'), ('ki', 'V/(m s)'), ('kd', 'V s/m')):
+            object.__setattr__(self, name,
+                               check_range(name, getattr(self, name), 0.0, GAIN_LIMIT, unit))
+
+
+@dataclass(frozen=True)
+class PidConfig:
+    period_s: float = 0.1
+    output_min_v: float = -3.0
+    output_max_v: float = 3.0
+    anti_windup: str = 'clamping'
+    tracking_time_s: float = 1.0
+    derivative_filter_s: float = 0.0
+    derivative_on: str = 'measurement'
+
+    def __post_init__(self):
+        check_range('period_s', self.period_s, 0.0, 10.0, 's', low_open=True)
+        check_range('output_min_v', self.output_min_v, -10.0, 10.0, 'V')
+        check_range('output_max_v', self.output_max_v, self.output_min_v, 10.0, 'V',
+                    low_open=True)
+        check_range('tracking_time_s', self.tracking_time_s, 0.0, 1e3, 's', low_open=True)
+        check_range('derivative_filter_s', self.derivative_filter_s, 0.0, 1e3, 's')
+        for name, allowed in (('anti_windup', ANTI_WINDUP), ('derivative_on', DERIVATIVE_ON)):
+            if getattr(self, name) not in allowed:
+                raise ConfigError(f"'{name}' must be one of {', '.join(allowed)}, "
+                                  f"got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class PidOutput:
+    output_v: float        # after saturation [V]
+    unsaturated_v: float   # P + I + D before saturation [V]
+    saturated: bool
+    error_m: float         # r - y [m]
+
+
+class Pid:
+    def __init__(self, gains: Gains, config: PidConfig = PidConfig()):
+        self.gains = gains
+        self.config = config
+        self.reset()
+
+    def reset(self):
+        """Back to rest: no integral, no derivative history."""
+        self.integral_v = 0.0
+        self._filtered = 0.0       # v_k of the derivative filter [m/s]
+        self._previous = None      # y_{k-1} (or e_{k-1}) [m]
+        self._last = None          # (e_k, v_k) of the last update, for bumpless changes
+
+    def _proportional_and_derivative(self, gains: Gains, error: float, filtered: float):
+        sign = -1.0 if self.config.derivative_on == 'measurement' else 1.0
+        return gains.kp * error + sign * gains.kd * filtered
+
+    def update(self, reference_m: float, measurement_m: float) -> PidOutput:
+        cfg, g = self.config, self.gains
+        if not (math.isfinite(reference_m) and math.isfinite(measurement_m)):
+            # A lost reading must not reach the integrator; hold 0 V for this sample.
+            return PidOutput(0.0, 0.0, False, float('nan'))
+        T = cfg.period_s
+        error = reference_m - measurement_m
+        signal = measurement_m if cfg.derivative_on == 'measurement' else error
+        if self._previous is not None:
+            tau = cfg.derivative_filter_s
+            self._filtered = (tau * self._filtered + signal - self._previous) / (tau + T)
+        self._previous = signal
+        unsaturated = self._proportional_and_derivative(g, error, self._filtered) + self.integral_v
+        output = min(max(unsaturated, cfg.output_min_v), cfg.output_max_v)
+        saturated = output != unsaturated
+        increment = g.ki * T * error
+        if cfg.anti_windup == 'clamping':
+            if saturated and increment * (unsaturated - output) > 0:
+                increment = 0.0
+        else:
+            increment += (T / cfg.tracking_time_s) * (output - unsaturated)
+        self.integral_v += increment
+        self._last = (error, self._filtered)
+        return PidOutput(output, unsaturated, saturated, error)
+
+    def set_gains(self, gains: Gains):
+        """New gains from the next sample on, re-basing the integrator so that the output for
+        the last sample's error and derivative would be the same under the new gains."""
+        if self._last is not None:
+            error, filtered = self._last
+            before = self._proportional_and_derivative(self.gains, error, filtered)
+            after = self._proportional_and_derivative(gains, error, filtered)
+            self.integral_v += before - after
+        self.gains = gains

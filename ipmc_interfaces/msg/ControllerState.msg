@@ -1,0 +1,32 @@
+# What the controller did at one sample; published every sample it answers.
+
+std_msgs/Header header
+
+# Sequence number of the actuator state this sample answers.
+uint64 sequence
+
+# Sample index within the running experiment (0 at its first sample).
+uint64 experiment_sample
+
+# Reference displacement [m].
+float64 reference
+
+# Measured displacement [m].
+float64 measurement
+
+# Tracking error measurement - reference [m] (the sign of eq. 2.15's y~).
+float64 error
+
+# Output voltage after saturation [V].
+float64 output
+
+# Gains in use: Kp [V/m], Ki [V/(m s)], Kd [V s/m].
+float64 kp
+float64 ki
+float64 kd
+
+# "pid" or "gain_scheduled"; "idle" when no experiment runs.
+string mode
+
+# True when the output was limited by the saturation bounds at this sample.
+bool saturated
