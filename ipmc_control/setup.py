@@ -16,5 +16,12 @@ setup(
     maintainer_email='maintainers@ipmc-toolkit.org',
     description='PID, gain-scheduled control and Iterative Feedback Tuning for IPMC actuators.',
     license='Apache-2.0',
-    entry_points={'console_scripts': []},
+    entry_points={'console_scripts': [
+        'controller = ipmc_control.controller_node:main',
+        'recorder = ipmc_control.recorder_node:main',
+        'experiment_runner = ipmc_control.experiment_runner_node:main',
+        'run_experiment = ipmc_control.cli.run_experiment:main',
+        'wait_for_graph = ipmc_control.cli.wait_for_graph:main',
+        'bag_recover = ipmc_control.cli.bag_recover:main',
+    ]},
 )

@@ -1,0 +1,95 @@
+"""run_experiment: send one experiment to the experiment runner and keep its outputs.
+
+    run_experiment --config config/pid_stairs_1mm.yaml --out out/run1
+
+The config's `run_experiment: ros__parameters:` section is the goal (reference, duration,
+rate, mode, gains, label; see README). Prints progress, then writes `result.json` and a plot
+of the bag (`experiment.png`) into --out. Ctrl-C cancels the experiment (0 V, bag closed).
+Exit 0 on success, 1 on a failed experiment, 2 on a bad config.
+"""
+import argparse
+import json
+import pathlib
+import sys
+
+import rclpy
+from rclpy.action import ActionClient
+
+from ipmc_interfaces.action import RunExperiment
+from ipmc_sim.model.errors import ConfigError as ModelConfigError
+from ipmc_sim.model.parameters import read_yaml_file
+
+from ..errors import ConfigError
+from ..experiment_file import load_goal
+from ..messages import reference_to_msg
+from ..plots import plot_experiment
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog='run_experiment', description=__doc__.split('\n')[0])
+    parser.add_argument('--config', required=True, help='experiment parameter YAML')
+    parser.add_argument('--out', required=True, help='output folder (created)')
+    parser.add_argument('--timeout', type=float, default=3600.0, help='seconds to wait')
+    args = parser.parse_args(argv)
+    try:
+        goal_spec = load_goal(read_yaml_file(args.config, 'experiment file'))
+    except (ConfigError, ModelConfigError) as err:
+        print(f'run_experiment: {args.config}: {err}', file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    rclpy.init()
+    node = rclpy.create_node('run_experiment')
+    client = ActionClient(node, RunExperiment, 'run_experiment')
+    try:
+        if not client.wait_for_server(timeout_sec=20.0):
+            print('run_experiment: no experiment_runner answers', file=sys.stderr)
+            return 1
+        goal = RunExperiment.Goal(duration_s=goal_spec.duration_s,
+                                  sample_rate_hz=goal_spec.sample_rate_hz, mode=goal_spec.mode,
+                                  kp=goal_spec.kp, ki=goal_spec.ki, kd=goal_spec.kd,
+                                  label=goal_spec.label)
+        reference_to_msg(goal_spec.reference, goal.reference)
+        every = max(1, int(goal_spec.duration_s * goal_spec.sample_rate_hz) // 10)
+
+        def on_feedback(fb):
+            f = fb.feedback
+            if f.samples_done % every == 0 or f.samples_done == f.samples_total:
+                print(f'  sample {f.samples_done}/{f.samples_total}: error '
+                      f'{f.error_m * 1e6:+.1f} um, J so far {f.cost_j:.3e} m^2', flush=True)
+        sent = client.send_goal_async(goal, feedback_callback=on_feedback)
+        rclpy.spin_until_future_complete(node, sent, timeout_sec=10.0)
+        handle = sent.result()
+        if handle is None or not handle.accepted:
+            print('run_experiment: goal rejected', file=sys.stderr)
+            return 1
+        done = handle.get_result_async()
+        try:
+            rclpy.spin_until_future_complete(node, done, timeout_sec=args.timeout)
+        except KeyboardInterrupt:
+            print('run_experiment: cancelling', file=sys.stderr)
+            cancel = handle.cancel_goal_async()
+            rclpy.spin_until_future_complete(node, cancel, timeout_sec=10.0)
+            rclpy.spin_until_future_complete(node, done, timeout_sec=20.0)
+        if done.result() is None:
+            print('run_experiment: no result in time', file=sys.stderr)
+            return 1
+        result = done.result().result
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    summary = {k: getattr(result, k) for k in ('success', 'message', 'experiment_id',
+                                                 'bag_path', 'cost_j', 'samples_recorded',
+                                                 'saturated_fraction')}
+    (out / 'result.json').write_text(json.dumps(summary, indent=2) + '\n')
+    print(f'{result.experiment_id}: {result.message}; J = {result.cost_j:.4e} m^2, '
+          f'{result.samples_recorded} samples, bag {result.bag_path}')
+    if result.bag_path and result.samples_recorded:
+        plot_experiment(result.bag_path, out / 'experiment.png')
+        print(f'plot: {out / "experiment.png"}')
+    return 0 if result.success else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,193 @@
+"""controller: discrete PID or gain-scheduled PID closing the loop on the actuator.
+
+Subscribes `actuator_state`; answers every state with a `voltage_command` carrying its
+sequence number, and publishes `controller_state`. Idle (no experiment) it answers nothing,
+so a driver's watchdog holds 0 V and a lockstep plant waits.
+Service `~/start_experiment` (StartExperiment) loads a reference and gains and arms the
+controller for the state `first_sequence`; `~/stop` (std_srvs/Trigger) ends it with 0 V.
+Gains are also parameters (kp, ki, kd) and can be changed while running, without a bump.
+"""
+import math
+
+import rclpy
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
+
+from ipmc_interfaces.msg import ActuatorState, ControllerState, VoltageCommand
+from ipmc_interfaces.srv import StartExperiment
+from ipmc_sim.ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
+
+from .errors import ConfigError
+from .messages import reference_from_msg
+from .pid import ANTI_WINDUP, DERIVATIVE_ON, GAIN_LIMIT, Gains, Pid, PidConfig
+from .schedule import CHAPTER_COEFFICIENTS, LogGainSchedule
+
+NODE_NAME = 'controller'
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                 history=HistoryPolicy.KEEP_LAST)
+GAIN_UNITS = {'kp': 'V/m', 'ki': 'V/(m s)', 'kd': 'V s/m'}
+
+
+class ControllerNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+        self.rate_hz = d('rate_hz', 10.0, 'PID sample rate [Hz]; the actuator must sample '
+                         'at this rate', 1.0, 1000.0)
+        gains = {name: d(name, default, f'{name} [{GAIN_UNITS[name]}]', 0.0, GAIN_LIMIT)
+                 for name, default in (('kp', 1000.0), ('ki', 500.0), ('kd', 0.0))}
+        try:
+            self.config = PidConfig(
+                period_s=1.0 / self.rate_hz,
+                output_min_v=d('output_min_v', -3.0, 'lower output limit [V]', -10.0, 10.0),
+                output_max_v=d('output_max_v', 3.0, 'upper output limit [V]', -10.0, 10.0),
+                anti_windup=d('anti_windup', 'clamping', 'anti-windup scheme',
+                              choices=ANTI_WINDUP),
+                tracking_time_s=d('tracking_time_s', 1.0, 'back-calculation tracking time '
+                                  'constant [s]', 1e-3, 1e3),
+                derivative_filter_s=d('derivative_filter_s', 0.0, 'time constant of the '
+                                      'derivative filter [s] (0: none)', 0.0, 1e3),
+                derivative_on=d('derivative_on', 'measurement', 'what the D term '
+                                'differentiates', choices=DERIVATIVE_ON))
+            self.schedule = LogGainSchedule(
+                **{name: (d(f'schedule_{name}_a', CHAPTER_COEFFICIENTS[name][0],
+                            f'gain schedule slope a of {name} = a ln(r) + b '
+                            f'[{GAIN_UNITS[name]}]', -1e6, 1e6),
+                          d(f'schedule_{name}_b', CHAPTER_COEFFICIENTS[name][1],
+                            f'gain schedule offset b of {name} [{GAIN_UNITS[name]}]',
+                            -1e7, 1e7))
+                   for name in ('kp', 'ki', 'kd')},
+                cutoff_m=d('schedule_cutoff_m', 3e-4, 'schedule cut-off: gains held below '
+                           'this |reference| [m]', 1e-6, 0.1))
+        except ConfigError as err:
+            raise ParameterError(str(err)) from err
+        reject_unknown_overrides(self)
+
+        self.pid = Pid(Gains(**gains), self.config)
+        self.mode = 'idle'
+        self.experiment = None          # (reference, first_sequence, samples, scheduled)
+        self.sample = 0
+        self.last_sequence = -1
+        self.last_stamp = None          # commands carry the stamp of the state they answer
+        self.cmd_pub = self.create_publisher(VoltageCommand, 'voltage_command', QOS)
+        self.state_pub = self.create_publisher(ControllerState, 'controller_state', QOS)
+        self.create_subscription(ActuatorState, 'actuator_state', self.on_state, QOS)
+        self.create_service(StartExperiment, '~/start_experiment', self.on_start)
+        self.create_service(Trigger, '~/stop', self.on_stop)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+
+    def on_set_parameters(self, params):
+        """Run-time gain changes: checked, then applied bumplessly; the rest is fixed."""
+        new = dict(kp=self.pid.gains.kp, ki=self.pid.gains.ki, kd=self.pid.gains.kd)
+        for p in params:
+            if p.name not in new:
+                return SetParametersResult(successful=False,
+                                           reason=f"'{p.name}' can only be set at start-up")
+            new[p.name] = p.value
+        try:
+            gains = Gains(**new)
+        except ConfigError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        self.pid.set_gains(gains)
+        return SetParametersResult(successful=True)
+
+    def on_start(self, request, response):
+        response.accepted = False
+        try:
+            if self.experiment is not None:
+                raise ConfigError('an experiment is running; stop it first')
+            if request.samples < 1:
+                raise ConfigError(f"'samples' must be >= 1, got {request.samples}")
+            if not math.isclose(request.sample_rate_hz, self.rate_hz, rel_tol=1e-9):
+                raise ConfigError(f"'sample_rate_hz' must equal the controller's rate_hz = "
+                                  f"{self.rate_hz:g} Hz, got {request.sample_rate_hz:g}")
+            if request.mode not in ('pid', 'gain_scheduled'):
+                raise ConfigError(f"'mode' must be pid or gain_scheduled, got {request.mode!r}")
+            reference = reference_from_msg(request.reference)
+            gains = (self.schedule.gains(reference.at(0.0)) if request.mode == 'gain_scheduled'
+                     else Gains(request.kp, request.ki, request.kd))
+        except ConfigError as err:
+            response.message = str(err)
+            return response
+        self.pid = Pid(gains, self.config)
+        self.set_parameters([Parameter('kp', value=gains.kp), Parameter('ki', value=gains.ki),
+                             Parameter('kd', value=gains.kd)])
+        self.experiment = (reference, request.first_sequence, request.samples,
+                           request.mode == 'gain_scheduled')
+        self.mode, self.sample = request.mode, 0
+        response.accepted, response.message = True, f'armed for sequence {request.first_sequence}'
+        return response
+
+    def on_stop(self, request, response):
+        running = self.experiment is not None
+        self.finish()
+        response.success = True
+        response.message = 'stopped, 0 V' if running else 'was idle; 0 V sent'
+        return response
+
+    def finish(self):
+        """End of an experiment (or stop): 0 V for the next sample, back to idle."""
+        self.experiment, self.mode = None, 'idle'
+        self.publish_command(self.last_sequence + 1, 0.0, self.last_stamp)
+
+    def on_state(self, msg: ActuatorState):
+        if msg.sequence <= self.last_sequence or self.experiment is None:
+            return                      # a repeat, or idle
+        reference, first, samples, scheduled = self.experiment
+        if msg.sequence < first:
+            return
+        self.last_sequence, self.last_stamp = msg.sequence, msg.header.stamp
+        r = reference.at(self.sample / self.rate_hz)
+        if scheduled:
+            gains = self.schedule.gains(r)
+            if gains != self.pid.gains:
+                self.pid.set_gains(gains)
+        out = self.pid.update(r, msg.displacement)
+        self.publish_command(msg.sequence, out.output_v, msg.header.stamp)
+        state = ControllerState()
+        state.header.stamp = msg.header.stamp
+        state.header.frame_id = msg.header.frame_id
+        state.sequence = msg.sequence
+        state.experiment_sample = self.sample
+        state.reference = r
+        state.measurement = msg.displacement
+        state.error = msg.displacement - r
+        state.output = out.output_v
+        state.kp, state.ki, state.kd = self.pid.gains.kp, self.pid.gains.ki, self.pid.gains.kd
+        state.mode = self.mode
+        state.saturated = out.saturated
+        self.state_pub.publish(state)
+        self.sample += 1
+        if self.sample == samples:
+            self.finish()
+
+    def publish_command(self, sequence: int, voltage: float, stamp=None):
+        cmd = VoltageCommand()
+        cmd.header.stamp = stamp if stamp is not None else self.get_clock().now().to_msg()
+        cmd.sequence = max(sequence, 0)
+        cmd.voltage = voltage
+        self.cmd_pub.publish(cmd)
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = ControllerNode()
+    except ParameterError as err:
+        rclpy.try_shutdown()
+        raise SystemExit(fail_at_startup(NODE_NAME, err))
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,74 @@
+"""The `run_experiment:` section of an experiment parameter file, validated (pure).
+
+    run_experiment:
+      ros__parameters:
+        reference: {kind: stairs, amplitude_m: 1.0e-3, hold_s: 15.0}
+        duration_s: 60.0
+        sample_rate_hz: 10.0
+        mode: pid            # or gain_scheduled
+        kp: 1000.0           # V/m
+        ki: 500.0            # V/(m s)
+        kd: 0.0              # V s/m
+        label: pid_stairs_1mm
+"""
+from dataclasses import dataclass
+
+from .checks import check_range
+from .errors import ConfigError
+from .pid import GAIN_LIMIT
+from .reference import Reference
+
+SECTION = 'run_experiment'
+_KEYS = {'reference', 'duration_s', 'sample_rate_hz', 'mode', 'kp', 'ki', 'kd', 'label'}
+_REFERENCE_KEYS = {'kind', 'amplitude_m', 'hold_s', 'frequency_hz', 'levels_m'}
+
+
+@dataclass(frozen=True)
+class GoalSpec:
+    reference: Reference
+    duration_s: float
+    sample_rate_hz: float
+    mode: str
+    kp: float
+    ki: float
+    kd: float
+    label: str
+
+
+def load_goal(document) -> GoalSpec:
+    try:
+        params = document[SECTION]['ros__parameters']
+    except (KeyError, TypeError):
+        raise ConfigError(f"needs a '{SECTION}: ros__parameters:' section") from None
+    if not isinstance(params, dict):
+        raise ConfigError(f"'{SECTION}.ros__parameters' must be a mapping")
+    unknown = sorted(set(params) - _KEYS)
+    if unknown:
+        raise ConfigError(f"unknown key(s) in '{SECTION}': {', '.join(unknown)} "
+                          f"(accepted: {', '.join(sorted(_KEYS))})")
+    ref = params.get('reference')
+    if not isinstance(ref, dict):
+        raise ConfigError("'reference' must be a mapping with 'kind' and its fields")
+    unknown = sorted(set(ref) - _REFERENCE_KEYS)
+    if unknown:
+        raise ConfigError(f"unknown key(s) in 'reference': {', '.join(unknown)} "
+                          f"(accepted: {', '.join(sorted(_REFERENCE_KEYS))})")
+    reference = Reference(ref.get('kind', ''), ref.get('amplitude_m', 0.0),
+                          ref.get('hold_s', 15.0), ref.get('frequency_hz', 0.0),
+                          tuple(ref.get('levels_m', ())))
+    mode = params.get('mode', 'pid')
+    if mode not in ('pid', 'gain_scheduled'):
+        raise ConfigError(f"'mode' must be pid or gain_scheduled, got {mode!r}")
+    label = params.get('label', '')
+    if not isinstance(label, str):
+        raise ConfigError(f"'label' must be a string, got {label!r}")
+    return GoalSpec(
+        reference,
+        check_range('duration_s', params.get('duration_s', 60.0), 0.0, 86400.0, 's',
+                    low_open=True),
+        check_range('sample_rate_hz', params.get('sample_rate_hz', 10.0), 1.0, 1000.0, 'Hz'),
+        mode,
+        check_range('kp', params.get('kp', 1000.0), 0.0, GAIN_LIMIT, 'V/m'),
+        check_range('ki', params.get('ki', 500.0), 0.0, GAIN_LIMIT, 'V/(m s)'),
+        check_range('kd', params.get('kd', 0.0), 0.0, GAIN_LIMIT, 'V s/m'),
+        label)

@@ -1,0 +1,35 @@
+"""Plots of recorded experiments (pure: reads the bag, draws with matplotlib's Agg backend)."""
+import pathlib
+
+import matplotlib
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .bags import read_experiment  # noqa: E402
+
+
+def plot_experiment(bag_path, png_path) -> pathlib.Path:
+    """Reference, measurement and voltage against time, J in the title."""
+    data = read_experiment(bag_path)
+    ctrl = data.topics.get('/controller_state')
+    if not ctrl:
+        raise ValueError(f"'{bag_path}' holds no controller states")
+    t = ctrl['stamp_s'] - ctrl['stamp_s'][0]
+    cost = float(np.sum(ctrl['error'] ** 2) / (2 * ctrl['error'].size))
+    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5))
+    ax1.plot(t, 1e3 * ctrl['reference'], 'k--', label='reference')
+    ax1.plot(t, 1e3 * ctrl['measurement'], label='laser')
+    ax1.set_ylabel('displacement [mm]')
+    ax1.legend(loc='best')
+    ax1.set_title(f'{pathlib.Path(bag_path).name}: J = {cost:.3e} m$^2$')
+    ax2.plot(t, ctrl['output'])
+    ax2.set_ylabel('voltage [V]')
+    ax2.set_xlabel('time [s]')
+    for ax in (ax1, ax2):
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    png_path = pathlib.Path(png_path)
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+    return png_path

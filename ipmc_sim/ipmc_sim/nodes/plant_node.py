@@ -1,0 +1,191 @@
+"""plant_sim: the simulated rig (IPMC + voltage driver + laser) as a ROS 2 node.
+
+Stands in for the hardware driver: subscribes `voltage_command`, publishes `actuator_state`
+with the same message and meaning, so nothing downstream can tell the two apart.
+
+Time modes
+- realtime: a wall-clock timer at `sample_rate_hz`; the latest command is held. A tick that
+  comes more than one period late advances the model over the missed samples too, and their
+  sequence numbers are skipped (a gap = a dropped sample).
+- lockstep: the node publishes /clock and the state of sample k, then waits for the command
+  answering k (`VoltageCommand.sequence == k`) before it advances. Experiments run as fast as
+  the graph answers and the same seed gives the same data.
+
+Service `reset` (ipmc_interfaces/srv/ResetPlant): back to rest at 0 V.
+"""
+import math
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from ipmc_interfaces.msg import ActuatorState, VoltageCommand
+from ipmc_interfaces.srv import ResetPlant
+
+from ..model.driver import VoltageDriver
+from ..model.errors import ConfigError
+from ..model.geometry import Geometry
+from ..model.parameters import load_parameters
+from ..model.plant import Plant
+from ..model.sensor import LaserSensor
+from ..rig import SimulatedRig
+from ..ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
+
+NODE_NAME = 'plant_sim'
+REANNOUNCE_S = 0.05
+# Every sample matters (the recorder counts them): reliable, deep enough for a burst.
+STATE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                       history=HistoryPolicy.KEEP_LAST)
+COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_LAST)
+
+
+def declare_rig(node) -> tuple:
+    """Declare the rig parameters; returns (SimulatedRig, settings dict)."""
+    d = lambda *a, **k: declare(node, *a, **k)  # noqa: E731
+    settings = {
+        'parameters_file': d('parameters_file', 'config/materials/nafion_pt_table_2_2.yaml',
+                             'material parameter YAML (Table 2.2), relative to the working '
+                             'directory'),
+        'length_total_m': d('length_total_m', 0.035, 'total IPMC length L_T [m]', 1e-4, 0.5),
+        'length_clamped_m': d('length_clamped_m', 0.005, 'clamped length L_C [m]', 0.0, 0.5),
+        'width_m': d('width_m', 0.010, 'width w [m]', 1e-4, 0.2),
+        'thickness_m': d('thickness_m', 0.0002, 'thickness t [m]', 1e-6, 0.01),
+        'segment_length_m': d('segment_length_m', 1e-3, 'beam segment length [m]', 1e-5, 0.05),
+        'laser_position_m': d('laser_position_m', 0.028, 'laser spot distance from the clamp '
+                              'edge along the undeformed beam [m], in (0, L_B]', 1e-5, 0.5),
+        'laser_resolution_m': d('laser_resolution_m', 3e-6, 'laser quantisation step [m] '
+                                '(LG10A65PU: 3e-6)', 0.0, 1e-3),
+        'laser_noise_m': d('laser_noise_m', 0.0, 'laser noise standard deviation [m]',
+                           0.0, 1e-3),
+        'seed': d('seed', 0, 'seed of the laser noise', 0, 2 ** 31 - 1),
+        'medium': d('medium', 'water', 'medium around the strip (recorded; the quasi-static '
+                    'model has no medium-dependent term yet)', choices=('water', 'air')),
+        'driver_limit_v': d('driver_limit_v', 3.0, 'driver output limit [V]', 0.01, 10.0),
+        'allow_extrapolation': d('allow_extrapolation', False,
+                                 'allow |V| beyond the identified 3 V (flagged)'),
+        'sample_rate_hz': d('sample_rate_hz', 10.0, 'sample rate [Hz]', 1.0, 1000.0),
+    }
+    try:
+        params = load_parameters(settings['parameters_file'])
+        geometry = Geometry(settings['length_total_m'], settings['length_clamped_m'],
+                            settings['width_m'], settings['thickness_m'])
+        laser = LaserSensor(settings['laser_position_m'], settings['laser_resolution_m'],
+                            settings['laser_noise_m'], settings['seed'])
+        plant = Plant(geometry, params, settings['segment_length_m'],
+                      VoltageDriver(settings['driver_limit_v']), laser,
+                      settings['allow_extrapolation'])
+    except ConfigError as err:
+        raise ParameterError(str(err)) from err
+    return SimulatedRig(plant, 1.0 / settings['sample_rate_hz']), settings
+
+
+class PlantSimNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self.rig, self.settings = declare_rig(self)
+        self.mode = declare(self, 'time_mode', 'realtime', 'realtime (wall-clock timer) or '
+                            'lockstep (advance on each answered command, publish /clock)',
+                            choices=('realtime', 'lockstep'))
+        self.frame_id = declare(self, 'frame_id', 'ipmc', 'frame_id of the published states')
+        reject_unknown_overrides(self)
+
+        self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', STATE_QOS)
+        self.create_subscription(VoltageCommand, 'voltage_command', self.on_command,
+                                 COMMAND_QOS)
+        self.create_service(ResetPlant, '~/reset', self.on_reset)
+        self.held_v = 0.0
+        self.stale_commands = 0
+        if self.mode == 'lockstep':
+            self.clock_pub = self.create_publisher(Clock, '/clock', 10)
+            # While no command arrives, sample k is announced again every REANNOUNCE_S: a
+            # subscriber that joined late (or a controller armed after a reset) gets it.
+            # Subscribers drop repeats by sequence number.
+            self.advanced = False
+            self.create_timer(REANNOUNCE_S, self.reannounce)
+        else:
+            self.period_s = self.rig.sample_period_s
+            self.start = time.monotonic()
+            self.timer = self.create_timer(self.period_s, self.on_tick)
+        self.get_logger().info(f'{self.mode} at {self.settings["sample_rate_hz"]:g} Hz, '
+                               f'laser at {self.settings["laser_position_m"]:g} m')
+
+    # --- lockstep -------------------------------------------------------------------------
+    def reannounce(self):
+        if not self.advanced:
+            self.publish(self.rig.sample)
+        self.advanced = False
+
+    def on_command(self, msg: VoltageCommand):
+        v = msg.voltage
+        if not math.isfinite(v):
+            self.get_logger().error(f'non-finite voltage command {v!r}: holding 0 V')
+            v = 0.0
+        if self.mode == 'realtime':
+            self.held_v = v
+            return
+        if msg.sequence != self.rig.sequence:
+            self.stale_commands += 1   # an answer to an older sample: already advanced
+            return
+        self.advanced = True
+        self.publish(self.rig.advance(v))
+
+    # --- realtime -------------------------------------------------------------------------
+    def on_tick(self):
+        due = int((time.monotonic() - self.start) / self.period_s + 1e-6)
+        if due <= self.rig.sequence:
+            return
+        while self.rig.sequence < due:   # a late tick catches up; the missed are not published
+            sample = self.rig.advance(self.held_v)
+        self.publish(sample)
+
+    def on_reset(self, request, response):
+        self.rig.reset()
+        self.held_v = 0.0
+        response.success = True
+        response.message = 'at rest, 0 V'
+        # Lockstep: sample next_sequence goes out with the next re-announcement, once the
+        # caller has armed whatever must see it (recorder, controller).
+        response.next_sequence = self.rig.sequence
+        response.lockstep = self.mode == 'lockstep'
+        return response
+
+    def publish(self, sample):
+        msg = ActuatorState()
+        if self.mode == 'lockstep':
+            stamp = rclpy.time.Time(nanoseconds=round(sample.time_s * 1e9)).to_msg()
+            self.clock_pub.publish(Clock(clock=stamp))
+        else:
+            stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self.frame_id
+        msg.sequence = sample.sequence
+        msg.applied_voltage = sample.applied_voltage_v
+        msg.current = sample.current_a
+        msg.displacement = sample.displacement_m
+        msg.tip_angle = sample.tip_angle_rad
+        msg.force = 0.0            # free tip: nothing to push against
+        self.state_pub.publish(msg)
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = PlantSimNode()
+    except ParameterError as err:
+        rclpy.try_shutdown()
+        raise SystemExit(fail_at_startup(NODE_NAME, err))
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

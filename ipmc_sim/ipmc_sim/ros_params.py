@@ -1,0 +1,57 @@
+"""Declaring node parameters with unit, range and choices, and refusing unknown ones.
+
+Shared by the nodes of every ipmc package (ROS-facing; the model never imports it). rclpy
+checks a declared range itself; this adds the two checks it lacks: string choices, and
+parameter-file keys that no parameter was declared for (rclpy ignores those silently, so a
+misspelt key would run with the default).
+"""
+import sys
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidParameterValueException, ParameterException
+
+# Declared by rclpy itself on every node.
+_BUILT_IN = {'use_sim_time', 'start_type_description_service'}
+
+
+class ParameterError(ValueError):
+    """A parameter file or override names an unknown key or a value out of range."""
+
+
+def declare(node, name: str, default, description: str, low=None, high=None, choices=None):
+    """Declare `name` with its description (say the unit there) and range; return its value."""
+    descriptor = ParameterDescriptor(description=description)
+    if low is not None:
+        if isinstance(default, float):
+            descriptor.floating_point_range = [FloatingPointRange(from_value=float(low),
+                                                                  to_value=float(high))]
+        else:
+            descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high),
+                                                     step=1)]
+    try:
+        value = node.declare_parameter(name, default, descriptor).value
+    except (InvalidParameterValueException, ParameterException) as err:
+        accepted = f'in [{low:g}, {high:g}]' if low is not None else f'a {type(default).__name__}'
+        raise ParameterError(f"parameter '{name}' must be {accepted} ({description}): "
+                             f"{err}") from err
+    if choices is not None and value not in choices:
+        raise ParameterError(f"parameter '{name}' must be one of {', '.join(choices)}, "
+                             f"got {value!r}")
+    return value
+
+
+def reject_unknown_overrides(node):
+    """Raise if the parameter file set a key this node did not declare."""
+    # rclpy keeps the overrides from --params-file / -p in this attribute (no public getter).
+    overrides = set(getattr(node, '_parameter_overrides', {}))
+    unknown = sorted(k for k in overrides - _BUILT_IN
+                     if not node.has_parameter(k) and not k.startswith('qos_overrides.'))
+    if unknown:
+        raise ParameterError(f"unknown parameter(s) for node '{node.get_name()}': "
+                             f"{', '.join(unknown)}")
+
+
+def fail_at_startup(node_name: str, err: Exception) -> int:
+    """Report a configuration error on stderr (the node may not exist) and return exit code 2."""
+    print(f'[{node_name}] configuration error: {err}', file=sys.stderr, flush=True)
+    return 2

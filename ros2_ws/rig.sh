@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# Start the rig's node graph from one experiment YAML, run the experiment, stop everything.
+#
+#   ros2_ws/rig.sh CONFIG.yaml [OUT_DIR] [--hardware]
+#
+# Starts plant_sim (or, with --hardware, the lifecycle driver ipmc_driver), controller,
+# recorder and experiment_runner, each with --params-file CONFIG.yaml (every node reads its
+# own section), waits until all are in the graph, runs run_experiment with the same file,
+# and leaves result.json, experiment.png, the node logs and the bag (under OUT_DIR/bags) in
+# OUT_DIR (default out/<config name>). On exit, error or Ctrl-C every node is stopped; none
+# is left behind. Each run gets its own ROS_DOMAIN_ID (unless set) and localhost discovery.
+set -euo pipefail
+WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+REPO="$(cd "$WS/.." && pwd)"
+hardware=0
+args=()
+for a in "$@"; do
+    case "$a" in
+        --hardware) hardware=1 ;;
+        *) args+=("$a") ;;
+    esac
+done
+if [ ${#args[@]} -lt 1 ]; then
+    echo "usage: $0 CONFIG.yaml [OUT_DIR] [--hardware]" >&2
+    exit 2
+fi
+config="$(cd "$(dirname "${args[0]}")" && pwd)/$(basename "${args[0]}")"
+out="${args[1]:-$REPO/out/$(basename "$config" .yaml)}"
+mkdir -p "$out/logs"
+out="$(cd "$out" && pwd)"
+
+"$WS/setup.sh" >/dev/null
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 1 ))}"
+cd "$REPO"   # relative paths in the config (parameters_file) are relative to the repo
+
+pids=()
+cleanup() {
+    trap - EXIT INT TERM
+    for pid in "${pids[@]}"; do kill -INT "$pid" 2>/dev/null || true; done
+    for _ in $(seq 50); do
+        alive=0
+        for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+        [ $alive -eq 0 ] && break
+        sleep 0.1
+    done
+    for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
+    wait 2>/dev/null || true
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+
+start() {   # start <package> <executable> [extra ros args...]
+    local pkg="$1" exe="$2"; shift 2
+    "$WS/run.sh" "$pkg" "$exe" --ros-args --params-file "$config" "$@" \
+        >"$out/logs/$exe.log" 2>&1 &
+    pids+=($!)
+}
+if [ $hardware -eq 1 ]; then
+    start ipmc_driver driver
+    nodes=(driver controller recorder experiment_runner)
+else
+    start ipmc_sim plant_sim
+    nodes=(plant_sim controller recorder experiment_runner)
+fi
+start ipmc_control controller
+start ipmc_control recorder
+start ipmc_control experiment_runner -p "bag_root:=$out/bags" -p "config_files:=[$config]"
+
+echo "[rig] domain $ROS_DOMAIN_ID, logs in $out/logs; waiting for ${nodes[*]}"
+if ! "$WS/run.sh" ipmc_control wait_for_graph "${nodes[@]}" --timeout 30; then
+    for log in "$out"/logs/*.log; do echo "--- $log"; tail -5 "$log"; done >&2
+    exit 1
+fi
+if [ $hardware -eq 1 ]; then
+    "$WS/run.sh" ipmc_driver driver_lifecycle configure activate
+fi
+"$WS/run.sh" ipmc_control run_experiment --config "$config" --out "$out"
