@@ -12,7 +12,8 @@ def test_actuator_state_message_has_si_fields():
     msg = ActuatorState(applied_voltage=1.5, current=0.01, displacement=1e-3,
                         tip_angle=0.1, force=1e-3)
     assert ActuatorState.get_fields_and_field_types() == {
-        'header': 'std_msgs/Header', 'applied_voltage': 'double', 'current': 'double',
+        'header': 'std_msgs/Header', 'sequence': 'uint64', 'applied_voltage': 'double',
+        'current': 'double',
         'displacement': 'double', 'tip_angle': 'double', 'force': 'double'}
     assert msg.applied_voltage == 1.5
 

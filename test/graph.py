@@ -1,0 +1,71 @@
+"""Start real node processes of the rig graph for a test, and stop them all afterwards."""
+import os
+import pathlib
+import signal
+import subprocess
+import time
+
+import yaml
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+RUN = str(REPO / 'ros2_ws' / 'run.sh')
+NODES = {'plant_sim': 'ipmc_sim', 'controller': 'ipmc_control', 'recorder': 'ipmc_control',
+         'experiment_runner': 'ipmc_control'}
+
+
+def experiment_config(tmp_path, name='experiment.yaml', **changes) -> pathlib.Path:
+    """config/pid_stairs_1mm.yaml with `changes` = {node: {key: value}} applied."""
+    doc = yaml.safe_load((REPO / 'config' / 'pid_stairs_1mm.yaml').read_text())
+    for node, values in changes.items():
+        doc.setdefault(node, {'ros__parameters': {}})['ros__parameters'].update(values)
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+class Graph:
+    """The four nodes of the simulated rig, each a process, on the test's ROS domain."""
+
+    def __init__(self, config: pathlib.Path, workdir: pathlib.Path):
+        self.config, self.workdir = config, workdir
+        self.logs = workdir / 'logs'
+        self.logs.mkdir(parents=True, exist_ok=True)
+        self.procs = {}
+
+    def __enter__(self):
+        for exe, pkg in NODES.items():
+            extra = (['-p', f'bag_root:={self.workdir / "bags"}',
+                      '-p', f'config_files:=[{self.config}]']
+                     if exe == 'experiment_runner' else [])
+            self.procs[exe] = subprocess.Popen(
+                [RUN, pkg, exe, '--ros-args', '--params-file', str(self.config), *extra],
+                stdout=open(self.logs / f'{exe}.log', 'w'), stderr=subprocess.STDOUT,
+                cwd=REPO, start_new_session=True)
+        done = subprocess.run([RUN, 'ipmc_control', 'wait_for_graph', *NODES, '--timeout', '30'],
+                              capture_output=True, text=True, cwd=REPO)
+        if done.returncode != 0:
+            self.__exit__()
+            raise RuntimeError(f'graph did not come up: {done.stderr}\n{self.log_tails()}')
+        return self
+
+    def run_experiment(self, out: pathlib.Path, timeout=120):
+        return subprocess.run([RUN, 'ipmc_control', 'run_experiment', '--config',
+                               str(self.config), '--out', str(out)],
+                              capture_output=True, text=True, cwd=REPO, timeout=timeout,
+                              env=dict(os.environ, MPLBACKEND='Agg'))
+
+    def log_tails(self) -> str:
+        return '\n'.join(f'--- {p.name}\n' + ''.join(p.read_text().splitlines(True)[-5:])
+                         for p in sorted(self.logs.glob('*.log')))
+
+    def __exit__(self, *exc):
+        for proc in self.procs.values():
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGINT)
+        deadline = time.monotonic() + 10
+        for proc in self.procs.values():
+            try:
+                proc.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()

@@ -1,0 +1,145 @@
+"""The rig graph as real processes over DDS: tracking, complete bags, repeatability,
+a killed recorder, and bad configuration stopping a node at start-up."""
+import json
+import os
+import pathlib
+import re
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from graph import REPO, RUN, Graph, experiment_config
+from ipmc_control.bags import read_experiment, recover
+
+TOPICS = ('/actuator_state', '/voltage_command', '/controller_state')
+
+
+def mcap_file(bag):
+    return next(iter(sorted(bag.glob('*.mcap'))))
+
+
+def raw_messages(bag):
+    """(topic, log time, bytes) of every data message, read with the mcap library."""
+    with open(mcap_file(bag), 'rb') as f:
+        return [(c.topic, m.log_time, m.data) for _, c, m in make_reader(f).iter_messages()
+                if c.topic in TOPICS]
+
+
+@pytest.fixture(scope='module')
+def stairs_run(tmp_path_factory):
+    """One 60 s, 1 mm PID stair-step experiment (the chapter's reference) in lockstep."""
+    tmp = tmp_path_factory.mktemp('stairs')
+    with Graph(REPO / 'config' / 'pid_stairs_1mm.yaml', tmp) as graph:
+        done = graph.run_experiment(tmp / 'out')
+        logs = graph.log_tails()
+    assert done.returncode == 0, done.stdout + done.stderr + logs
+    result = json.loads((tmp / 'out' / 'result.json').read_text())
+    return result, read_experiment(result['bag_path'])
+
+
+def test_pid_tracks_a_1mm_stair_step(stairs_run):
+    result, data = stairs_run
+    ctrl = data.topics['/controller_state']
+    t = ctrl['experiment_sample'] / 10.0
+    # Over the last 3 s of each 15 s level the integral action has removed the offset: the
+    # mean error is below 10% of the 1 mm step (the laser noise is 2 um, its step 3 um).
+    for start in (0.0, 15.0, 30.0, 45.0):
+        window = (t >= start + 12.0) & (t < start + 15.0)
+        assert np.mean(np.abs(ctrl['error'][window])) < 1e-4, start
+    # J from the runner is eq. 2.15 over the recorded samples.
+    assert result['cost_j'] == pytest.approx(np.sum(ctrl['error'] ** 2) / (2 * 600), rel=1e-9)
+
+
+def test_bag_holds_every_sample_in_both_readers(stairs_run):
+    result, data = stairs_run
+    assert result['samples_recorded'] == 600
+    sequences = {}
+    for topic in TOPICS:
+        assert data.count(topic) == 600, topic
+        sequences[topic] = data.topics[topic]['sequence']
+        assert np.array_equal(np.diff(sequences[topic]), np.ones(599)), topic
+    assert np.array_equal(sequences['/actuator_state'], sequences['/controller_state'])
+    assert 'git_revision' in data.metadata and 'seed: 1' in data.metadata
+    # The mcap library with the ROS 2 decoder reads the same messages from the embedded
+    # ros2msg schemas.
+    with open(mcap_file(pathlib.Path(result['bag_path'])), 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        schemas = {c.topic: s for s, c in
+                   ((reader.get_summary().schemas[c.schema_id], c)
+                    for c in reader.get_summary().channels.values())}
+        decoded = [(c.topic, msg) for _, c, _, msg in reader.iter_decoded_messages()
+                   if c.topic in TOPICS]
+    assert {t: schemas[t].encoding for t in TOPICS} == {t: 'ros2msg' for t in TOPICS}
+    states = [m for t, m in decoded if t == '/actuator_state']
+    assert len(states) == 600
+    assert np.allclose([m.displacement for m in states], data.topics['/actuator_state']['displacement'])
+
+
+def test_same_seed_gives_identical_data(tmp_path):
+    config = experiment_config(tmp_path, run_experiment={'duration_s': 10.0})
+    runs = []
+    for name in ('a', 'b'):
+        with Graph(config, tmp_path / name) as graph:
+            done = graph.run_experiment(tmp_path / name / 'out')
+        assert done.returncode == 0, done.stdout + done.stderr
+        bag = json.loads((tmp_path / name / 'out' / 'result.json').read_text())['bag_path']
+        runs.append(raw_messages(pathlib.Path(bag)))
+    assert len(runs[0]) == 3 * 100
+    key = lambda m: (m[0], m[1])  # noqa: E731  (topic, time): arrival order may differ
+    assert sorted(runs[0], key=key) == sorted(runs[1], key=key)
+
+
+def test_killed_recorder_leaves_a_recoverable_bag(tmp_path):
+    config = experiment_config(tmp_path, recorder={'flush_period_s': 0.1},
+                               run_experiment={'duration_s': 600.0})
+    with Graph(config, tmp_path) as graph:
+        client = subprocess.Popen([RUN, 'ipmc_control', 'run_experiment', '--config',
+                                   str(config), '--out', str(tmp_path / 'out')],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                  cwd=REPO, start_new_session=True)
+        try:
+            deadline = time.monotonic() + 60
+            bags = tmp_path / 'bags'
+            while time.monotonic() < deadline:
+                files = list(bags.glob('*/*.mcap')) if bags.exists() else []
+                if files and files[0].stat().st_size > 50_000:
+                    break
+                time.sleep(0.05)
+            else:
+                pytest.fail('the recorder wrote nothing\n' + graph.log_tails())
+            os.killpg(graph.procs['recorder'].pid, signal.SIGKILL)
+            graph.procs['recorder'].wait()
+        finally:
+            os.killpg(client.pid, signal.SIGINT)
+            client.wait(20)
+    damaged = files[0].parent
+    assert not (damaged / 'metadata.yaml').exists()
+    with pytest.raises(Exception, match='bag_recover'):
+        read_experiment(damaged)
+    counts = recover(damaged, tmp_path / 'recovered')
+    data = read_experiment(tmp_path / 'recovered')
+    n = data.count('/actuator_state')
+    assert 0 < n == counts['/actuator_state'] < 6000
+    seq = data.topics['/actuator_state']['sequence']
+    assert np.array_equal(np.sort(seq), np.arange(seq.min(), seq.min() + n))
+
+
+@pytest.mark.parametrize('node, package, key, value, message', [
+    ('plant_sim', 'ipmc_sim', 'laser_noise_m', -1.0, "'laser_noise_m' must be in"),
+    ('plant_sim', 'ipmc_sim', 'lazer_position_m', 0.02, 'unknown parameter.*lazer_position_m'),
+    ('plant_sim', 'ipmc_sim', 'time_mode', 'fast', "'time_mode' must be one of"),
+    ('plant_sim', 'ipmc_sim', 'sample_rate_hz', 'ten', "sample_rate_hz"),
+    ('controller', 'ipmc_control', 'kp', -5.0, "'kp' must be in"),
+    ('controller', 'ipmc_control', 'anti_windup', 'none', "'anti_windup' must be one of"),
+])
+def test_bad_parameter_stops_node_at_startup(tmp_path, node, package, key, value, message):
+    config = experiment_config(tmp_path, **{node: {key: value}})
+    done = subprocess.run([RUN, package, node, '--ros-args', '--params-file', str(config)],
+                          capture_output=True, text=True, cwd=REPO, timeout=60)
+    assert done.returncode != 0
+    assert re.search(message, done.stderr + done.stdout), done.stderr
