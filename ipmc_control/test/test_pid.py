@@ -1,0 +1,87 @@
+"""The discrete PID against hand-computed sequences, anti-windup and bumpless changes."""
+import math
+
+import pytest
+
+from ipmc_control.errors import ConfigError
+from ipmc_control.pid import Gains, Pid, PidConfig
+
+
+def test_pi_sequence_matches_the_difference_equation():
+    # u_k = Kp e_k + Ki T sum_{j<k} e_j, written out for a constant error.
+    pid = Pid(Gains(1000.0, 500.0, 0.0), PidConfig(period_s=0.1, output_min_v=-10.0,
+                                                   output_max_v=10.0))
+    outs = [pid.update(1e-3, 0.0).output_v for _ in range(4)]
+    assert outs == pytest.approx([1.0 + 0.05 * k for k in range(4)], rel=1e-12)
+
+
+def test_derivative_acts_on_the_filtered_measurement():
+    T, tau, kd = 0.1, 0.05, 100.0   # |D| stays inside the 3 V limits
+    pid = Pid(Gains(0.0, 0.0, kd), PidConfig(period_s=T, derivative_filter_s=tau))
+    ys = [0.0, 1e-3, 3e-3, 3e-3]
+    v, prev, expected = 0.0, None, []
+    for y in ys:
+        if prev is not None:
+            v = (tau * v + y - prev) / (tau + T)
+        prev = y
+        expected.append(-kd * v)
+    assert [pid.update(0.0, y).output_v for y in ys] == pytest.approx(expected, rel=1e-12)
+    # A reference step does not kick the output when D is on the measurement.
+    pid = Pid(Gains(0.0, 0.0, kd), PidConfig(period_s=T))
+    pid.update(0.0, 0.0)
+    assert pid.update(5e-3, 0.0).output_v == 0.0
+
+
+@pytest.mark.parametrize('scheme', ['clamping', 'back_calculation'])
+def test_anti_windup_limits_the_integral_while_saturated(scheme):
+    cfg = PidConfig(period_s=0.1, output_min_v=-3.0, output_max_v=3.0, anti_windup=scheme,
+                    tracking_time_s=0.5)
+    pid = Pid(Gains(1000.0, 500.0, 0.0), cfg)
+    for _ in range(200):                 # 20 s at a 5 mm error: far into saturation
+        out = pid.update(5e-3, 0.0)
+        assert out.saturated and out.output_v == 3.0
+    # Without anti-windup the integral would be Ki T sum e = 500 * 0.1 * 200 * 5e-3 = 50 V.
+    assert pid.integral_v < 3.0
+    # When the error reverses, the output leaves saturation at once.
+    assert pid.update(0.0, 1e-3).output_v < 3.0
+
+
+def test_gain_change_is_bumpless():
+    # Two controllers see the same samples; one switches Kp, Ki. On the next sample with the
+    # same error both give the same output: the integrator absorbed the change.
+    cfg = PidConfig(period_s=0.1, output_min_v=-10.0, output_max_v=10.0)
+    kept, switched = (Pid(Gains(1000.0, 500.0, 50.0), cfg) for _ in range(2))
+    for y in (0.0, 2e-4, 4e-4, 5e-4):
+        kept.update(1e-3, y)
+        switched.update(1e-3, y)
+    switched.set_gains(Gains(3000.0, 2000.0, 50.0))
+    assert switched.update(1e-3, 5e-4).output_v == pytest.approx(
+        kept.update(1e-3, 5e-4).output_v, rel=1e-12)
+    # ... and afterwards the new gains act: a new error moves it by Kp_new, not Kp_old.
+    assert switched.update(1e-3, 4e-4).output_v - kept.update(1e-3, 4e-4).output_v == \
+        pytest.approx((3000.0 - 1000.0) * 1e-4 + (2000.0 - 500.0) * 0.1 * 5e-4, rel=1e-9)
+
+
+def test_lost_reading_holds_zero_and_spares_the_integrator():
+    pid = Pid(Gains(1000.0, 500.0, 0.0))
+    pid.update(1e-3, 0.0)
+    before = pid.integral_v
+    out = pid.update(1e-3, math.nan)
+    assert out.output_v == 0.0 and pid.integral_v == before
+
+
+@pytest.mark.parametrize('kwargs, message', [
+    ({'kp': -1.0, 'ki': 0.0, 'kd': 0.0}, r"'kp' must be in \[0, 1e\+06\] V/m, got -1.0"),
+    ({'kp': 1.0, 'ki': math.inf, 'kd': 0.0}, r"'ki' must be in .* V/\(m s\)"),
+    ({'kp': 1.0, 'ki': 0.0, 'kd': 'a'}, r"'kd' must be in .* V s/m"),
+])
+def test_bad_gains_are_named(kwargs, message):
+    with pytest.raises(ConfigError, match=message):
+        Gains(**kwargs)
+
+
+def test_bad_config_is_named():
+    with pytest.raises(ConfigError, match="'output_max_v' must be in"):
+        PidConfig(output_min_v=1.0, output_max_v=0.5)
+    with pytest.raises(ConfigError, match="'anti_windup' must be one of clamping"):
+        PidConfig(anti_windup='none')

@@ -1,0 +1,63 @@
+"""Gain schedule against eqs. 2.21-2.23, references, J and the experiment file."""
+import math
+
+import numpy as np
+import pytest
+
+from ipmc_control.cost import tracking_cost
+from ipmc_control.errors import ConfigError
+from ipmc_control.experiment_file import load_goal
+from ipmc_control.reference import Reference
+from ipmc_control.schedule import CHAPTER_COEFFICIENTS, LogGainSchedule
+
+
+def test_schedule_coefficients_are_the_chapters(chapter):
+    for name, (a, b) in CHAPTER_COEFFICIENTS.items():
+        assert chapter['gain_schedule'][name[0].upper() + name[1:]] == {'a': a, 'b': b}
+    assert LogGainSchedule().cutoff_m == chapter['gain_schedule']['cutoff_m']
+
+
+def test_schedule_values_and_cutoff():
+    s = LogGainSchedule()
+    # Kp(1 mm) = -839.7 ln(1e-3) - 3757.6 = 2042.8 (the chapter notes 2043 vs Table 2.3's 2020).
+    assert s.gains(1e-3).kp == pytest.approx(-839.7 * math.log(1e-3) - 3757.6, rel=1e-12)
+    assert s.gains(-2e-3) == s.gains(2e-3)
+    assert s.gains(0.0) == s.gains(1e-4) == s.gains(3e-4)
+    assert s.gains(5e-4).kp < s.gains(3e-4).kp          # Kp falls with the target
+    assert LogGainSchedule(cutoff_m=5e-4).gains(3e-4) == s.gains(5e-4)
+
+
+def test_stairs_reference_is_the_chapters_60s_sequence():
+    r = Reference('stairs', 1e-3, 15.0).sample(600, 0.1)
+    assert np.all(r[:150] == 1e-3) and np.all(r[150:300] == 0.0)
+    assert np.all(r[300:450] == -1e-3) and np.all(r[450:] == 0.0)
+
+
+def test_other_references():
+    assert Reference('sine', 5e-4, frequency_hz=0.1).at(2.5) == pytest.approx(5e-4)
+    assert Reference('levels', hold_s=2.0, levels_m=(1e-4, 2e-3)).sample(6, 1.0).tolist() == \
+        [1e-4, 1e-4, 2e-3, 2e-3, 2e-3, 2e-3]
+    with pytest.raises(ConfigError, match="'reference.kind' must be one of"):
+        Reference('ramp', 1e-3)
+    with pytest.raises(ConfigError, match=r"'reference.amplitude_m' must be in \[-0.05, 0.05\] m"):
+        Reference('step', 1.0)
+    with pytest.raises(ConfigError, match="'reference.levels_m' must hold"):
+        Reference('levels')
+
+
+def test_cost_is_eq_2_15():
+    y, r = np.array([1.0, 2.0, 4.0]), np.array([1.0, 1.0, 1.0])
+    assert tracking_cost(y, r) == pytest.approx((0 + 1 + 9) / 6)
+
+
+def test_experiment_file_is_checked():
+    doc = {'run_experiment': {'ros__parameters': {
+        'reference': {'kind': 'stairs', 'amplitude_m': 1e-3}, 'duration_s': 60.0}}}
+    goal = load_goal(doc)
+    assert goal.reference.hold_s == 15.0 and goal.kp == 1000.0 and goal.mode == 'pid'
+    doc['run_experiment']['ros__parameters']['durtion_s'] = 1.0
+    with pytest.raises(ConfigError, match='unknown key.*durtion_s'):
+        load_goal(doc)
+    with pytest.raises(ConfigError, match="'sample_rate_hz' must be in"):
+        load_goal({'run_experiment': {'ros__parameters': {
+            'reference': {'kind': 'step', 'amplitude_m': 1e-3}, 'sample_rate_hz': 0.0}}})
