@@ -16,5 +16,9 @@ setup(
     maintainer_email='maintainers@ipmc-toolkit.org',
     description='Lifecycle driver node for a real IPMC rig (voltage driver and laser sensor).',
     license='Apache-2.0',
-    entry_points={'console_scripts': []},
+    entry_points={'console_scripts': [
+        'driver = ipmc_driver.driver_node:main',
+        'driver_lifecycle = ipmc_driver.driver_lifecycle:main',
+        'device_emulator = ipmc_driver.device_emulator:main',
+    ]},
 )

@@ -1,4 +1,5 @@
-"""Lifecycle driver node for a real IPMC rig (voltage driver and laser sensor).
+"""Hardware driver for an IPMC rig: voltage driver + laser sensor behind one safety layer.
 
-No nodes yet: they arrive with the node-graph issue (#3).
+Pure modules: safety, protocol. Transports: transport (interface, serial). Node: driver_node.
+Tools: device_emulator (the plant model on a pseudo-terminal), driver_lifecycle.
 """

@@ -10,7 +10,23 @@ import math
 
 import numpy as np
 
+from .model.driver import VoltageDriver
+from .model.errors import ConfigError
+from .model.geometry import Geometry
+from .model.parameters import load_parameters
 from .model.plant import Plant, PlantState
+from .model.sensor import LaserSensor
+
+# The rig settings and their defaults: the chapter's IFT sample (35 x 10 x 0.2 mm, 5 mm
+# clamped), the LG10A65PU laser, 10 Hz. The plant node declares one parameter per key.
+RIG_DEFAULTS = {
+    'parameters_file': 'config/materials/nafion_pt_table_2_2.yaml',
+    'length_total_m': 0.035, 'length_clamped_m': 0.005, 'width_m': 0.010,
+    'thickness_m': 0.0002, 'segment_length_m': 1e-3,
+    'laser_position_m': 0.028, 'laser_resolution_m': 3e-6, 'laser_noise_m': 0.0, 'seed': 0,
+    'medium': 'water', 'driver_limit_v': 3.0, 'allow_extrapolation': False,
+    'sample_rate_hz': 10.0,
+}
 
 
 @dataclass(frozen=True)
@@ -77,3 +93,24 @@ class SimulatedRig:
         return RigSample(self.sequence, self.sequence * self.sample_period_s,
                          float(result.voltage_v[k]), float(result.current_a[k]),
                          float(reading[0]), float(result.tip_angle_rad[k]))
+
+
+def rig_from_settings(settings: dict) -> SimulatedRig:
+    """Build the rig from RIG_DEFAULTS' keys (missing ones take the defaults)."""
+    unknown = sorted(set(settings) - set(RIG_DEFAULTS))
+    if unknown:
+        raise ConfigError(f"unknown rig setting(s): {', '.join(unknown)}")
+    s = {**RIG_DEFAULTS, **settings}
+    if s['medium'] not in ('water', 'air'):
+        raise ConfigError(f"'medium' must be one of water, air, got {s['medium']!r}")
+    rate = s['sample_rate_hz']
+    if not (isinstance(rate, (int, float)) and 1.0 <= rate <= 1000.0):
+        raise ConfigError(f"'sample_rate_hz' must be in [1, 1000] Hz, got {rate!r}")
+    plant = Plant(Geometry(s['length_total_m'], s['length_clamped_m'], s['width_m'],
+                           s['thickness_m']),
+                  load_parameters(s['parameters_file']), s['segment_length_m'],
+                  VoltageDriver(s['driver_limit_v']),
+                  LaserSensor(s['laser_position_m'], s['laser_resolution_m'],
+                              s['laser_noise_m'], s['seed']),
+                  s['allow_extrapolation'])
+    return SimulatedRig(plant, 1.0 / s['sample_rate_hz'])

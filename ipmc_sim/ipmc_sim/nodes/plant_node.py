@@ -25,13 +25,8 @@ from rosgraph_msgs.msg import Clock
 from ipmc_interfaces.msg import ActuatorState, VoltageCommand
 from ipmc_interfaces.srv import ResetPlant
 
-from ..model.driver import VoltageDriver
 from ..model.errors import ConfigError
-from ..model.geometry import Geometry
-from ..model.parameters import load_parameters
-from ..model.plant import Plant
-from ..model.sensor import LaserSensor
-from ..rig import SimulatedRig
+from ..rig import RIG_DEFAULTS, rig_from_settings
 from ..ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
 
 NODE_NAME = 'plant_sim'
@@ -43,44 +38,37 @@ COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST)
 
 
-def declare_rig(node) -> tuple:
-    """Declare the rig parameters; returns (SimulatedRig, settings dict)."""
-    d = lambda *a, **k: declare(node, *a, **k)  # noqa: E731
-    settings = {
-        'parameters_file': d('parameters_file', 'config/materials/nafion_pt_table_2_2.yaml',
-                             'material parameter YAML (Table 2.2), relative to the working '
-                             'directory'),
-        'length_total_m': d('length_total_m', 0.035, 'total IPMC length L_T [m]', 1e-4, 0.5),
-        'length_clamped_m': d('length_clamped_m', 0.005, 'clamped length L_C [m]', 0.0, 0.5),
-        'width_m': d('width_m', 0.010, 'width w [m]', 1e-4, 0.2),
-        'thickness_m': d('thickness_m', 0.0002, 'thickness t [m]', 1e-6, 0.01),
-        'segment_length_m': d('segment_length_m', 1e-3, 'beam segment length [m]', 1e-5, 0.05),
-        'laser_position_m': d('laser_position_m', 0.028, 'laser spot distance from the clamp '
-                              'edge along the undeformed beam [m], in (0, L_B]', 1e-5, 0.5),
-        'laser_resolution_m': d('laser_resolution_m', 3e-6, 'laser quantisation step [m] '
-                                '(LG10A65PU: 3e-6)', 0.0, 1e-3),
-        'laser_noise_m': d('laser_noise_m', 0.0, 'laser noise standard deviation [m]',
-                           0.0, 1e-3),
-        'seed': d('seed', 0, 'seed of the laser noise', 0, 2 ** 31 - 1),
-        'medium': d('medium', 'water', 'medium around the strip (recorded; the quasi-static '
-                    'model has no medium-dependent term yet)', choices=('water', 'air')),
-        'driver_limit_v': d('driver_limit_v', 3.0, 'driver output limit [V]', 0.01, 10.0),
-        'allow_extrapolation': d('allow_extrapolation', False,
-                                 'allow |V| beyond the identified 3 V (flagged)'),
-        'sample_rate_hz': d('sample_rate_hz', 10.0, 'sample rate [Hz]', 1.0, 1000.0),
-    }
+# Description, low, high of each rig setting (defaults in ipmc_sim.rig.RIG_DEFAULTS).
+RIG_PARAMETERS = {
+    'parameters_file': ('material parameter YAML (Table 2.2), relative to the working '
+                        'directory', None, None),
+    'length_total_m': ('total IPMC length L_T [m]', 1e-4, 0.5),
+    'length_clamped_m': ('clamped length L_C [m]', 0.0, 0.5),
+    'width_m': ('width w [m]', 1e-4, 0.2),
+    'thickness_m': ('thickness t [m]', 1e-6, 0.01),
+    'segment_length_m': ('beam segment length [m]', 1e-5, 0.05),
+    'laser_position_m': ('laser spot distance from the clamp edge along the undeformed beam '
+                         '[m], in (0, L_B]', 1e-5, 0.5),
+    'laser_resolution_m': ('laser quantisation step [m] (LG10A65PU: 3e-6)', 0.0, 1e-3),
+    'laser_noise_m': ('laser noise standard deviation [m]', 0.0, 1e-3),
+    'seed': ('seed of the laser noise', 0, 2 ** 31 - 1),
+    'medium': ('medium around the strip, water or air (recorded; the quasi-static model has '
+               'no medium-dependent term yet)', None, None),
+    'driver_limit_v': ('driver output limit [V]', 0.01, 10.0),
+    'allow_extrapolation': ('allow |V| beyond the identified 3 V (flagged)', None, None),
+    'sample_rate_hz': ('sample rate [Hz]', 1.0, 1000.0),
+}
+
+
+def declare_rig(node):
+    """Declare the rig parameters and build the rig; returns (SimulatedRig, settings)."""
+    settings = {name: declare(node, name, RIG_DEFAULTS[name], description, low, high,
+                              choices=('water', 'air') if name == 'medium' else None)
+                for name, (description, low, high) in RIG_PARAMETERS.items()}
     try:
-        params = load_parameters(settings['parameters_file'])
-        geometry = Geometry(settings['length_total_m'], settings['length_clamped_m'],
-                            settings['width_m'], settings['thickness_m'])
-        laser = LaserSensor(settings['laser_position_m'], settings['laser_resolution_m'],
-                            settings['laser_noise_m'], settings['seed'])
-        plant = Plant(geometry, params, settings['segment_length_m'],
-                      VoltageDriver(settings['driver_limit_v']), laser,
-                      settings['allow_extrapolation'])
+        return rig_from_settings(settings), settings
     except ConfigError as err:
         raise ParameterError(str(err)) from err
-    return SimulatedRig(plant, 1.0 / settings['sample_rate_hz']), settings
 
 
 class PlantSimNode(Node):

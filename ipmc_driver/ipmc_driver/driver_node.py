@@ -1,0 +1,171 @@
+"""driver: the lifecycle node a user runs on the real rig (same topics as plant_sim).
+
+configure: open the transport (serial line protocol) and set 0 V; activate: sample at
+`rate_hz` (apply the safety layer's output, read the sensor, publish `actuator_state`);
+deactivate: 0 V first, then stop sampling; cleanup: 0 V, close; shutdown: 0 V, close.
+Subscribes `voltage_command`. The safety layer (clamp <= hard limit fixed at start-up,
+slew-rate limit, watchdog on the steady clock, non-finite command -> 0 V) applies to every
+backend. A transport error sets 0 V (if the device still listens) and goes to ErrorProcessing.
+"""
+import math
+import time
+
+import rclpy
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.lifecycle import Node as LifecycleNode
+from rclpy.lifecycle import TransitionCallbackReturn
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ipmc_interfaces.msg import ActuatorState, VoltageCommand
+from ipmc_sim.ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
+
+from .errors import ConfigError, TransportError
+from .safety import SafetyLayer
+from .transport import SerialTransport
+
+NODE_NAME = 'driver'
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                 history=HistoryPolicy.KEEP_LAST)
+
+
+class DriverNode(LifecycleNode):
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+        self.port = d('port', '/dev/ttyUSB0', 'serial port of the rig board')
+        self.baud_rate = d('baud_rate', 115200, 'serial baud rate [1/s]', 1200, 4000000)
+        self.timeout_s = d('timeout_s', 0.25, 'answer timeout of the board [s]', 0.001, 5.0)
+        self.rate_hz = d('rate_hz', 10.0, 'sample rate [Hz]', 1.0, 1000.0)
+        self.frame_id = d('frame_id', 'ipmc', 'frame_id of the published states')
+        try:
+            self.safety = SafetyLayer(
+                hard_limit_v=d('hard_limit_v', 3.0, 'hard output limit, fixed at start-up '
+                               '[V]', 0.01, 10.0),
+                clamp_v=d('clamp_v', 3.0, 'output clamp, changeable at run time, never '
+                          'above hard_limit_v [V]', 0.01, 10.0),
+                slew_rate_v_per_s=d('slew_rate_v_per_s', 100.0, 'largest output change per '
+                                    'second [V/s]', 0.01, 1e6),
+                watchdog_s=d('watchdog_periods', 3, 'periods without a fresh command before '
+                             'the output goes to 0 V', 1, 1000) / self.rate_hz)
+        except ConfigError as err:
+            raise ParameterError(str(err)) from err
+        reject_unknown_overrides(self)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.transport = None
+        self.timer = None
+        self.sequence = 0
+        self.pub = self.create_publisher(ActuatorState, 'actuator_state', QOS)
+        self.create_subscription(VoltageCommand, 'voltage_command', self.on_command, QOS)
+
+    def on_set_parameters(self, params):
+        for p in params:
+            if p.name != 'clamp_v':
+                return SetParametersResult(successful=False,
+                                           reason=f"'{p.name}' can only be set at start-up")
+            try:
+                self.safety.set_clamp(p.value)
+            except ConfigError as err:
+                return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    # --- lifecycle --------------------------------------------------------------------------
+    def on_configure(self, state):
+        self.transport = SerialTransport(self.port, self.baud_rate, self.timeout_s)
+        try:
+            self.transport.open()
+            self.transport.set_voltage(0.0)
+        except TransportError as err:
+            self.get_logger().error(str(err))
+            self.transport = None
+            return TransitionCallbackReturn.FAILURE
+        self.get_logger().info(f'connected to {self.port}, 0 V')
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state):
+        self.safety.zero()
+        self.timer = self.create_timer(1.0 / self.rate_hz, self.on_tick)
+        return super().on_activate(state)
+
+    def on_deactivate(self, state):
+        self.safe_stop()
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state):
+        self.safe_stop(close=True)
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state):
+        self.safe_stop(close=True)
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state):
+        self.safe_stop(close=True)
+        return TransitionCallbackReturn.SUCCESS
+
+    def safe_stop(self, close=False):
+        """0 V first, then stop sampling (and disconnect)."""
+        self.safety.zero()
+        if self.timer is not None:
+            self.destroy_timer(self.timer)
+            self.timer = None
+        if self.transport is not None:
+            try:
+                self.transport.set_voltage(0.0)
+            except TransportError as err:
+                self.get_logger().error(f'could not set 0 V: {err}')
+            if close:
+                self.transport.close()
+                self.transport = None
+
+    # --- sampling ---------------------------------------------------------------------------
+    def on_command(self, msg: VoltageCommand):
+        fault = self.safety.command(msg.voltage, time.monotonic())
+        if fault:
+            self.get_logger().error(fault)
+
+    def on_tick(self):
+        stamp = self.get_clock().now().to_msg()   # the sample time: when its output was set
+        was_stale = self.safety.stale
+        voltage = self.safety.output(time.monotonic())
+        if self.safety.stale and not was_stale:
+            self.get_logger().warning('no fresh command: watchdog holds 0 V')
+        try:
+            self.transport.set_voltage(voltage)
+            m = self.transport.read()
+        except TransportError as err:
+            self.get_logger().error(f'{err}: 0 V, sampling stopped')
+            self.safe_stop()
+            return
+        msg = ActuatorState()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self.frame_id
+        msg.sequence = self.sequence
+        msg.applied_voltage = m.applied_voltage_v
+        msg.current = m.current_a
+        msg.displacement = m.displacement_m
+        msg.tip_angle = math.nan
+        msg.force = math.nan
+        self.pub.publish(msg)
+        self.sequence += 1
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = DriverNode()
+    except ParameterError as err:
+        rclpy.try_shutdown()
+        raise SystemExit(fail_at_startup(NODE_NAME, err))
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.safe_stop(close=True)     # 0 V whatever state the node was in
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

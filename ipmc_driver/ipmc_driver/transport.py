@@ -1,0 +1,69 @@
+"""Transports: how the driver reaches the rig. The node only sees `Transport`."""
+from abc import ABC, abstractmethod
+
+from . import protocol
+from .errors import TransportError
+from .protocol import Measurement
+
+
+class Transport(ABC):
+    @abstractmethod
+    def open(self):
+        """Connect; raise TransportError when the device is not there."""
+
+    @abstractmethod
+    def set_voltage(self, voltage_v: float) -> float:
+        """Apply a voltage; returns the voltage the device reports applying [V]."""
+
+    @abstractmethod
+    def read(self) -> Measurement:
+        """One reading of displacement, current and applied voltage."""
+
+    @abstractmethod
+    def close(self):
+        """Disconnect (after 0 V has been set)."""
+
+
+class SerialTransport(Transport):
+    """The line protocol over a serial port (pyserial), e.g. /dev/ttyUSB0 or a pty."""
+
+    def __init__(self, port: str, baud_rate: int = 115200, timeout_s: float = 0.05):
+        self.port, self.baud_rate, self.timeout_s = port, baud_rate, timeout_s
+        self._serial = None
+
+    def open(self):
+        import serial   # pyserial; imported here so the pure modules do not need it
+        try:
+            self._serial = serial.Serial(self.port, self.baud_rate, timeout=self.timeout_s)
+        except (serial.SerialException, OSError) as err:
+            raise TransportError(f'cannot open {self.port}: {err}') from err
+        self._serial.reset_input_buffer()
+        ident = self._ask(b'ID\n')
+        if not ident.startswith('ID '):
+            raise TransportError(f'{self.port} is not an IPMC rig board (answered {ident!r})')
+
+    def _ask(self, line: bytes) -> str:
+        if self._serial is None:
+            raise TransportError('transport not open')
+        try:
+            self._serial.write(line)
+            answer = self._serial.readline().decode(errors='replace')
+        except OSError as err:
+            raise TransportError(f'{self.port}: {err}') from err
+        if not answer.endswith('\n'):
+            raise TransportError(f'{self.port}: no answer to {line.strip()!r} within '
+                                 f'{self.timeout_s:g} s')
+        if answer.startswith('ERR'):
+            raise TransportError(f'{self.port}: device error: {answer.strip()}')
+        return answer.strip()
+
+    def set_voltage(self, voltage_v: float) -> float:
+        return protocol.parse_ok(self._ask(protocol.set_line(voltage_v)))
+
+    def read(self) -> Measurement:
+        return protocol.parse_meas(self._ask(protocol.read_line()))
+
+    def close(self):
+        if self._serial is not None:
+            self._serial.close()
+            self._serial = None

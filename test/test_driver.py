@@ -1,0 +1,124 @@
+"""The lifecycle driver against the device emulator on a pseudo-terminal, over DDS: every
+unsafe case (non-finite, stale, over-limit command, deactivate) ends at 0 V on the device."""
+import math
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from graph import REPO, RUN
+
+RATE_HZ = 10.0
+WATCHDOG_PERIODS = 5   # 0.5 s: generous for a loaded test machine, still well inside a test
+SLEW_V_PER_S = 20.0
+
+
+@pytest.fixture(scope='module')
+def rig(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp('driver')
+    pty = tmp / 'rig.pty'
+    emulator = subprocess.Popen([RUN, 'ipmc_driver', 'device_emulator', '--config',
+                                 str(REPO / 'config' / 'pid_stairs_1mm.yaml'), '--link', str(pty)],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                cwd=REPO, start_new_session=True)
+    assert emulator.stdout.readline().startswith('/dev/'), 'emulator did not start'
+    log = open(tmp / 'driver.log', 'w')
+    driver = subprocess.Popen([RUN, 'ipmc_driver', 'driver', '--ros-args', '-p', f'port:={pty}',
+                               '-p', f'rate_hz:={RATE_HZ}',
+                               '-p', f'watchdog_periods:={WATCHDOG_PERIODS}',
+                               '-p', 'hard_limit_v:=2.5', '-p', 'clamp_v:=2.5',
+                               '-p', f'slew_rate_v_per_s:={SLEW_V_PER_S}'],
+                              stdout=log, stderr=subprocess.STDOUT, cwd=REPO,
+                              start_new_session=True)
+    lifecycle = subprocess.run([RUN, 'ipmc_driver', 'driver_lifecycle', 'configure', 'activate'],
+                               capture_output=True, text=True, cwd=REPO, timeout=60)
+    assert lifecycle.returncode == 0, lifecycle.stderr + (tmp / 'driver.log').read_text()
+    rclpy.init()
+    node = rclpy.create_node('driver_test')
+    from ipmc_interfaces.msg import ActuatorState, VoltageCommand
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    states = []
+    node.create_subscription(ActuatorState, 'actuator_state', states.append, qos)
+    pub = node.create_publisher(VoltageCommand, 'voltage_command', qos)
+    deadline = time.monotonic() + 20
+    while len(states) < 5 and time.monotonic() < deadline:   # discovery, then samples flow
+        rclpy.spin_once(node, timeout_sec=0.05)
+    assert len(states) >= 5, (tmp / 'driver.log').read_text()
+
+    class Rig:
+        log_path = tmp / 'driver.log'
+
+        def drive(self, voltage, seconds, every=0.02):
+            """Command `voltage` every `every` s (None: send nothing) for `seconds`; returns
+            the applied voltages the device reported meanwhile."""
+            states.clear()
+            end, next_send = time.monotonic() + seconds, 0.0
+            while time.monotonic() < end:
+                if voltage is not None and time.monotonic() >= next_send:
+                    pub.publish(VoltageCommand(voltage=voltage))
+                    next_send = time.monotonic() + every
+                rclpy.spin_once(node, timeout_sec=0.005)
+            return [s.applied_voltage for s in states]
+
+        def stamps(self):
+            return [s.header.stamp.sec + 1e-9 * s.header.stamp.nanosec for s in states]
+
+        def lifecycle(self, *transitions):
+            return subprocess.run([RUN, 'ipmc_driver', 'driver_lifecycle', *transitions],
+                                  capture_output=True, text=True, cwd=REPO, timeout=60)
+
+        pty_path = pty
+    yield Rig()
+    node.destroy_node()
+    rclpy.try_shutdown()
+    for proc in (driver, emulator):
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
+            proc.wait(10)
+
+
+def test_driver_applies_commands_within_the_clamp(rig):
+    applied = rig.drive(1.0, 1.5)
+    assert len(applied) > 10 and applied[-1] == pytest.approx(1.0)
+    # 5 V is over the 2.5 V hard limit: the device never sees more than 2.5 V.
+    applied = rig.drive(5.0, 1.5)
+    assert max(applied) == pytest.approx(2.5) and applied[-1] == pytest.approx(2.5)
+    # Slew: 2.5 V to -2.5 V at 20 V/s takes 0.25 s, so several samples; no step is larger
+    # than the rate times the time between the samples (stamped when each tick sets its
+    # output; 5 ms slack for the steady clock and the stamp clock being read apart).
+    applied = rig.drive(-2.5, 1.5)
+    t = rig.stamps()
+    steps = [abs(b - a) - SLEW_V_PER_S * (t1 - t0 + 0.005)
+             for a, b, t0, t1 in zip(applied, applied[1:], t, t[1:])]
+    assert max(steps) <= 1e-9 and applied[-1] == pytest.approx(-2.5)
+    assert sum(1 for v in applied if -2.5 < v < 2.5) >= 2
+
+
+def test_non_finite_command_gives_zero(rig):
+    rig.drive(1.0, 0.5)
+    applied = rig.drive(math.nan, 1.0)
+    assert applied[-1] == 0.0
+    assert 'non-finite voltage command' in rig.log_path.read_text()
+
+
+def test_stale_command_gives_zero(rig):
+    assert rig.drive(1.5, 0.5)[-1] == pytest.approx(1.5)
+    applied = rig.drive(None, 1.5)        # 5 periods at 10 Hz: 0.5 s, then slew to 0
+    assert applied[-1] == 0.0
+    assert 'watchdog holds 0 V' in rig.log_path.read_text()
+
+
+def test_deactivate_sets_zero_on_the_device(rig):
+    assert rig.drive(2.0, 0.5)[-1] == pytest.approx(2.0)
+    done = rig.lifecycle('deactivate', 'cleanup')
+    assert done.returncode == 0, done.stderr
+    # The driver has let go of the port: ask the device itself what it applies.
+    import serial
+    with serial.Serial(str(rig.pty_path), 115200, timeout=1.0) as port:
+        port.write(b'READ\n')
+        answer = port.readline().decode().split()
+    assert answer[0] == 'MEAS' and float(answer[3]) == 0.0
