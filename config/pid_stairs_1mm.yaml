@@ -17,6 +17,14 @@ plant_sim:
     driver_limit_v: 3.0
     sample_rate_hz: 10.0
     time_mode: lockstep
+driver:                          # used instead of plant_sim with rig.sh --hardware/--emulate
+  ros__parameters:
+    port: /dev/ttyUSB0           # the rig board (rig.sh --emulate points it at the emulator)
+    rate_hz: 10.0
+    hard_limit_v: 3.0
+    clamp_v: 3.0
+    slew_rate_v_per_s: 100.0
+    watchdog_periods: 3
 controller:
   ros__parameters:
     rate_hz: 10.0

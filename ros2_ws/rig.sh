@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Start the rig's node graph from one experiment YAML, run the experiment, stop everything.
 #
-#   ros2_ws/rig.sh CONFIG.yaml [OUT_DIR] [--hardware]
+#   ros2_ws/rig.sh CONFIG.yaml [OUT_DIR] [--hardware | --emulate]
 #
-# Starts plant_sim (or, with --hardware, the lifecycle driver ipmc_driver), controller,
-# recorder and experiment_runner, each with --params-file CONFIG.yaml (every node reads its
-# own section), waits until all are in the graph, runs run_experiment with the same file,
+# Starts plant_sim (or, with --hardware, the lifecycle driver of ipmc_driver, configured and
+# activated; --emulate is --hardware against the device emulator on a pseudo-terminal),
+# controller, recorder and experiment_runner, each with --params-file CONFIG.yaml (every node
+# reads its own section), waits until all are in the graph, runs run_experiment with it,
 # and leaves result.json, experiment.png, the node logs and the bag (under OUT_DIR/bags) in
 # OUT_DIR (default out/<config name>). On exit, error or Ctrl-C every node is stopped; none
 # is left behind. Each run gets its own ROS_DOMAIN_ID (unless set) and localhost discovery.
@@ -13,15 +14,17 @@ set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(cd "$WS/.." && pwd)"
 hardware=0
+emulate=0
 args=()
 for a in "$@"; do
     case "$a" in
         --hardware) hardware=1 ;;
+        --emulate) hardware=1; emulate=1 ;;
         *) args+=("$a") ;;
     esac
 done
 if [ ${#args[@]} -lt 1 ]; then
-    echo "usage: $0 CONFIG.yaml [OUT_DIR] [--hardware]" >&2
+    echo "usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate]" >&2
     exit 2
 fi
 config="$(cd "$(dirname "${args[0]}")" && pwd)/$(basename "${args[0]}")"
@@ -56,8 +59,15 @@ start() {   # start <package> <executable> [extra ros args...]
         >"$out/logs/$exe.log" 2>&1 &
     pids+=($!)
 }
+if [ $emulate -eq 1 ]; then
+    "$WS/run.sh" ipmc_driver device_emulator --config "$config" --link "$out/rig.pty" \
+        >"$out/logs/device_emulator.log" 2>&1 &
+    pids+=($!)
+    for _ in $(seq 100); do [ -e "$out/rig.pty" ] && break; sleep 0.1; done
+fi
 if [ $hardware -eq 1 ]; then
-    start ipmc_driver driver
+    if [ $emulate -eq 1 ]; then start ipmc_driver driver -p "port:=$out/rig.pty"
+    else start ipmc_driver driver; fi
     nodes=(driver controller recorder experiment_runner)
 else
     start ipmc_sim plant_sim
@@ -65,7 +75,10 @@ else
 fi
 start ipmc_control controller
 start ipmc_control recorder
-start ipmc_control experiment_runner -p "bag_root:=$out/bags" -p "config_files:=[$config]"
+runner_args=(-p "bag_root:=$out/bags" -p "config_files:=[$config]")
+# A real rig cannot be reset: the runner waits until the laser reading is still instead.
+[ $hardware -eq 1 ] && runner_args+=(-p "plant_reset_service:=''")
+start ipmc_control experiment_runner "${runner_args[@]}"
 
 echo "[rig] domain $ROS_DOMAIN_ID, logs in $out/logs; waiting for ${nodes[*]}"
 if ! "$WS/run.sh" ipmc_control wait_for_graph "${nodes[@]}" --timeout 30; then

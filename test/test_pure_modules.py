@@ -9,7 +9,8 @@ PURE = sorted((REPO / 'ipmc_sim' / 'ipmc_sim' / 'model').glob('*.py')) + [
     REPO / 'ipmc_sim' / 'ipmc_sim' / name
     for name in ('inputs.py', 'studies.py', 'experiment.py', 'report.py', 'rig.py')] + [
     REPO / 'ipmc_control' / 'ipmc_control' / f'{name}.py'
-    for name in ('pid', 'schedule', 'reference', 'cost', 'checks', 'errors', 'experiment_file')]
+    for name in ("pid", "schedule", "reference", "cost", "checks", "errors", "experiment_file",
+                 "rest")]
 # Offline data tools: free of the ROS runtime, but they read and write bags.
 BAG_TOOLS = [REPO / 'ipmc_control' / 'ipmc_control' / f'{name}.py' for name in ('bags', 'plots')]
 

@@ -12,6 +12,7 @@ other MCAP tools read.
 """
 from dataclasses import dataclass
 import pathlib
+import struct
 from typing import Dict, Iterable
 
 import numpy as np
@@ -149,7 +150,7 @@ def recover(damaged, output) -> Dict[str, int]:
                     channels[record.id] = record
                 elif isinstance(record, Message):
                     messages.append(record)
-        except (McapError, EOFError, ValueError, OSError):
+        except (McapError, EOFError, ValueError, OSError, struct.error):
             pass   # the torn end of the file: everything before it is kept
     store = get_typestore(Stores.ROS2_JAZZY)
     for schema in schemas.values():

@@ -1,8 +1,9 @@
 """experiment_runner: runs one normal experiment end to end, as the action `run_experiment`.
 
 1. rest: call the plant's reset service (`plant_reset_service`); on a real rig (service
-   empty or absent) wait until the laser reading is still: its spread over `rest_window_s`
-   below `rest_tolerance_m`;
+   empty or absent) wait until the laser reading is still: the means of the two halves of
+   the last `rest_window_s` differ by at most `rest_tolerance_m` (means, so that sensor
+   noise does not count as motion);
 2. arm the recorder (new bag under `bag_root`) and the controller for the same first sample;
 3. play: feedback after every sample (samples done, error, J so far);
 4. stop the recorder once every sample is in; result: id, bag, J (eq. 2.15), samples.
@@ -30,6 +31,7 @@ from ipmc_sim.ros_params import ParameterError, declare, fail_at_startup, reject
 
 from .errors import ConfigError
 from .messages import reference_from_msg
+from .rest import at_rest
 
 NODE_NAME = 'experiment_runner'
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
@@ -59,8 +61,8 @@ class ExperimentRunnerNode(Node):
         self.reset_name = d('plant_reset_service', 'plant_sim/reset', 'reset service of a '
                             'simulated plant; empty: wait for the rig to be at rest')
         self.rest_window_s = d('rest_window_s', 5.0, 'rest detection window [s]', 0.1, 600.0)
-        self.rest_tolerance_m = d('rest_tolerance_m', 5e-6, 'largest spread of the reading '
-                                  'over the window at rest [m]', 0.0, 1e-3)
+        self.rest_tolerance_m = d('rest_tolerance_m', 5e-6, 'largest drift of the mean '
+                                  'reading across the window at rest [m]', 0.0, 1e-3)
         self.rest_timeout_s = d('rest_timeout_s', 120.0, 'longest wait for rest [s]',
                                 1.0, 3600.0)
         self.start_margin_s = d('start_margin_s', 0.5, 'real-time mode: delay from arming '
@@ -175,11 +177,13 @@ class ExperimentRunnerNode(Node):
                                             first_sequence=first, mode=goal.mode,
                                             kp=goal.kp, ki=goal.ki, kd=goal.kd)
             start.reference = goal.reference
+            started = time.monotonic()
             armed = await self.call(self.start_client, start, 'controller')
             if not armed.accepted:
                 await self.call(self.rec_stop, StopRecording.Request(timeout_s=0.0), 'recorder')
                 raise ExperimentFailed(f'controller refused: {armed.message}')
             outcome = await self.wait_for_samples(goal_handle)
+            result.wall_time_s = self.active['last_time'] - started
             stopped = await self.call(self.rec_stop, StopRecording.Request(timeout_s=5.0),
                                       'recorder')
             run, self.active = self.active, None
@@ -217,14 +221,11 @@ class ExperimentRunnerNode(Node):
             return reply.next_sequence + math.ceil(self.start_margin_s * rate_hz)
         deadline = time.monotonic() + self.rest_timeout_s
         while time.monotonic() < deadline:
-            values = [y for _, y in self.readings]
-            span = self.readings[-1][0] - self.readings[0][0] if self.readings else 0.0
-            if span >= 0.9 * self.rest_window_s and values and \
-                    max(values) - min(values) <= self.rest_tolerance_m:
+            if at_rest(self.readings, self.rest_window_s, self.rest_tolerance_m):
                 return self.latest_state.sequence + math.ceil(self.start_margin_s * rate_hz)
             await self.sleep(0.1)
         raise ExperimentFailed(f'the rig did not come to rest within {self.rest_timeout_s:g} s '
-                               f'(spread above {self.rest_tolerance_m:g} m)')
+                               f'(drift above {self.rest_tolerance_m:g} m)')
 
     async def wait_for_samples(self, goal_handle) -> str:
         run = self.active

@@ -61,3 +61,14 @@ def test_experiment_file_is_checked():
     with pytest.raises(ConfigError, match="'sample_rate_hz' must be in"):
         load_goal({'run_experiment': {'ros__parameters': {
             'reference': {'kind': 'step', 'amplitude_m': 1e-3}, 'sample_rate_hz': 0.0}}})
+
+
+def test_rest_detection_ignores_noise_but_not_drift():
+    from ipmc_control.rest import at_rest
+    rng = np.random.default_rng(0)
+    t = np.arange(50) * 0.1
+    noisy = list(zip(t, 2e-6 * rng.standard_normal(50)))        # still, 2 um noise
+    drifting = list(zip(t, 1e-5 * t + 2e-6 * rng.standard_normal(50)))   # 10 um/s creep
+    assert at_rest(noisy, 5.0, 5e-6)
+    assert not at_rest(drifting, 5.0, 5e-6)
+    assert not at_rest(noisy[:20], 5.0, 5e-6)                   # window not yet filled

@@ -81,7 +81,7 @@ def main(argv=None):
         rclpy.try_shutdown()
     summary = {k: getattr(result, k) for k in ('success', 'message', 'experiment_id',
                                                  'bag_path', 'cost_j', 'samples_recorded',
-                                                 'saturated_fraction')}
+                                                 'saturated_fraction', 'wall_time_s')}
     (out / 'result.json').write_text(json.dumps(summary, indent=2) + '\n')
     print(f'{result.experiment_id}: {result.message}; J = {result.cost_j:.4e} m^2, '
           f'{result.samples_recorded} samples, bag {result.bag_path}')

@@ -1,0 +1,46 @@
+"""SimulatedRig, stepped sample by sample, against the batch simulation of the same input."""
+import numpy as np
+import pytest
+
+from ipmc_sim import inputs
+from ipmc_sim.model.geometry import Geometry
+from ipmc_sim.model.plant import Plant
+from ipmc_sim.model.sensor import LaserSensor
+from ipmc_sim.rig import SimulatedRig, rig_from_settings
+from ipmc_sim.model.errors import ConfigError
+
+from conftest import CONFIG
+
+
+def test_rig_readings_equal_the_batch_simulation(params):
+    # Samples read at t_k+1 with V_k still held equal the batch output at k+1 wherever the
+    # input did not switch there (the batch reports values just after a switch).
+    geo = Geometry(0.035, 0.005, 0.010, 0.0002)
+    plant = Plant(geo, params, sensor=LaserSensor(0.028))
+    v = inputs.Stairs((1.0, -2.0, 3.0, 0.0, 2.0), 1.0).sample(5.0, 10.0)
+    batch = plant.simulate(v, 0.1)
+    rig = SimulatedRig(plant, 0.1)
+    readings = [rig.advance(vk) for vk in v[:-1]]
+    held = np.flatnonzero(v[1:] == v[:-1]) + 1          # k + 1 with V_k+1 = V_k
+    got = np.array([readings[k - 1].displacement_m for k in held])
+    np.testing.assert_allclose(got, batch.sensor_m[held], rtol=1e-9, atol=1e-15)
+    assert [r.sequence for r in readings] == list(range(1, v.size))
+    assert readings[-1].applied_voltage_v == v[-2]
+
+
+def test_reset_restarts_rest_and_noise_but_not_the_sequence(params):
+    rig = rig_from_settings({'parameters_file': str(CONFIG / 'materials' /
+                                                   'nafion_pt_table_2_2.yaml'),
+                             'laser_noise_m': 5e-6, 'seed': 3})
+    first = [rig.advance(2.0).displacement_m for _ in range(20)]
+    rig.reset()
+    assert rig.sequence == 20 and rig.sample.applied_voltage_v == 0.0
+    again = [rig.advance(2.0).displacement_m for _ in range(20)]
+    assert again == first                      # same seed, same noise, same physics
+
+
+def test_rig_settings_are_checked():
+    with pytest.raises(ConfigError, match='unknown rig setting.*lazer'):
+        rig_from_settings({'lazer_position_m': 0.01})
+    with pytest.raises(ConfigError, match="'medium' must be one of water, air"):
+        rig_from_settings({'medium': 'oil'})
