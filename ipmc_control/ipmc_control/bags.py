@@ -29,8 +29,9 @@ class BagError(Exception):
     """A bag cannot be written, read or recovered."""
 
 
-def reliable_qos(depth: int) -> Qos:
-    return Qos(QosHistory.KEEP_LAST, depth, QosReliability.RELIABLE, QosDurability.VOLATILE,
+def sample_qos() -> Qos:
+    """What the rig's publishers offer (ipmc_sim.ros_qos): reliable, keep all."""
+    return Qos(QosHistory.KEEP_ALL, 0, QosReliability.RELIABLE, QosDurability.VOLATILE,
                _NO_TIME, _NO_TIME, QosLiveliness.AUTOMATIC, _NO_TIME, False)
 
 
@@ -49,7 +50,7 @@ def typestore_with(msg_dirs: Iterable[pathlib.Path]):
 class ExperimentBagWriter:
     """One experiment's bag: topics registered up front, raw CDR messages appended."""
 
-    def __init__(self, path, topics: Dict[str, str], typestore, qos_depth: int = 100):
+    def __init__(self, path, topics: Dict[str, str], typestore):
         path = pathlib.Path(path)
         if path.exists():
             raise BagError(f"bag '{path}' exists already; every experiment gets a new bag")
@@ -59,7 +60,7 @@ class ExperimentBagWriter:
         self._writer.open()
         self._connections = {
             topic: self._writer.add_connection(topic, msgtype, typestore=typestore,
-                                               offered_qos_profiles=[reliable_qos(qos_depth)])
+                                               offered_qos_profiles=[sample_qos()])
             for topic, msgtype in {**topics, METADATA_TOPIC: 'std_msgs/msg/String'}.items()}
         self._typestore = typestore
         self.counts = {topic: 0 for topic in self._connections}

@@ -14,11 +14,11 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 from ipmc_interfaces.msg import ActuatorState, ControllerState, VoltageCommand
 from ipmc_interfaces.srv import StartExperiment
+from ipmc_sim.ros_qos import SAMPLE_QOS as QOS
 from ipmc_sim.ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
 
 from .errors import ConfigError
@@ -27,8 +27,6 @@ from .pid import ANTI_WINDUP, DERIVATIVE_ON, GAIN_LIMIT, Gains, Pid, PidConfig
 from .schedule import CHAPTER_COEFFICIENTS, LogGainSchedule
 
 NODE_NAME = 'controller'
-QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                 history=HistoryPolicy.KEEP_LAST)
 GAIN_UNITS = {'kp': 'V/m', 'ki': 'V/(m s)', 'kd': 'V s/m'}
 
 

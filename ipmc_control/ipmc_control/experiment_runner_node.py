@@ -20,13 +20,13 @@ from rclpy.action import ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 import yaml
 
 from ipmc_interfaces.action import RunExperiment
 from ipmc_interfaces.msg import ActuatorState, ControllerState
 from ipmc_interfaces.srv import ResetPlant, StartExperiment, StartRecording, StopRecording
+from ipmc_sim.ros_qos import SAMPLE_QOS as QOS
 from ipmc_sim.ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
 
 from .errors import ConfigError
@@ -34,8 +34,6 @@ from .messages import reference_from_msg
 from .rest import at_rest
 
 NODE_NAME = 'experiment_runner'
-QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                 history=HistoryPolicy.KEEP_LAST)
 
 
 class ExperimentFailed(Exception):
@@ -125,6 +123,9 @@ class ExperimentRunnerNode(Node):
         run['saturated'] += int(msg.saturated)
         run['last_error'] = msg.error
         run['last_time'] = time.monotonic()
+        done = len(run['seen'])
+        if done % run['feedback_every'] and done != run['samples']:
+            return
         feedback = RunExperiment.Feedback()
         feedback.samples_done = len(run['seen'])
         feedback.samples_total = run['samples']
@@ -172,7 +173,9 @@ class ExperimentRunnerNode(Node):
             result.bag_path = rec.message
             self.active = {'goal': goal_handle, 'first': first, 'samples': samples,
                            'seen': set(), 'sum_sq': 0.0, 'saturated': 0, 'last_error': 0.0,
-                           'last_time': time.monotonic()}
+                           'last_time': time.monotonic(),
+                           # feedback at most ~10 times per experiment second
+                           'feedback_every': max(1, int(goal.sample_rate_hz // 10))}
             start = StartExperiment.Request(samples=samples, sample_rate_hz=goal.sample_rate_hz,
                                             first_sequence=first, mode=goal.mode,
                                             kp=goal.kp, ki=goal.ki, kd=goal.kd)

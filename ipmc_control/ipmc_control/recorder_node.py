@@ -18,18 +18,16 @@ from ament_index_python.packages import get_package_share_directory
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
 from ipmc_interfaces.msg import ActuatorState, ControllerState, VoltageCommand
 from ipmc_interfaces.srv import StartRecording, StopRecording
+from ipmc_sim.ros_qos import SAMPLE_QOS as QOS
 from ipmc_sim.ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
 
 from .bags import BagError, ExperimentBagWriter, typestore_with
 
 NODE_NAME = 'recorder'
-QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                 history=HistoryPolicy.KEEP_LAST)
 TOPICS = {'actuator_state': (ActuatorState, 'ipmc_interfaces/msg/ActuatorState'),
           'voltage_command': (VoltageCommand, 'ipmc_interfaces/msg/VoltageCommand'),
           'controller_state': (ControllerState, 'ipmc_interfaces/msg/ControllerState')}

@@ -15,9 +15,9 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import TransitionCallbackReturn
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ipmc_interfaces.msg import ActuatorState, VoltageCommand
+from ipmc_sim.ros_qos import SAMPLE_QOS as QOS
 from ipmc_sim.ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
 
 from .errors import ConfigError, TransportError
@@ -25,8 +25,6 @@ from .safety import SafetyLayer
 from .transport import SerialTransport
 
 NODE_NAME = 'driver'
-QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                 history=HistoryPolicy.KEEP_LAST)
 
 
 class DriverNode(LifecycleNode):

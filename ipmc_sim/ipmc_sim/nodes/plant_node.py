@@ -19,7 +19,6 @@ import time
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from ipmc_interfaces.msg import ActuatorState, VoltageCommand
@@ -27,15 +26,11 @@ from ipmc_interfaces.srv import ResetPlant
 
 from ..model.errors import ConfigError
 from ..rig import RIG_DEFAULTS, rig_from_settings
+from ..ros_qos import SAMPLE_QOS
 from ..ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
 
 NODE_NAME = 'plant_sim'
 REANNOUNCE_S = 0.05
-# Every sample matters (the recorder counts them): reliable, deep enough for a burst.
-STATE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                       history=HistoryPolicy.KEEP_LAST)
-COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                         history=HistoryPolicy.KEEP_LAST)
 
 
 # Description, low, high of each rig setting (defaults in ipmc_sim.rig.RIG_DEFAULTS).
@@ -81,9 +76,9 @@ class PlantSimNode(Node):
         self.frame_id = declare(self, 'frame_id', 'ipmc', 'frame_id of the published states')
         reject_unknown_overrides(self)
 
-        self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', STATE_QOS)
+        self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', SAMPLE_QOS)
         self.create_subscription(VoltageCommand, 'voltage_command', self.on_command,
-                                 COMMAND_QOS)
+                                 SAMPLE_QOS)
         self.create_service(ResetPlant, '~/reset', self.on_reset)
         self.held_v = 0.0
         self.stale_commands = 0

@@ -1,0 +1,10 @@
+"""QoS of the rig's sample streams, shared by every node of every ipmc package.
+
+Every sample matters (the recorder must hold each one, the runner scores each one, lockstep
+waits for each command), so the streams are reliable and keep all history: a subscriber that
+falls behind delays the sender instead of silently losing samples.
+"""
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+SAMPLE_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_ALL,
+                        reliability=ReliabilityPolicy.RELIABLE)
