@@ -1,10 +1,9 @@
 """recorder: writes every experiment to its own rosbag2 bag (MCAP storage).
 
 Service `~/start` (StartRecording) opens a new bag and records `actuator_state`,
-`voltage_command` and `controller_state` for the sequence numbers
-[first_sequence, first_sequence + samples) (the controller answers every actuator state, so
-each topic has one message per sequence); repeats (the lockstep plant re-announces a
-waiting sample) are written once.
+`voltage_command` and `controller_state` of the experiment's `samples` controller samples
+from sequence `first_sequence` on (one message per topic and sample; repeats, as the
+lockstep plant re-announces a waiting sample, are written once).
 Service `~/stop` (StopRecording) waits for that, at most `timeout_s`, then closes the bag.
 Messages are written as received (raw CDR), stamped with their header time. The bag is
 flushed every `flush_period_s`, so a recorder killed with SIGKILL loses at most that much;
@@ -34,23 +33,50 @@ TOPICS = {'actuator_state': (ActuatorState, 'ipmc_interfaces/msg/ActuatorState')
 
 
 class Recording:
-    """The window of one experiment and what has been written of it."""
+    """The window of one experiment and what has been written of it.
+
+    A sequence number k belongs to the experiment when the controller state answering it
+    does (experiment_sample < samples). Actuator states and commands wait here until their
+    controller state has said so, because the three topics arrive in no fixed order; in real
+    time the plant may also have dropped sequences, so the window is the controller's samples,
+    not a range of sequence numbers.
+    """
 
     def __init__(self, writer, first_sequence: int, samples: int, metadata: str):
         self.writer = writer
         self.first = first_sequence
         self.samples = samples
         self.metadata = metadata
-        self.seen = {topic: set() for topic in TOPICS}
+        self.members = set()                           # sequences in the experiment
+        self.written = {topic: set() for topic in TOPICS}
+        self.pending = {topic: {} for topic in TOPICS}  # sequence -> (stamp, raw)
         self.done = threading.Event()
 
-    def accepts(self, topic: str, sequence: int) -> bool:
-        return (self.first <= sequence < self.first + self.samples
-                and sequence not in self.seen[topic])
-
-    def update_done(self):
-        if all(len(seen) == self.samples for seen in self.seen.values()):
+    def add(self, topic: str, sequence: int, stamp: int, raw: bytes, experiment_sample=None):
+        if sequence < self.first or sequence in self.written[topic]:
+            return                                     # before the window, or a repeat
+        if topic == 'controller_state':
+            if experiment_sample >= self.samples:
+                return
+            self.members.add(sequence)
+            self._write(topic, sequence, stamp, raw)
+            for other in ('actuator_state', 'voltage_command'):
+                if sequence in self.pending[other]:
+                    self._write(other, sequence, *self.pending[other].pop(sequence))
+        elif sequence in self.members:
+            self._write(topic, sequence, stamp, raw)
+        else:
+            self.pending[topic][sequence] = (stamp, raw)
+        if len(self.members) == self.samples and all(
+                len(self.written[t]) == self.samples for t in TOPICS):
             self.done.set()
+
+    def _write(self, topic, sequence, stamp, raw):
+        if self.metadata is not None:          # first message: the description goes first
+            self.writer.write_metadata(stamp, self.metadata)
+            self.metadata = None
+        self.writer.write(f'/{topic}', stamp, raw)
+        self.written[topic].add(sequence)
 
 
 class RecorderNode(Node):
@@ -100,15 +126,9 @@ class RecorderNode(Node):
             if rec is None:
                 return
             msg = deserialize_message(raw, msg_type)
-            if not rec.accepts(topic, msg.sequence):
-                return
             stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            if rec.metadata is not None:          # first message: the description goes first
-                rec.writer.write_metadata(stamp, rec.metadata)
-                rec.metadata = None
-            rec.writer.write(f'/{topic}', stamp, bytes(raw))
-            rec.seen[topic].add(msg.sequence)
-            rec.update_done()
+            rec.add(topic, msg.sequence, stamp, bytes(raw),
+                    getattr(msg, 'experiment_sample', None))
 
     def on_stop(self, request, response):
         rec = self.recording
@@ -121,8 +141,8 @@ class RecorderNode(Node):
             self.recording = None
         response.complete = rec.done.is_set()
         response.bag_path = str(rec.writer.path)
-        response.actuator_states = len(rec.seen['actuator_state'])
-        response.controller_states = len(rec.seen['controller_state'])
+        response.actuator_states = len(rec.written['actuator_state'])
+        response.controller_states = len(rec.written['controller_state'])
         response.message = 'complete' if response.complete else 'closed before the window ' \
                                                                 'was complete'
         self.get_logger().info(f'closed {rec.writer.path}: {response.message}, '
