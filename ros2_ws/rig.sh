@@ -40,7 +40,7 @@ cd "$REPO"   # relative paths in the config (parameters_file) are relative to th
 pids=()
 cleanup() {
     trap - EXIT INT TERM
-    for pid in "${pids[@]}"; do kill -INT "$pid" 2>/dev/null || true; done
+    for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
     for _ in $(seq 50); do
         alive=0
         for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
@@ -53,14 +53,17 @@ cleanup() {
 trap cleanup EXIT
 trap 'exit 130' INT TERM
 
+# Nodes run in their own sessions: Ctrl-C reaches run_experiment (which cancels the
+# experiment: 0 V, bag closed) and this script, whose cleanup then stops the nodes (SIGTERM,
+# which rclpy turns into a clean shutdown).
 start() {   # start <package> <executable> [extra ros args...]
     local pkg="$1" exe="$2"; shift 2
-    "$WS/run.sh" "$pkg" "$exe" --ros-args --params-file "$config" "$@" \
+    setsid "$WS/run.sh" "$pkg" "$exe" --ros-args --params-file "$config" "$@" \
         >"$out/logs/$exe.log" 2>&1 &
     pids+=($!)
 }
 if [ $emulate -eq 1 ]; then
-    "$WS/run.sh" ipmc_driver device_emulator --config "$config" --link "$out/rig.pty" \
+    setsid "$WS/run.sh" ipmc_driver device_emulator --config "$config" --link "$out/rig.pty" \
         >"$out/logs/device_emulator.log" 2>&1 &
     pids+=($!)
     for _ in $(seq 100); do [ -e "$out/rig.pty" ] && break; sleep 0.1; done

@@ -143,3 +143,68 @@ def test_bad_parameter_stops_node_at_startup(tmp_path, node, package, key, value
                           capture_output=True, text=True, cwd=REPO, timeout=60)
     assert done.returncode != 0
     assert re.search(message, done.stderr + done.stdout), done.stderr
+
+
+def test_cancel_stops_the_experiment_at_zero_volts(tmp_path):
+    import rclpy
+    from rclpy.action import ActionClient
+    from ipmc_interfaces.action import RunExperiment
+    from ipmc_interfaces.msg import VoltageCommand
+    from ipmc_sim.ros_qos import SAMPLE_QOS
+
+    config = experiment_config(tmp_path, run_experiment={'duration_s': 600.0})
+    with Graph(config, tmp_path):
+        rclpy.init()
+        node = rclpy.create_node('cancel_test')
+        try:
+            commands = []
+            node.create_subscription(VoltageCommand, 'voltage_command', commands.append,
+                                     SAMPLE_QOS)
+            client = ActionClient(node, RunExperiment, 'run_experiment')
+            assert client.wait_for_server(timeout_sec=20)
+            goal = RunExperiment.Goal(duration_s=600.0, sample_rate_hz=10.0, mode='pid',
+                                      kp=1000.0, ki=500.0, kd=0.0, label='cancel')
+            goal.reference.kind, goal.reference.amplitude_m, goal.reference.hold_s = \
+                'stairs', 1e-3, 150.0
+            feedback = []
+            sent = client.send_goal_async(goal, feedback_callback=feedback.append)
+            rclpy.spin_until_future_complete(node, sent, timeout_sec=20)
+            handle = sent.result()
+            deadline = time.monotonic() + 30
+            while len(feedback) < 50 and time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            assert len(feedback) >= 50
+            cancel = handle.cancel_goal_async()
+            rclpy.spin_until_future_complete(node, cancel, timeout_sec=20)
+            done = handle.get_result_async()
+            rclpy.spin_until_future_complete(node, done, timeout_sec=30)
+            end = time.monotonic() + 1.0
+            while time.monotonic() < end:          # let the last commands arrive
+                rclpy.spin_once(node, timeout_sec=0.05)
+            result = done.result()
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+    assert result.status == 5                      # GoalStatus.STATUS_CANCELED
+    assert 0 < result.result.samples_recorded < 6000
+    assert commands[-1].voltage == 0.0             # the controller's stop: 0 V
+    data = read_experiment(result.result.bag_path)  # the bag was closed, and reads
+    assert data.count('/controller_state') == result.result.samples_recorded
+
+
+def test_rig_script_leaves_no_process_behind_on_ctrl_c(tmp_path):
+    config = experiment_config(tmp_path, run_experiment={'duration_s': 600.0})
+    rig = subprocess.Popen([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out')],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=REPO,
+                           start_new_session=True)
+    deadline = time.monotonic() + 60
+    for line in rig.stdout:
+        if 'sample' in line or time.monotonic() > deadline:
+            break
+    os.killpg(rig.pid, signal.SIGINT)     # what Ctrl-C sends: the whole foreground group
+    rig.wait(30)
+    result = json.loads((tmp_path / 'out' / 'result.json').read_text())
+    assert 'canceled' in result['message']
+    time.sleep(0.5)
+    left = subprocess.run(['pgrep', '-f', str(config)], capture_output=True, text=True).stdout
+    assert left.strip() == '', f'processes left running: {left}'

@@ -5,14 +5,19 @@
    the last `rest_window_s` differ by at most `rest_tolerance_m` (means, so that sensor
    noise does not count as motion);
 2. arm the recorder (new bag under `bag_root`) and the controller for the same first sample;
-3. play: feedback after every sample (samples done, error, J so far);
-4. stop the recorder once every sample is in; result: id, bag, J (eq. 2.15), samples.
-Cancel, or no sample for `sample_timeout_s`: the controller is stopped (0 V) and the bag
-closed, so what was recorded stays readable.
+3. play: the recorder's progress (samples, J so far, latest error) is the feedback, ~10 Hz;
+4. the recorder closes the bag once every sample is in; result: id, bag, J (eq. 2.15) over
+   the recorded samples, counts, wall time.
+Cancel, or no new sample for `sample_timeout_s`: the controller is stopped (0 V) and the
+bag closed, so what was recorded stays readable.
+
+The action runs in its own thread (MultiThreadedExecutor, reentrant group) and waits on
+events, so service replies and the executor keep running meanwhile; nothing spins.
 """
 import datetime
 import math
 import subprocess
+import threading
 import time
 
 import rclpy
@@ -24,9 +29,9 @@ from std_srvs.srv import Trigger
 import yaml
 
 from ipmc_interfaces.action import RunExperiment
-from ipmc_interfaces.msg import ActuatorState, ControllerState
+from ipmc_interfaces.msg import ActuatorState
 from ipmc_interfaces.srv import ResetPlant, StartExperiment, StartRecording, StopRecording
-from ipmc_sim.ros_qos import SAMPLE_QOS as QOS
+from ipmc_sim.ros_qos import SAMPLE_QOS
 from ipmc_sim.ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
 
 from .errors import ConfigError
@@ -34,6 +39,7 @@ from .messages import reference_from_msg
 from .rest import at_rest
 
 NODE_NAME = 'experiment_runner'
+POLL_S = 0.1      # progress polls of the recorder while an experiment runs [s]
 
 
 class ExperimentFailed(Exception):
@@ -81,20 +87,18 @@ class ExperimentRunnerNode(Node):
         self.stop_client = self.create_client(Trigger, 'controller/stop', callback_group=group)
         self.rec_start = self.create_client(StartRecording, 'recorder/start',
                                             callback_group=group)
-        self.rec_stop = self.create_client(StopRecording, 'recorder/stop',
-                                           callback_group=group)
-        self.create_subscription(ControllerState, 'controller_state', self.on_controller_state,
-                                 QOS, callback_group=group)
-        self.create_subscription(ActuatorState, 'actuator_state', self.on_actuator_state, QOS,
-                                 callback_group=group)
-        self.latest_state = None
+        self.rec_stop = self.create_client(StopRecording, 'recorder/stop', callback_group=group)
+        self.group = group
         self.readings = []               # (monotonic time, displacement), for rest detection
-        self.active = None               # the running experiment's progress
+        self.latest_sequence = None
+        self.rest_subscription = None    # only when rest must be detected (a real rig)
+        if not self.reset_name:
+            self.watch_rest()
         self.count = 0
         ActionServer(self, RunExperiment, 'run_experiment', self.execute,
                      cancel_callback=lambda _: CancelResponse.ACCEPT, callback_group=group)
 
-    def _read_configs(self) -> str:
+    def _read_configs(self) -> dict:
         texts = {}
         for path in self.config_files:
             if path:
@@ -106,42 +110,34 @@ class ExperimentRunnerNode(Node):
                                          f"{err}") from err
         return texts
 
-    # --- inputs -----------------------------------------------------------------------------
+    def watch_rest(self):
+        if self.rest_subscription is None:
+            self.rest_subscription = self.create_subscription(
+                ActuatorState, 'actuator_state', self.on_actuator_state, SAMPLE_QOS,
+                callback_group=self.group)
+
     def on_actuator_state(self, msg):
-        self.latest_state = msg
-        self.readings.append((time.monotonic(), msg.displacement))
-        cutoff = time.monotonic() - self.rest_window_s
-        while self.readings and self.readings[0][0] < cutoff:
+        now = time.monotonic()
+        self.latest_sequence = msg.sequence
+        self.readings.append((now, msg.displacement))
+        while self.readings and self.readings[0][0] < now - self.rest_window_s:
             self.readings.pop(0)
 
-    def on_controller_state(self, msg):
-        run = self.active
-        if run is None or msg.sequence < run['first'] or msg.sequence in run['seen']:
-            return
-        run['seen'].add(msg.sequence)
-        run['sum_sq'] += msg.error ** 2
-        run['saturated'] += int(msg.saturated)
-        run['last_error'] = msg.error
-        run['last_time'] = time.monotonic()
-        done = len(run['seen'])
-        if done % run['feedback_every'] and done != run['samples']:
-            return
-        feedback = RunExperiment.Feedback()
-        feedback.samples_done = len(run['seen'])
-        feedback.samples_total = run['samples']
-        feedback.error_m = msg.error
-        feedback.cost_j = run['sum_sq'] / (2 * len(run['seen']))
-        run['goal'].publish_feedback(feedback)
-
-    # --- the experiment ---------------------------------------------------------------------
-    async def call(self, client, request, what: str, timeout_s: float = 5.0):
-        if not client.wait_for_service(timeout_sec=timeout_s):
+    def call(self, client, request, what: str, timeout_s: float = 10.0):
+        """A service call from the action's thread: wait on an event, not by spinning."""
+        if not client.wait_for_service(timeout_sec=min(timeout_s, 5.0)):
             raise ExperimentFailed(f'{what}: service {client.srv_name} not available')
-        return await client.call_async(request)
+        answered = threading.Event()
+        future = client.call_async(request)
+        future.add_done_callback(lambda _: answered.set())
+        if not answered.wait(timeout_s):
+            raise ExperimentFailed(f'{what}: no answer from {client.srv_name} in {timeout_s:g} s')
+        return future.result()
 
-    async def execute(self, goal_handle):
+    def execute(self, goal_handle):
         goal = goal_handle.request
         result = RunExperiment.Result()
+        controller_armed = recording = False
         try:
             reference = reference_from_msg(goal.reference)
             if not (goal.duration_s > 0 and goal.sample_rate_hz > 0
@@ -152,100 +148,103 @@ class ExperimentRunnerNode(Node):
             self.count += 1
             stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%S')
             label = ''.join(c if c.isalnum() or c in '-_' else '_' for c in goal.label)
-            experiment_id = f'{stamp}_{self.count:03d}' + (f'_{label}' if label else '')
-            result.experiment_id = experiment_id
-            first = await self.rest(goal.sample_rate_hz)
-            bag = f'{self.bag_root}/{experiment_id}'
+            result.experiment_id = f'{stamp}_{self.count:03d}' + (f'_{label}' if label else '')
+            first = self.rest(goal.sample_rate_hz)
             metadata = yaml.safe_dump({
-                'experiment_id': experiment_id, 'label': goal.label, 'git_revision': self.revision,
-                'mode': goal.mode, 'gains': {'kp': goal.kp, 'ki': goal.ki, 'kd': goal.kd},
+                'experiment_id': result.experiment_id, 'label': goal.label,
+                'git_revision': self.revision, 'mode': goal.mode,
+                'gains': {'kp': goal.kp, 'ki': goal.ki, 'kd': goal.kd},
                 'reference': {'kind': reference.kind, 'amplitude_m': reference.amplitude_m,
                               'hold_s': reference.hold_s, 'frequency_hz': reference.frequency_hz,
                               'levels_m': list(reference.levels_m)},
                 'duration_s': goal.duration_s, 'sample_rate_hz': goal.sample_rate_hz,
                 'samples': samples, 'first_sequence': first, 'config_files': self.config_text},
                 sort_keys=False)
-            rec = await self.call(self.rec_start, StartRecording.Request(
-                bag_path=bag, metadata_yaml=metadata, first_sequence=first, samples=samples),
-                'recorder')
+            rec = self.call(self.rec_start, StartRecording.Request(
+                bag_path=f'{self.bag_root}/{result.experiment_id}', metadata_yaml=metadata,
+                first_sequence=first, samples=samples), 'recorder')
             if not rec.accepted:
                 raise ExperimentFailed(f'recorder refused: {rec.message}')
-            result.bag_path = rec.message
-            self.active = {'goal': goal_handle, 'first': first, 'samples': samples,
-                           'seen': set(), 'sum_sq': 0.0, 'saturated': 0, 'last_error': 0.0,
-                           'last_time': time.monotonic(),
-                           # feedback at most ~10 times per experiment second
-                           'feedback_every': max(1, int(goal.sample_rate_hz // 10))}
+            recording = True
             start = StartExperiment.Request(samples=samples, sample_rate_hz=goal.sample_rate_hz,
                                             first_sequence=first, mode=goal.mode,
                                             kp=goal.kp, ki=goal.ki, kd=goal.kd)
             start.reference = goal.reference
-            started = time.monotonic()
-            armed = await self.call(self.start_client, start, 'controller')
+            armed = self.call(self.start_client, start, 'controller')
             if not armed.accepted:
-                await self.call(self.rec_stop, StopRecording.Request(timeout_s=0.0), 'recorder')
                 raise ExperimentFailed(f'controller refused: {armed.message}')
-            outcome = await self.wait_for_samples(goal_handle)
-            result.wall_time_s = self.active['last_time'] - started
-            stopped = await self.call(self.rec_stop, StopRecording.Request(timeout_s=5.0),
-                                      'recorder')
-            run, self.active = self.active, None
-            done = len(run['seen'])
-            result.samples_recorded = stopped.controller_states
-            result.cost_j = run['sum_sq'] / (2 * done) if done else float('nan')
-            result.saturated_fraction = run['saturated'] / done if done else 0.0
-            if outcome != 'done':
-                await self.call(self.stop_client, Trigger.Request(), 'controller')
-            result.success = outcome == 'done' and stopped.complete
-            result.message = (f'{outcome}: {done}/{samples} samples, recorder: '
-                              f'{stopped.message}')
-            if outcome == 'canceled':
-                goal_handle.canceled()
-            elif result.success:
-                goal_handle.succeed()
-            else:
-                goal_handle.abort()
+            controller_armed = True
+            outcome, status = self.follow(goal_handle, samples)
         except (ConfigError, ExperimentFailed) as err:
-            self.active = None
-            result.success, result.message = False, str(err)
+            outcome, status = str(err), None
+        if outcome != 'done':
+            # 0 V and a closed bag whatever went wrong (best effort: report, do not raise).
+            for needed, client, request, what in (
+                    (controller_armed, self.stop_client, Trigger.Request(), 'controller'),
+                    (recording, self.rec_stop, StopRecording.Request(force=True), 'recorder')):
+                if needed:
+                    try:
+                        reply = self.call(client, request, what)
+                        status = reply if what == 'recorder' else status
+                    except ExperimentFailed as err:
+                        self.get_logger().error(str(err))
+        if status is not None:
+            result.bag_path = status.bag_path
+            result.cost_j = status.cost_j
+            result.samples_recorded = status.controller_states
+            result.saturated_fraction = status.saturated_fraction
+            result.wall_time_s = status.wall_time_s
+        result.success = outcome == 'done' and status is not None and status.complete
+        result.message = outcome if status is None else (
+            f'{outcome}: {status.controller_states} samples, recorder: {status.message}')
+        if outcome == 'canceled':
+            goal_handle.canceled()
+        elif result.success:
+            goal_handle.succeed()
+        else:
             goal_handle.abort()
         self.get_logger().info(f'experiment {result.experiment_id}: {result.message}, '
                                f'J = {result.cost_j:.4g} m^2')
         return result
 
-    async def rest(self, rate_hz: float) -> int:
+    def follow(self, goal_handle, samples: int):
+        """Poll the recorder until the bag is closed; ('done' | 'canceled' | why, status)."""
+        last_count, last_change = -1, time.monotonic()
+        while True:
+            status = self.call(self.rec_stop, StopRecording.Request(force=False), 'recorder')
+            if status.controller_states != last_count:
+                last_count, last_change = status.controller_states, time.monotonic()
+                feedback = RunExperiment.Feedback(samples_done=status.controller_states,
+                                                  samples_total=samples,
+                                                  error_m=status.last_error_m,
+                                                  cost_j=status.cost_j)
+                goal_handle.publish_feedback(feedback)
+            if status.closed:
+                return 'done', status
+            if goal_handle.is_cancel_requested:
+                return 'canceled', status
+            if time.monotonic() - last_change > self.sample_timeout_s:
+                return f'no sample for {self.sample_timeout_s:g} s', status
+            time.sleep(POLL_S)
+
+    def rest(self, rate_hz: float) -> int:
         """Bring the plant to rest; returns the sequence of the experiment's first sample."""
         if self.reset_client is not None and self.reset_client.wait_for_service(timeout_sec=2.0):
-            reply = await self.reset_client.call_async(ResetPlant.Request())
+            reply = self.call(self.reset_client, ResetPlant.Request(), 'plant reset')
             if not reply.success:
                 raise ExperimentFailed(f'plant reset failed: {reply.message}')
             if reply.lockstep:
                 return reply.next_sequence
             return reply.next_sequence + math.ceil(self.start_margin_s * rate_hz)
+        self.watch_rest()
         deadline = time.monotonic() + self.rest_timeout_s
-        while time.monotonic() < deadline:
-            if at_rest(self.readings, self.rest_window_s, self.rest_tolerance_m):
-                return self.latest_state.sequence + math.ceil(self.start_margin_s * rate_hz)
-            await self.sleep(0.1)
-        raise ExperimentFailed(f'the rig did not come to rest within {self.rest_timeout_s:g} s '
-                               f'(drift above {self.rest_tolerance_m:g} m)')
-
-    async def wait_for_samples(self, goal_handle) -> str:
-        run = self.active
-        while len(run['seen']) < run['samples']:
-            if goal_handle.is_cancel_requested:
-                return 'canceled'
-            if time.monotonic() - run['last_time'] > self.sample_timeout_s:
-                return f'no sample for {self.sample_timeout_s:g} s'
-            await self.sleep(0.01)
-        return 'done'
-
-    async def sleep(self, seconds: float):
-        """Yield to the executor for `seconds` without blocking it."""
-        future = rclpy.task.Future()
-        timer = self.create_timer(seconds, lambda: future.done() or future.set_result(True))
-        await future
-        self.destroy_timer(timer)
+        while not at_rest(list(self.readings), self.rest_window_s, self.rest_tolerance_m):
+            if time.monotonic() > deadline:
+                raise ExperimentFailed(f'the rig did not come to rest within '
+                                       f'{self.rest_timeout_s:g} s (drift above '
+                                       f'{self.rest_tolerance_m:g} m)')
+            time.sleep(0.1)
+        return self.latest_sequence + math.ceil(self.start_margin_s * rate_hz)
 
 
 def main(args=None):

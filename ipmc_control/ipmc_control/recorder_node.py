@@ -4,18 +4,17 @@ Service `~/start` (StartRecording) opens a new bag and records `actuator_state`,
 `voltage_command` and `controller_state` of the experiment's `samples` controller samples
 from sequence `first_sequence` on (one message per topic and sample; repeats, as the
 lockstep plant re-announces a waiting sample, are written once).
-Service `~/stop` (StopRecording) waits for that, at most `timeout_s`, then closes the bag.
+The bag closes by itself once every sample is in. Service `~/stop` (StopRecording) reports
+progress (counts, J so far) and whether the bag is closed; with `force` it closes it now.
 Messages are written as received (raw CDR), stamped with their header time. The bag is
 flushed every `flush_period_s`, so a recorder killed with SIGKILL loses at most that much;
 `bag_recover` rebuilds the rest (see README).
 """
-import pathlib
-import threading
+import time
 
 import rclpy
 from ament_index_python.packages import get_package_share_directory
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
@@ -50,15 +49,27 @@ class Recording:
         self.members = set()                           # sequences in the experiment
         self.written = {topic: set() for topic in TOPICS}
         self.pending = {topic: {} for topic in TOPICS}  # sequence -> (stamp, raw)
-        self.done = threading.Event()
+        self.sum_sq = 0.0                              # of the controller states' errors
+        self.saturated = 0
+        self.last_error = float('nan')
+        self.first_write_s = self.last_write_s = None  # steady clock [s]
 
-    def add(self, topic: str, sequence: int, stamp: int, raw: bytes, experiment_sample=None):
+    @property
+    def complete(self) -> bool:
+        return len(self.members) == self.samples and all(
+            len(self.written[t]) == self.samples for t in TOPICS)
+
+    def add(self, topic: str, sequence: int, stamp: int, raw: bytes, state=None):
+        """Take one message (`state`: the deserialised controller state, else None)."""
         if sequence < self.first or sequence in self.written[topic]:
             return                                     # before the window, or a repeat
         if topic == 'controller_state':
-            if experiment_sample >= self.samples:
+            if state.experiment_sample >= self.samples:
                 return
             self.members.add(sequence)
+            self.sum_sq += state.error ** 2
+            self.saturated += int(state.saturated)
+            self.last_error = state.error
             self._write(topic, sequence, stamp, raw)
             for other in ('actuator_state', 'voltage_command'):
                 if sequence in self.pending[other]:
@@ -67,9 +78,6 @@ class Recording:
             self._write(topic, sequence, stamp, raw)
         else:
             self.pending[topic][sequence] = (stamp, raw)
-        if len(self.members) == self.samples and all(
-                len(self.written[t]) == self.samples for t in TOPICS):
-            self.done.set()
 
     def _write(self, topic, sequence, stamp, raw):
         if self.metadata is not None:          # first message: the description goes first
@@ -77,6 +85,9 @@ class Recording:
             self.metadata = None
         self.writer.write(f'/{topic}', stamp, raw)
         self.written[topic].add(sequence)
+        self.last_write_s = time.monotonic()
+        if self.first_write_s is None:
+            self.first_write_s = self.last_write_s
 
 
 class RecorderNode(Node):
@@ -86,73 +97,83 @@ class RecorderNode(Node):
                                       '[s] (the most a killed recorder loses)', 0.05, 60.0)
         reject_unknown_overrides(self)
         self.typestore = typestore_with([get_package_share_directory('ipmc_interfaces')])
-        self.lock = threading.Lock()
         self.recording = None
         for topic, (msg_type, _) in TOPICS.items():
             self.create_subscription(msg_type, topic,
                                      lambda raw, t=topic, m=msg_type: self.on_message(t, m, raw),
                                      QOS, raw=True)
-        services = MutuallyExclusiveCallbackGroup()   # stop may wait; messages keep coming
-        self.create_service(StartRecording, '~/start', self.on_start, callback_group=services)
-        self.create_service(StopRecording, '~/stop', self.on_stop, callback_group=services)
+        self.create_service(StartRecording, '~/start', self.on_start)
+        self.create_service(StopRecording, '~/stop', self.on_stop)
+        self.finished = None             # the last recording, once closed
         self.create_timer(self.flush_period_s, self.flush)
 
     def on_start(self, request, response):
-        with self.lock:
-            if self.recording is not None:
-                response.accepted = False
-                response.message = f'already recording {self.recording.writer.path}'
-                return response
-            if request.samples == 0:
-                response.accepted, response.message = False, "'samples' must be >= 1"
-                return response
-            try:
-                writer = ExperimentBagWriter(
-                    request.bag_path, {f'/{t}': name for t, (_, name) in TOPICS.items()},
-                    self.typestore)
-            except (BagError, OSError) as err:
-                response.accepted, response.message = False, str(err)
-                return response
-            self.recording = Recording(writer, request.first_sequence, request.samples,
-                                       request.metadata_yaml)
+        if self.recording is not None:
+            response.accepted = False
+            response.message = f'already recording {self.recording.writer.path}'
+            return response
+        if request.samples == 0:
+            response.accepted, response.message = False, "'samples' must be >= 1"
+            return response
+        try:
+            writer = ExperimentBagWriter(
+                request.bag_path, {f'/{t}': name for t, (_, name) in TOPICS.items()},
+                self.typestore)
+        except (BagError, OSError) as err:
+            response.accepted, response.message = False, str(err)
+            return response
+        self.recording = Recording(writer, request.first_sequence, request.samples,
+                                   request.metadata_yaml)
+        self.finished = None
         self.get_logger().info(f'recording {request.bag_path} from sequence '
                                f'{request.first_sequence}, {request.samples} samples')
         response.accepted, response.message = True, str(writer.path)
         return response
 
     def on_message(self, topic, msg_type, raw):
-        with self.lock:
-            rec = self.recording
-            if rec is None:
-                return
-            msg = deserialize_message(raw, msg_type)
-            stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            rec.add(topic, msg.sequence, stamp, bytes(raw),
-                    getattr(msg, 'experiment_sample', None))
-
-    def on_stop(self, request, response):
         rec = self.recording
         if rec is None:
-            response.complete, response.message = False, 'not recording'
+            return
+        msg = deserialize_message(raw, msg_type)
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        rec.add(topic, msg.sequence, stamp, bytes(raw),
+                msg if topic == 'controller_state' else None)
+        if rec.complete:
+            self.close('complete')
+
+    def close(self, how: str):
+        rec, self.recording = self.recording, None
+        rec.writer.close()
+        self.finished = rec
+        self.get_logger().info(f'closed {rec.writer.path} ({how}): '
+                               f'{len(rec.members)}/{rec.samples} samples')
+
+    def on_stop(self, request, response):
+        if self.recording is not None and request.force:
+            self.close('forced')
+        rec = self.recording or self.finished
+        if rec is None:
+            response.message = 'no recording'
             return response
-        rec.done.wait(max(0.0, request.timeout_s))
-        with self.lock:
-            rec.writer.close()
-            self.recording = None
-        response.complete = rec.done.is_set()
+        n = len(rec.written['controller_state'])
+        response.closed = rec is self.finished
+        response.complete = rec.complete
         response.bag_path = str(rec.writer.path)
         response.actuator_states = len(rec.written['actuator_state'])
-        response.controller_states = len(rec.written['controller_state'])
-        response.message = 'complete' if response.complete else 'closed before the window ' \
-                                                                'was complete'
-        self.get_logger().info(f'closed {rec.writer.path}: {response.message}, '
-                               f'{response.controller_states} controller samples')
+        response.controller_states = n
+        response.cost_j = rec.sum_sq / (2 * n) if n else float('nan')
+        response.saturated_fraction = rec.saturated / n if n else 0.0
+        response.last_error_m = rec.last_error
+        response.wall_time_s = ((rec.last_write_s - rec.first_write_s)
+                                if rec.first_write_s is not None else 0.0)
+        response.message = ('complete' if rec.complete else
+                            'closed before every sample was in' if response.closed else
+                            'recording')
         return response
 
     def flush(self):
-        with self.lock:
-            if self.recording is not None:
-                self.recording.writer.flush()
+        if self.recording is not None:
+            self.recording.writer.flush()
 
 
 def main(args=None):
@@ -162,17 +183,14 @@ def main(args=None):
     except ParameterError as err:
         rclpy.try_shutdown()
         raise SystemExit(fail_at_startup(NODE_NAME, err))
-    executor = MultiThreadedExecutor(num_threads=2)
-    executor.add_node(node)
     try:
-        executor.spin()
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        with node.lock:       # a clean stop still leaves a complete bag
-            if node.recording is not None:
-                node.recording.writer.close()
-                node.recording = None
+        if node.recording is not None:       # a clean stop still leaves a complete bag
+            node.recording.writer.close()
+            node.recording = None
         node.destroy_node()
         rclpy.try_shutdown()
 

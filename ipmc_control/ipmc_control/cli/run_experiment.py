@@ -14,6 +14,7 @@ import sys
 
 import rclpy
 from rclpy.action import ActionClient
+from rclpy.signals import SignalHandlerOptions
 
 from ipmc_interfaces.action import RunExperiment
 from ipmc_sim.model.errors import ConfigError as ModelConfigError
@@ -39,7 +40,8 @@ def main(argv=None):
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    rclpy.init()
+    # Ctrl-C must reach us as KeyboardInterrupt (to cancel the goal), not shut rclpy down.
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('run_experiment')
     client = ActionClient(node, RunExperiment, 'run_experiment')
     try:
