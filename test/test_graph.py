@@ -115,7 +115,7 @@ def test_killed_recorder_leaves_a_recoverable_bag(tmp_path):
             os.killpg(graph.procs['recorder'].pid, signal.SIGKILL)
             graph.procs['recorder'].wait()
         finally:
-            os.killpg(client.pid, signal.SIGINT)
+            os.killpg(client.pid, signal.SIGKILL)   # the client's fate is not under test
             client.wait(20)
     damaged = files[0].parent
     assert not (damaged / 'metadata.yaml').exists()
