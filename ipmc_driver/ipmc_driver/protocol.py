@@ -46,7 +46,8 @@ def parse_meas(line: str) -> Measurement:
 
 
 def format_meas(m: Measurement) -> str:
-    return f'MEAS {m.displacement_m!r} {m.current_a!r} {m.applied_voltage_v!r}\n'
+    return (f'MEAS {float(m.displacement_m)!r} {float(m.current_a)!r} '
+            f'{float(m.applied_voltage_v)!r}\n')
 
 
 def _number(text: str, line: str) -> float:

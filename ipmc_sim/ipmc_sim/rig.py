@@ -2,8 +2,9 @@
 
 A real rig is sampled, not simulated in batches: at t_k the sensor is read while the
 previous command is still held, then the new command is applied until t_{k+1}. `SimulatedRig`
-keeps the plant state between samples and reproduces exactly that order, so a closed loop
-around it behaves as one around the hardware (no ROS here; nodes wrap it).
+keeps the plant state between samples and reproduces exactly that order (with the scalar
+one-sample step of model/stepper.py), so a closed loop around it behaves as one around the
+hardware (no ROS here; nodes wrap it).
 """
 from dataclasses import dataclass
 import math
@@ -15,6 +16,7 @@ from .model.errors import ConfigError
 from .model.geometry import Geometry
 from .model.parameters import load_parameters
 from .model.plant import Plant, PlantState
+from .model.stepper import step
 from .model.sensor import LaserSensor
 
 # The rig settings and their defaults: the chapter's IFT sample (35 x 10 x 0.2 mm, 5 mm
@@ -48,11 +50,6 @@ class SimulatedRig:
         if plant.sensor is None:
             raise ValueError('the simulated rig needs a plant with a laser sensor')
         self.plant = plant
-        # The rig reads the laser itself (one sample, its own noise stream); the plant it
-        # steps carries no sensor so the elastic curve is not built twice.
-        self.sensor = plant.sensor
-        self._stepped = Plant(plant.geometry, plant.params, plant.beam.segment_length_m,
-                              plant.driver, None, plant.allow_extrapolation)
         self.sample_period_s = float(sample_period_s)
         self.sequence = 0
         self.reset()
@@ -61,9 +58,8 @@ class SimulatedRig:
         """Back to rest at 0 V, the noise generator restarted from the seed; the sequence
         keeps counting so that samples stay unique."""
         self._state = PlantState()
-        self._held_v = 0.0
-        self._rng = np.random.default_rng(self.sensor.seed)
-        self._sample = self._observe(self._state, 0.0)
+        self._rng = np.random.default_rng(self.plant.sensor.seed)
+        self._sample = self._reading(step(self.plant, self._state, 0.0, 0.0))
 
     @property
     def sample(self) -> RigSample:
@@ -74,25 +70,18 @@ class SimulatedRig:
         """Hold `voltage_v` over [t_k, t_k+1), then read the rig at t_k+1."""
         if not math.isfinite(voltage_v):
             raise ValueError(f"'voltage' must be finite, got {voltage_v!r}")
-        h = self.sample_period_s
-        # Two samples of the held voltage: index 1 is t_k+1 with the command still held.
-        result = self._stepped.simulate(np.array([voltage_v, voltage_v]), h, self._state)
-        self._state = result.state_at(1)
-        self._held_v = float(result.voltage_v[1])
+        held = step(self.plant, self._state, voltage_v, self.sample_period_s)
+        self._state = held.state
         self.sequence += 1
-        self._sample = self._reading(result, 1)
+        self._sample = self._reading(held)
         return self._sample
 
-    def _observe(self, state: PlantState, voltage_v: float) -> RigSample:
-        return self._reading(self._stepped.simulate(np.array([voltage_v]), self.sample_period_s,
-                                                    state), 0)
-
-    def _reading(self, result, k: int) -> RigSample:
-        curve = self._stepped.beam.shape(result.moment_nm[k:k + 1])
-        reading = self.sensor.measure(curve, self._rng)
-        return RigSample(self.sequence, self.sequence * self.sample_period_s,
-                         float(result.voltage_v[k]), float(result.current_a[k]),
-                         float(reading[0]), float(result.tip_angle_rad[k]))
+    def _reading(self, held) -> RigSample:
+        moment = np.array([held.moment_nm])
+        reading = self.plant.sensor.measure(self.plant.beam.shape(moment), self._rng)
+        _, _, tip_angle = self.plant.beam.free_tip(moment)
+        return RigSample(self.sequence, self.sequence * self.sample_period_s, held.voltage_v,
+                         held.current_a, float(reading[0]), float(tip_angle[0]))
 
 
 def rig_from_settings(settings: dict) -> SimulatedRig:

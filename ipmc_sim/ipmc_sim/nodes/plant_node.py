@@ -4,8 +4,9 @@ Stands in for the hardware driver: subscribes `voltage_command`, publishes `actu
 with the same message and meaning, so nothing downstream can tell the two apart.
 
 Time modes
-- realtime: a wall-clock timer at `sample_rate_hz`; the latest command is held. A tick that
-  comes more than one period late advances the model over the missed samples too, and their
+- realtime: a sampling thread of its own sleeps to absolute deadlines on the steady clock
+  (the executor's timers jitter by milliseconds when it is busy); the latest command is held.
+  A tick more than one period late advances the model over the missed samples too, and their
   sequence numbers are skipped (a gap = a dropped sample).
 - lockstep: the node publishes /clock and the state of sample k, then waits for the command
   answering k (`VoltageCommand.sequence == k`) before it advances. Experiments run as fast as
@@ -14,6 +15,7 @@ Time modes
 Service `reset` (ipmc_interfaces/srv/ResetPlant): back to rest at 0 V.
 """
 import math
+import threading
 import time
 
 import rclpy
@@ -91,8 +93,10 @@ class PlantSimNode(Node):
             self.create_timer(REANNOUNCE_S, self.reannounce)
         else:
             self.period_s = self.rig.sample_period_s
-            self.start = time.monotonic()
-            self.timer = self.create_timer(self.period_s, self.on_tick)
+            self.lock = threading.Lock()        # the rig: sampling thread vs reset service
+            self.stopping = threading.Event()
+            self.sampler = threading.Thread(target=self.sample_forever, daemon=True)
+            self.sampler.start()
         self.get_logger().info(f'{self.mode} at {self.settings["sample_rate_hz"]:g} Hz, '
                                f'laser at {self.settings["laser_position_m"]:g} m')
 
@@ -117,17 +121,35 @@ class PlantSimNode(Node):
         self.publish(self.rig.advance(v))
 
     # --- realtime -------------------------------------------------------------------------
-    def on_tick(self):
-        due = int((time.monotonic() - self.start) / self.period_s + 1e-6)
-        if due <= self.rig.sequence:
-            return
-        while self.rig.sequence < due:   # a late tick catches up; the missed are not published
-            sample = self.rig.advance(self.held_v)
-        self.publish(sample)
+    def sample_forever(self):
+        start = time.monotonic()
+        while not self.stopping.is_set():
+            with self.lock:
+                deadline = start + (self.rig.sequence + 1) * self.period_s
+            delay = deadline - time.monotonic()
+            if delay > 0 and self.stopping.wait(delay):
+                return
+            stamp = self.get_clock().now().to_msg()     # the sample is taken now
+            due = int((time.monotonic() - start) / self.period_s + 1e-9)
+            with self.lock:
+                while self.rig.sequence < due:   # late: catch up, the missed not published
+                    sample = self.rig.advance(self.held_v)
+            self.publish(sample, stamp)
+
+    def destroy_node(self):
+        if self.mode == 'realtime':
+            self.stopping.set()
+            self.sampler.join(timeout=2.0)
+        return super().destroy_node()
 
     def on_reset(self, request, response):
-        self.rig.reset()
-        self.held_v = 0.0
+        if self.mode == 'realtime':
+            with self.lock:
+                self.rig.reset()
+                self.held_v = 0.0
+        else:
+            self.rig.reset()
+            self.held_v = 0.0
         response.success = True
         response.message = 'at rest, 0 V'
         # Lockstep: sample next_sequence goes out with the next re-announcement, once the
@@ -136,13 +158,11 @@ class PlantSimNode(Node):
         response.lockstep = self.mode == 'lockstep'
         return response
 
-    def publish(self, sample):
+    def publish(self, sample, stamp=None):
         msg = ActuatorState()
         if self.mode == 'lockstep':
             stamp = rclpy.time.Time(nanoseconds=round(sample.time_s * 1e9)).to_msg()
             self.clock_pub.publish(Clock(clock=stamp))
-        else:
-            stamp = self.get_clock().now().to_msg()
         msg.header.stamp = stamp
         msg.header.frame_id = self.frame_id
         msg.sequence = sample.sequence
