@@ -7,7 +7,9 @@
   experiment (from arming the controller to its last sample, reported by the runner);
 - real time: plant_sim on the wall clock at 100 Hz and 500 Hz for 60 s; from the recorded
   bag, period jitter |t_k - t_k-1 - T| (p50, p99, max, from the sample stamps the plant takes
-  at each tick) and dropped samples (sequence numbers missing in the bag).
+  at each tick) and dropped samples (sequence numbers missing in the bag). Baseline: the
+  same statistics of a bare Python loop sleeping to 100 Hz deadlines for 20 s, nothing else
+  running: the machine's own timer floor.
 
 Last line: lockstep_rtf_10hz=<x> rt100_p99_jitter_ms=<y> dropped=<n>
 (dropped: total over both real-time runs).
@@ -86,6 +88,19 @@ def jitter(result, rate_hz):
     return np.percentile(dev_ms, 50), np.percentile(dev_ms, 99), dev_ms.max(), dropped
 
 
+def bare_timer_jitter(rate_hz, seconds):
+    """p50, p99, max [ms] of |t_k - t_k-1 - T| for a loop sleeping to absolute deadlines."""
+    period, stamps = 1.0 / rate_hz, []
+    start = time.monotonic()
+    for k in range(1, int(seconds * rate_hz)):
+        delay = start + k * period - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        stamps.append(time.monotonic())
+    dev = 1e3 * np.abs(np.diff(stamps) - period)
+    return np.percentile(dev, 50), np.percentile(dev, 99), dev.max()
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--duration', type=float, default=60.0, help='experiment length [s]')
@@ -103,6 +118,9 @@ def main():
                   f'in-process without ROS {base:.2f} s (real-time factor {d / base:.0f}); '
                   f'ROS graph / in-process time = {result["wall_time_s"] / base:.1f}')
         stats, dropped = {}, 0
+        p50, p99, worst = bare_timer_jitter(100.0, 20.0)
+        print(f'baseline: bare Python loop at 100 Hz: jitter p50 {p50:.3f} ms, p99 {p99:.3f} '
+              f'ms, max {worst:.3f} ms')
         for rate in (100.0, 500.0):
             result = run_rig(config_for(rate, 'realtime', d, tmp), tmp / f'realtime{rate:g}')
             p50, p99, worst, lost = jitter(result, rate)

@@ -36,7 +36,10 @@ def rig(tmp_path_factory):
                               start_new_session=True)
     lifecycle = subprocess.run([RUN, 'ipmc_driver', 'driver_lifecycle', 'configure', 'activate'],
                                capture_output=True, text=True, cwd=REPO, timeout=60)
-    assert lifecycle.returncode == 0, lifecycle.stderr + (tmp / 'driver.log').read_text()
+    if lifecycle.returncode != 0:
+        for proc in (driver, emulator):
+            os.killpg(proc.pid, signal.SIGKILL)
+        pytest.fail(lifecycle.stderr + (tmp / 'driver.log').read_text())
     rclpy.init()
     node = rclpy.create_node('driver_test')
     from ipmc_interfaces.msg import ActuatorState, VoltageCommand
@@ -72,13 +75,20 @@ def rig(tmp_path_factory):
                                   capture_output=True, text=True, cwd=REPO, timeout=60)
 
         pty_path = pty
-    yield Rig()
-    node.destroy_node()
-    rclpy.try_shutdown()
-    for proc in (driver, emulator):
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
-            proc.wait(10)
+    try:
+        yield Rig()
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for proc in (driver, emulator):       # never leave a process behind
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGINT)
+        for proc in (driver, emulator):
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
 
 
 def test_driver_applies_commands_within_the_clamp(rig):
