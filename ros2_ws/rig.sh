@@ -34,7 +34,18 @@ out="$(cd "$out" && pwd)"
 
 "$WS/setup.sh" >/dev/null
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 1 ))}"
+# A domain of its own: the first of 1..99 (from a random start) whose lock no other rig.sh
+# run holds; the lock lives as long as this script (fd 9), so two runs never share one.
+if [ -z "${ROS_DOMAIN_ID:-}" ]; then
+    start_id=$(( RANDOM % 99 ))
+    for i in $(seq 0 98); do
+        id=$(( (start_id + i) % 99 + 1 ))
+        exec 9>"${TMPDIR:-/tmp}/ipmc_rig_domain_$id.lock"
+        if flock -n 9; then export ROS_DOMAIN_ID=$id; break; fi
+        exec 9>&-
+    done
+    [ -n "${ROS_DOMAIN_ID:-}" ] || { echo "[rig] no free ROS domain in 1..99" >&2; exit 1; }
+fi
 cd "$REPO"   # relative paths in the config (parameters_file) are relative to the repo
 
 pids=()

@@ -208,3 +208,21 @@ def test_rig_script_leaves_no_process_behind_on_ctrl_c(tmp_path):
     time.sleep(0.5)
     left = subprocess.run(['pgrep', '-f', str(config)], capture_output=True, text=True).stdout
     assert left.strip() == '', f'processes left running: {left}'
+
+
+def test_gain_scheduled_mode_uses_eqs_2_21_to_2_23(tmp_path):
+    from ipmc_control.schedule import LogGainSchedule
+    config = experiment_config(tmp_path, run_experiment={
+        'duration_s': 20.0, 'mode': 'gain_scheduled',
+        'reference': {'kind': 'levels', 'levels_m': [2e-3, 1e-4], 'hold_s': 10.0}})
+    with Graph(config, tmp_path) as graph:
+        done = graph.run_experiment(tmp_path / 'out')
+    assert done.returncode == 0, done.stdout + done.stderr
+    bag = json.loads((tmp_path / 'out' / 'result.json').read_text())['bag_path']
+    ctrl = read_experiment(bag).topics['/controller_state']
+    schedule = LogGainSchedule()
+    for r, kp, ki, kd in zip(ctrl['reference'], ctrl['kp'], ctrl['ki'], ctrl['kd']):
+        g = schedule.gains(r)
+        assert (kp, ki, kd) == pytest.approx((g.kp, g.ki, g.kd), rel=1e-12)
+    # 100 um is below the 300 um cut-off: the 300 um gains hold there.
+    assert ctrl['kp'][-1] == pytest.approx(schedule.gains(3e-4).kp)

@@ -9,9 +9,7 @@ Gains are also parameters (kp, ki, kd) and can be changed while running, without
 """
 import math
 
-import rclpy
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
@@ -19,7 +17,8 @@ from std_srvs.srv import Trigger
 from ipmc_interfaces.msg import ActuatorState, ControllerState, VoltageCommand
 from ipmc_interfaces.srv import StartExperiment
 from ipmc_sim.ros_qos import SAMPLE_QOS as QOS
-from ipmc_sim.ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
+from ipmc_sim.ros_node import run_node
+from ipmc_sim.ros_params import ParameterError, declare, reject_unknown_overrides
 
 from .errors import ConfigError
 from .messages import reference_from_msg
@@ -172,19 +171,7 @@ class ControllerNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = ControllerNode()
-    except ParameterError as err:
-        rclpy.try_shutdown()
-        raise SystemExit(fail_at_startup(NODE_NAME, err))
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(ControllerNode, NODE_NAME, args)
 
 
 if __name__ == '__main__':

@@ -20,10 +20,8 @@ import subprocess
 import threading
 import time
 
-import rclpy
 from rclpy.action import ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 import yaml
@@ -32,7 +30,8 @@ from ipmc_interfaces.action import RunExperiment
 from ipmc_interfaces.msg import ActuatorState
 from ipmc_interfaces.srv import ResetPlant, StartExperiment, StartRecording, StopRecording
 from ipmc_sim.ros_qos import SAMPLE_QOS
-from ipmc_sim.ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
+from ipmc_sim.ros_node import run_node
+from ipmc_sim.ros_params import ParameterError, declare, reject_unknown_overrides
 
 from .errors import ConfigError
 from .messages import reference_from_msg
@@ -248,21 +247,7 @@ class ExperimentRunnerNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = ExperimentRunnerNode()
-    except ParameterError as err:
-        rclpy.try_shutdown()
-        raise SystemExit(fail_at_startup(NODE_NAME, err))
-    executor = MultiThreadedExecutor(num_threads=2)
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(ExperimentRunnerNode, NODE_NAME, args, threads=2)
 
 
 if __name__ == '__main__':

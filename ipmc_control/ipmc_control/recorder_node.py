@@ -12,16 +12,15 @@ flushed every `flush_period_s`, so a recorder killed with SIGKILL loses at most 
 """
 import time
 
-import rclpy
 from ament_index_python.packages import get_package_share_directory
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from ipmc_interfaces.msg import ActuatorState, ControllerState, VoltageCommand
 from ipmc_interfaces.srv import StartRecording, StopRecording
 from ipmc_sim.ros_qos import SAMPLE_QOS as QOS
-from ipmc_sim.ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
+from ipmc_sim.ros_node import run_node
+from ipmc_sim.ros_params import declare, reject_unknown_overrides
 
 from .bags import BagError, ExperimentBagWriter, typestore_with
 
@@ -171,28 +170,18 @@ class RecorderNode(Node):
                             'recording')
         return response
 
+    def destroy_node(self):
+        if self.recording is not None:       # a clean stop still leaves a complete bag
+            self.close('shutdown')
+        return super().destroy_node()
+
     def flush(self):
         if self.recording is not None:
             self.recording.writer.flush()
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = RecorderNode()
-    except ParameterError as err:
-        rclpy.try_shutdown()
-        raise SystemExit(fail_at_startup(NODE_NAME, err))
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node.recording is not None:       # a clean stop still leaves a complete bag
-            node.recording.writer.close()
-            node.recording = None
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(RecorderNode, NODE_NAME, args)
 
 
 if __name__ == '__main__':

@@ -10,15 +10,14 @@ backend. A transport error sets 0 V (if the device still listens) and goes to Er
 import math
 import time
 
-import rclpy
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import TransitionCallbackReturn
 
 from ipmc_interfaces.msg import ActuatorState, VoltageCommand
 from ipmc_sim.ros_qos import SAMPLE_QOS as QOS
-from ipmc_sim.ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
+from ipmc_sim.ros_node import run_node
+from ipmc_sim.ros_params import ParameterError, declare, reject_unknown_overrides
 
 from .errors import ConfigError, TransportError
 from .safety import SafetyLayer
@@ -101,6 +100,10 @@ class DriverNode(LifecycleNode):
         self.safe_stop(close=True)
         return TransitionCallbackReturn.SUCCESS
 
+    def destroy_node(self):
+        self.safe_stop(close=True)     # 0 V whatever state the node was in
+        return super().destroy_node()
+
     def safe_stop(self, close=False):
         """0 V first, then stop sampling (and disconnect)."""
         self.safety.zero()
@@ -123,9 +126,10 @@ class DriverNode(LifecycleNode):
             self.get_logger().error(fault)
 
     def on_tick(self):
-        stamp = self.get_clock().now().to_msg()   # the sample time: when its output was set
+        now = time.monotonic()                      # steady clock: slew and watchdog
+        stamp = self.get_clock().now().to_msg()     # the sample time: when its output was set
         was_stale = self.safety.stale
-        voltage = self.safety.output(time.monotonic())
+        voltage = self.safety.output(now)
         if self.safety.stale and not was_stale:
             self.get_logger().warning('no fresh command: watchdog holds 0 V')
         try:
@@ -149,20 +153,7 @@ class DriverNode(LifecycleNode):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = DriverNode()
-    except ParameterError as err:
-        rclpy.try_shutdown()
-        raise SystemExit(fail_at_startup(NODE_NAME, err))
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.safe_stop(close=True)     # 0 V whatever state the node was in
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(DriverNode, NODE_NAME, args)
 
 
 if __name__ == '__main__':

@@ -5,8 +5,6 @@ checks a declared range itself; this adds the two checks it lacks: string choice
 parameter-file keys that no parameter was declared for (rclpy ignores those silently, so a
 misspelt key would run with the default).
 """
-import sys
-
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
 
@@ -49,9 +47,3 @@ def reject_unknown_overrides(node):
     if unknown:
         raise ParameterError(f"unknown parameter(s) for node '{node.get_name()}': "
                              f"{', '.join(unknown)}")
-
-
-def fail_at_startup(node_name: str, err: Exception) -> int:
-    """Report a configuration error on stderr (the node may not exist) and return exit code 2."""
-    print(f'[{node_name}] configuration error: {err}', file=sys.stderr, flush=True)
-    return 2

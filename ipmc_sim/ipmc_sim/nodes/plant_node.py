@@ -19,7 +19,6 @@ import threading
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
@@ -29,7 +28,8 @@ from ipmc_interfaces.srv import ResetPlant
 from ..model.errors import ConfigError
 from ..rig import RIG_DEFAULTS, rig_from_settings
 from ..ros_qos import SAMPLE_QOS
-from ..ros_params import ParameterError, declare, fail_at_startup, reject_unknown_overrides
+from ..ros_node import run_node
+from ..ros_params import ParameterError, declare, reject_unknown_overrides
 
 NODE_NAME = 'plant_sim'
 REANNOUNCE_S = 0.05
@@ -175,19 +175,7 @@ class PlantSimNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = PlantSimNode()
-    except ParameterError as err:
-        rclpy.try_shutdown()
-        raise SystemExit(fail_at_startup(NODE_NAME, err))
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(PlantSimNode, NODE_NAME, args)
 
 
 if __name__ == '__main__':
