@@ -16,6 +16,7 @@ from rclpy.lifecycle import TransitionCallbackReturn
 
 from ipmc_interfaces.msg import ActuatorState, VoltageCommand
 from ipmc_sim.ros_qos import SAMPLE_QOS as QOS
+from ipmc_sim.ros_messages import actuator_state
 from ipmc_sim.ros_node import run_node
 from ipmc_sim.ros_params import ParameterError, declare, reject_unknown_overrides
 
@@ -139,16 +140,9 @@ class DriverNode(LifecycleNode):
             self.get_logger().error(f'{err}: 0 V, sampling stopped')
             self.safe_stop()
             return
-        msg = ActuatorState()
-        msg.header.stamp = stamp
-        msg.header.frame_id = self.frame_id
-        msg.sequence = self.sequence
-        msg.applied_voltage = m.applied_voltage_v
-        msg.current = m.current_a
-        msg.displacement = m.displacement_m
-        msg.tip_angle = math.nan
-        msg.force = math.nan
-        self.pub.publish(msg)
+        self.pub.publish(actuator_state(stamp, self.frame_id, self.sequence,
+                                        m.applied_voltage_v, m.current_a, m.displacement_m,
+                                        math.nan, math.nan))   # angle, force: not measured
         self.sequence += 1
 
 

@@ -28,6 +28,7 @@ from ipmc_interfaces.srv import ResetPlant
 from ..model.errors import ConfigError
 from ..rig import RIG_DEFAULTS, rig_from_settings
 from ..ros_qos import SAMPLE_QOS
+from ..ros_messages import actuator_state
 from ..ros_node import run_node
 from ..ros_params import ParameterError, declare, reject_unknown_overrides
 
@@ -72,7 +73,7 @@ class PlantSimNode(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self.rig, self.settings = declare_rig(self)
-        self.mode = declare(self, 'time_mode', 'realtime', 'realtime (wall-clock timer) or '
+        self.mode = declare(self, 'time_mode', 'realtime', 'realtime (wall clock) or '
                             'lockstep (advance on each answered command, publish /clock)',
                             choices=('realtime', 'lockstep'))
         self.frame_id = declare(self, 'frame_id', 'ipmc', 'frame_id of the published states')
@@ -83,7 +84,7 @@ class PlantSimNode(Node):
                                  SAMPLE_QOS)
         self.create_service(ResetPlant, '~/reset', self.on_reset)
         self.held_v = 0.0
-        self.stale_commands = 0
+        self.lock = threading.Lock()            # the rig: sampling thread vs reset service
         if self.mode == 'lockstep':
             self.clock_pub = self.create_publisher(Clock, '/clock', 10)
             # While no command arrives, sample k is announced again every REANNOUNCE_S: a
@@ -93,7 +94,6 @@ class PlantSimNode(Node):
             self.create_timer(REANNOUNCE_S, self.reannounce)
         else:
             self.period_s = self.rig.sample_period_s
-            self.lock = threading.Lock()        # the rig: sampling thread vs reset service
             self.stopping = threading.Event()
             self.sampler = threading.Thread(target=self.sample_forever, daemon=True)
             self.sampler.start()
@@ -115,8 +115,7 @@ class PlantSimNode(Node):
             self.held_v = v
             return
         if msg.sequence != self.rig.sequence:
-            self.stale_commands += 1   # an answer to an older sample: already advanced
-            return
+            return                     # an answer to an older sample: already advanced
         self.advanced = True
         self.publish(self.rig.advance(v))
 
@@ -132,6 +131,8 @@ class PlantSimNode(Node):
             stamp = self.get_clock().now().to_msg()     # the sample is taken now
             due = int((time.monotonic() - start) / self.period_s + 1e-9)
             with self.lock:
+                if due <= self.rig.sequence:      # woke a hair early: wait again
+                    continue
                 while self.rig.sequence < due:   # late: catch up, the missed not published
                     sample = self.rig.advance(self.held_v)
             self.publish(sample, stamp)
@@ -143,11 +144,7 @@ class PlantSimNode(Node):
         return super().destroy_node()
 
     def on_reset(self, request, response):
-        if self.mode == 'realtime':
-            with self.lock:
-                self.rig.reset()
-                self.held_v = 0.0
-        else:
+        with self.lock:
             self.rig.reset()
             self.held_v = 0.0
         response.success = True
@@ -159,19 +156,13 @@ class PlantSimNode(Node):
         return response
 
     def publish(self, sample, stamp=None):
-        msg = ActuatorState()
         if self.mode == 'lockstep':
             stamp = rclpy.time.Time(nanoseconds=round(sample.time_s * 1e9)).to_msg()
             self.clock_pub.publish(Clock(clock=stamp))
-        msg.header.stamp = stamp
-        msg.header.frame_id = self.frame_id
-        msg.sequence = sample.sequence
-        msg.applied_voltage = sample.applied_voltage_v
-        msg.current = sample.current_a
-        msg.displacement = sample.displacement_m
-        msg.tip_angle = sample.tip_angle_rad
-        msg.force = 0.0            # free tip: nothing to push against
-        self.state_pub.publish(msg)
+        self.state_pub.publish(actuator_state(
+            stamp, self.frame_id, sample.sequence, sample.applied_voltage_v, sample.current_a,
+            sample.displacement_m, sample.tip_angle_rad,
+            0.0))                  # force: a free tip has nothing to push against
 
 
 def main(args=None):
