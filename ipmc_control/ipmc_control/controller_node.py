@@ -116,6 +116,8 @@ class ControllerNode(Node):
         self.experiment = (reference, request.first_sequence, request.samples,
                            request.mode == 'gain_scheduled')
         self.mode, self.sample = request.mode, 0
+        # Sequences count per actuator process: a restarted driver starts again from 0.
+        self.last_sequence = request.first_sequence - 1
         response.accepted, response.message = True, f'armed for sequence {request.first_sequence}'
         return response
 
