@@ -95,7 +95,22 @@ runner_args=(-p "bag_root:=$out/bags" -p "config_files:=[$config]")
 start ipmc_control experiment_runner "${runner_args[@]}"
 
 echo "[rig] domain $ROS_DOMAIN_ID, logs in $out/logs; waiting for ${nodes[*]}"
-if ! "$WS/run.sh" ipmc_control wait_for_graph "${nodes[@]}" --timeout 30; then
+# Wait for the graph, but stop at once when a node exits (a bad parameter: exit code 2).
+"$WS/run.sh" ipmc_control wait_for_graph "${nodes[@]}" --timeout 30 &
+waiter=$!
+while kill -0 "$waiter" 2>/dev/null; do
+    for pid in "${pids[@]}"; do
+        if ! kill -0 "$pid" 2>/dev/null; then
+            kill "$waiter" 2>/dev/null || true
+            echo "[rig] a node stopped at start-up:" >&2
+            grep -h "configuration error" "$out"/logs/*.log >&2 || \
+                for log in "$out"/logs/*.log; do echo "--- $log"; tail -5 "$log"; done >&2
+            exit 2
+        fi
+    done
+    sleep 0.2
+done
+if ! wait "$waiter"; then
     for log in "$out"/logs/*.log; do echo "--- $log"; tail -5 "$log"; done >&2
     exit 1
 fi

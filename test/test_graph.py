@@ -134,6 +134,8 @@ def test_killed_recorder_leaves_a_recoverable_bag(tmp_path):
     ('plant_sim', 'ipmc_sim', 'lazer_position_m', 0.02, 'unknown parameter.*lazer_position_m'),
     ('plant_sim', 'ipmc_sim', 'time_mode', 'fast', "'time_mode' must be one of"),
     ('plant_sim', 'ipmc_sim', 'sample_rate_hz', 'ten', "sample_rate_hz"),
+    ('plant_sim', 'ipmc_sim', 'parameters_file', 'no/such.yaml',
+     "cannot read parameter file 'no/such.yaml'"),
     ('controller', 'ipmc_control', 'kp', -5.0, "'kp' must be in"),
     ('controller', 'ipmc_control', 'anti_windup', 'none', "'anti_windup' must be one of"),
 ])
@@ -226,3 +228,16 @@ def test_gain_scheduled_mode_uses_eqs_2_21_to_2_23(tmp_path):
         assert (kp, ki, kd) == pytest.approx((g.kp, g.ki, g.kd), rel=1e-12)
     # 100 um is below the 300 um cut-off: the 300 um gains hold there.
     assert ctrl['kp'][-1] == pytest.approx(schedule.gains(3e-4).kp)
+
+
+def test_rig_script_stops_at_once_on_a_bad_config(tmp_path):
+    config = experiment_config(tmp_path, controller={'kp': -1.0})
+    start = time.monotonic()
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out')],
+                          capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert done.returncode == 2
+    assert "'kp' must be in [0, 1e+06]" in done.stderr
+    assert time.monotonic() - start < 25          # not the 30 s graph timeout
+    assert not (tmp_path / 'out' / 'bags').exists()   # nothing ran, nothing written
+    left = subprocess.run(['pgrep', '-f', str(config)], capture_output=True, text=True).stdout
+    assert left.strip() == ''
