@@ -241,3 +241,55 @@ def test_rig_script_stops_at_once_on_a_bad_config(tmp_path):
     assert not (tmp_path / 'out' / 'bags').exists()   # nothing ran, nothing written
     left = subprocess.run(['pgrep', '-f', str(config)], capture_output=True, text=True).stdout
     assert left.strip() == ''
+
+
+def test_gain_change_at_run_time_is_bumpless(tmp_path):
+    import rclpy
+    from rclpy.action import ActionClient
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    from ipmc_interfaces.action import RunExperiment
+
+    config = experiment_config(tmp_path)
+    with Graph(config, tmp_path):
+        rclpy.init()
+        node = rclpy.create_node('gain_change_test')
+        try:
+            params = AsyncParameterClient(node, 'controller')
+            assert params.wait_for_services(timeout_sec=20)
+            client = ActionClient(node, RunExperiment, 'run_experiment')
+            assert client.wait_for_server(timeout_sec=20)
+            goal = RunExperiment.Goal(duration_s=60.0, sample_rate_hz=10.0, mode='pid',
+                                      kp=1000.0, ki=500.0, kd=0.0, label='gains')
+            goal.reference.kind, goal.reference.amplitude_m, goal.reference.hold_s = \
+                'stairs', 1e-3, 15.0
+            progress = []
+            sent = client.send_goal_async(goal, feedback_callback=lambda f: progress.append(
+                f.feedback.samples_done))
+            rclpy.spin_until_future_complete(node, sent, timeout_sec=20)
+            done = sent.result().get_result_async()
+            changed = None
+            while not done.done():
+                rclpy.spin_once(node, timeout_sec=0.01)
+                if changed is None and progress and progress[-1] >= 155:   # just after 15 s
+                    changed = params.set_parameters([Parameter('kp', value=3000.0)])
+            rclpy.spin_until_future_complete(node, changed, timeout_sec=10)
+            assert changed.result().results[0].successful
+            refused = params.set_parameters([Parameter('kp', value=-1.0)])
+            rclpy.spin_until_future_complete(node, refused, timeout_sec=10)
+            assert not refused.result().results[0].successful
+            assert 'kp out of range' in refused.result().results[0].reason   # rclpy's check
+            bag = done.result().result.bag_path
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+    ctrl = read_experiment(bag).topics['/controller_state']
+    k = int(np.flatnonzero(ctrl['kp'] == 3000.0)[0])
+    assert 150 < k < 300 and np.all(ctrl['kp'][k:] == 3000.0) and not ctrl['saturated'][k]
+    e = -ctrl['error']                               # control error r - y
+    u = ctrl['output']
+    # Integrator re-based at the switch: u_k = u_k-1 + Kp_new (e_k - e_k-1) + Ki T e_k-1,
+    # where a bump would add (Kp_new - Kp_old) e_k (here about 1 V).
+    expected = u[k - 1] + 3000.0 * (e[k] - e[k - 1]) + 500.0 * 0.1 * e[k - 1]
+    assert u[k] == pytest.approx(expected, rel=1e-9, abs=1e-12)
+    assert abs(2000.0 * e[k]) > 0.2                  # the bump this avoided was real
