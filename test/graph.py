@@ -69,3 +69,23 @@ class Graph:
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
+
+
+def send_stairs_goal(node, duration_s: float, hold_s: float, label: str, on_feedback):
+    """Send the chapter's PID stair step (1 mm, initial gains) to the experiment runner from
+    a test's own rclpy node; returns the accepted goal handle."""
+    import rclpy
+    from rclpy.action import ActionClient
+    from ipmc_control.messages import reference_to_msg
+    from ipmc_control.reference import Reference
+    from ipmc_interfaces.action import RunExperiment
+
+    client = ActionClient(node, RunExperiment, 'run_experiment')
+    assert client.wait_for_server(timeout_sec=20)
+    goal = RunExperiment.Goal(duration_s=duration_s, sample_rate_hz=10.0, mode='pid',
+                              kp=1000.0, ki=500.0, kd=0.0, label=label)
+    reference_to_msg(Reference('stairs', 1e-3, hold_s), goal.reference)
+    sent = client.send_goal_async(goal, feedback_callback=on_feedback)
+    rclpy.spin_until_future_complete(node, sent, timeout_sec=20)
+    assert sent.result() is not None and sent.result().accepted
+    return sent.result()

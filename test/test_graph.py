@@ -13,7 +13,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from graph import REPO, RUN, Graph, experiment_config
+from graph import REPO, RUN, Graph, experiment_config, send_stairs_goal
 from ipmc_control.bags import read_experiment, recover
 
 TOPICS = ('/actuator_state', '/voltage_command', '/controller_state')
@@ -149,8 +149,6 @@ def test_bad_parameter_stops_node_at_startup(tmp_path, node, package, key, value
 
 def test_cancel_stops_the_experiment_at_zero_volts(tmp_path):
     import rclpy
-    from rclpy.action import ActionClient
-    from ipmc_interfaces.action import RunExperiment
     from ipmc_interfaces.msg import VoltageCommand
     from ipmc_sim.ros_qos import SAMPLE_QOS
 
@@ -162,16 +160,8 @@ def test_cancel_stops_the_experiment_at_zero_volts(tmp_path):
             commands = []
             node.create_subscription(VoltageCommand, 'voltage_command', commands.append,
                                      SAMPLE_QOS)
-            client = ActionClient(node, RunExperiment, 'run_experiment')
-            assert client.wait_for_server(timeout_sec=20)
-            goal = RunExperiment.Goal(duration_s=600.0, sample_rate_hz=10.0, mode='pid',
-                                      kp=1000.0, ki=500.0, kd=0.0, label='cancel')
-            goal.reference.kind, goal.reference.amplitude_m, goal.reference.hold_s = \
-                'stairs', 1e-3, 150.0
             feedback = []
-            sent = client.send_goal_async(goal, feedback_callback=feedback.append)
-            rclpy.spin_until_future_complete(node, sent, timeout_sec=20)
-            handle = sent.result()
+            handle = send_stairs_goal(node, 600.0, 150.0, 'cancel', feedback.append)
             deadline = time.monotonic() + 30
             while len(feedback) < 50 and time.monotonic() < deadline:
                 rclpy.spin_once(node, timeout_sec=0.05)
@@ -245,10 +235,8 @@ def test_rig_script_stops_at_once_on_a_bad_config(tmp_path):
 
 def test_gain_change_at_run_time_is_bumpless(tmp_path):
     import rclpy
-    from rclpy.action import ActionClient
     from rclpy.parameter import Parameter
     from rclpy.parameter_client import AsyncParameterClient
-    from ipmc_interfaces.action import RunExperiment
 
     config = experiment_config(tmp_path)
     with Graph(config, tmp_path):
@@ -257,17 +245,9 @@ def test_gain_change_at_run_time_is_bumpless(tmp_path):
         try:
             params = AsyncParameterClient(node, 'controller')
             assert params.wait_for_services(timeout_sec=20)
-            client = ActionClient(node, RunExperiment, 'run_experiment')
-            assert client.wait_for_server(timeout_sec=20)
-            goal = RunExperiment.Goal(duration_s=60.0, sample_rate_hz=10.0, mode='pid',
-                                      kp=1000.0, ki=500.0, kd=0.0, label='gains')
-            goal.reference.kind, goal.reference.amplitude_m, goal.reference.hold_s = \
-                'stairs', 1e-3, 15.0
             progress = []
-            sent = client.send_goal_async(goal, feedback_callback=lambda f: progress.append(
-                f.feedback.samples_done))
-            rclpy.spin_until_future_complete(node, sent, timeout_sec=20)
-            done = sent.result().get_result_async()
+            done = send_stairs_goal(node, 60.0, 15.0, 'gains', lambda f: progress.append(
+                f.feedback.samples_done)).get_result_async()
             changed = None
             while not done.done():
                 rclpy.spin_once(node, timeout_sec=0.01)
