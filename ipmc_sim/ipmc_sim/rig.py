@@ -77,11 +77,10 @@ class SimulatedRig:
         return self._sample
 
     def _reading(self, held) -> RigSample:
-        moment = np.array([held.moment_nm])
-        reading = self.plant.sensor.measure(self.plant.beam.shape(moment), self._rng)
-        _, _, tip_angle = self.plant.beam.free_tip(moment)
+        curve = self.plant.beam.shape(np.array([held.moment_nm]))
+        reading = self.plant.sensor.measure(curve, self._rng)
         return RigSample(self.sequence, self.sequence * self.sample_period_s, held.voltage_v,
-                         held.current_a, float(reading[0]), float(tip_angle[0]))
+                         held.current_a, float(reading[0]), float(curve.tip_angle[0]))
 
 
 def rig_from_settings(settings: dict) -> SimulatedRig:
