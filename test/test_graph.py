@@ -272,4 +272,6 @@ def test_gain_change_at_run_time_is_bumpless(tmp_path):
     # where a bump would add (Kp_new - Kp_old) e_k (here about 1 V).
     expected = u[k - 1] + 3000.0 * (e[k] - e[k - 1]) + 500.0 * 0.1 * e[k - 1]
     assert u[k] == pytest.approx(expected, rel=1e-9, abs=1e-12)
-    assert abs(2000.0 * e[k]) > 0.2                  # the bump this avoided was real
+    # The bump hypothesis differs from the one checked by 2000 e_k; the test tells them apart
+    # as long as that is far beyond the tolerance above (e_k is set by when the change lands).
+    assert abs(2000.0 * e[k]) > 1e-4
