@@ -98,6 +98,10 @@ class Pid:
         T = cfg.period_s
         error = reference_m - measurement_m
         signal = measurement_m if cfg.derivative_on == 'measurement' else error
+        if self._previous is None and cfg.derivative_on == 'error':
+            # The 1-DOF PID starts from rest (e = 0 before the first sample), as the linear
+            # controller that IFT differentiates does; a measurement derivative has no kick.
+            self._previous = 0.0
         if self._previous is not None:
             tau = cfg.derivative_filter_s
             self._filtered = (tau * self._filtered + signal - self._previous) / (tau + T)
