@@ -9,7 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .pid import Pid
+from .pid import Pid, PidConfig
+from .tuning import Outcome, Request
 
 
 @dataclass(frozen=True)
@@ -38,3 +39,16 @@ def run_loop(rig, pid: Pid, reference_m: np.ndarray) -> LoopRecord:
         u[k], saturated[k] = out.output_v, out.saturated
         sample = rig.advance(u[k])
     return LoopRecord(r, y, u, saturated)
+
+
+
+def loop_runner(rig, config: PidConfig, samples: int):
+    """A `tuning.Tuner` run function that plays each experiment of `samples` samples on
+    `rig` in-process, from rest (rig.reset()) with a fresh PID, as the graph's experiment
+    runner does."""
+    def run(request: Request) -> Outcome:
+        rig.reset()
+        record = run_loop(rig, Pid(request.gains, config),
+                          request.reference.sample(samples, config.period_s))
+        return Outcome(record.reference_m, record.measurement_m, record.saturated)
+    return run

@@ -1,7 +1,5 @@
 """IFT maths: the two-experiment gradient against finite differences of J, the
 Gauss-Newton step and the 100% rule (chapter section 2.4.3.2)."""
-from dataclasses import dataclass
-
 import numpy as np
 import pytest
 
@@ -9,34 +7,10 @@ from ipmc_control.closed_loop import run_loop
 from ipmc_control.ift import IftError, StepSizes, gauss_newton_step, output_sensitivity
 from ipmc_control.pid import Gains, Pid, PidConfig
 from ipmc_control.reference import Reference
+from linear_rig import LinearRig
 
 CONFIG = PidConfig(period_s=0.1, derivative_on='error', derivative_filter_s=0.05,
                    output_min_v=-10.0, output_max_v=10.0)
-
-
-@dataclass
-class Reading:
-    displacement_m: float
-
-
-class LinearRig:
-    """y_k+1 = a y_k + b u_k: a first-order lag with a one-sample delay, noise-free, linear
-    (the case where IFT's gradient is exact). b in m/V."""
-
-    def __init__(self, a=0.8, b=2e-4):
-        self.a, self.b = a, b
-        self.reset()
-
-    def reset(self):
-        self.y = 0.0
-
-    @property
-    def sample(self):
-        return Reading(self.y)
-
-    def advance(self, u):
-        self.y = self.a * self.y + self.b * u
-        return Reading(self.y)
 
 
 def experiments(rig, gains, reference):

@@ -1,0 +1,125 @@
+"""The IFT session: iterations, safety, persistence and resume (pure, in-process loop)."""
+import json
+
+import numpy as np
+import pytest
+
+from ipmc_control.closed_loop import loop_runner
+from ipmc_control.errors import ConfigError
+from ipmc_control.pid import Gains, PidConfig
+from ipmc_control.tuning import (Outcome, Tuner, TuningSettings, TuningStopped, load_state,
+                                 save_state)
+from linear_rig import LinearRig
+
+CONFIG = PidConfig(period_s=0.1, derivative_on='error', derivative_filter_s=0.05,
+                   output_min_v=-10.0, output_max_v=10.0)
+SETTINGS = TuningSettings(target_m=1e-3, iterations=4)
+
+
+def runner():
+    return loop_runner(LinearRig(), CONFIG, SETTINGS.samples)
+
+
+def test_a_session_lowers_j_and_keeps_the_100_percent_rule():
+    saved, events = [], []
+    tuner = Tuner(SETTINGS, CONFIG)
+    state = tuner.run(runner(), save=lambda s: saved.append(json.dumps(s)), report=events.append)
+    costs = [h['cost_j'] for h in state['history']] + [state['final']['cost_j']]
+    assert len(costs) == 5 and all(b < a for a, b in zip(costs, costs[1:]))
+    assert len(saved) == 5                      # after each of 4 iterations, and at the end
+    for h in state['history']:
+        rho = np.array([h['gains'][k] for k in ('kp', 'ki', 'kd')])
+        scale = np.maximum(rho, [0.0, 0.0, rho[0] * 0.1])
+        assert np.all(np.abs(h['step']) <= scale * (1 + 1e-12))
+    row = tuner.table_row()
+    assert row['improvement_percent'] == pytest.approx(100 * (1 - costs[-1] / costs[0]))
+    assert [e.phase for e in events][-1] == 'final'
+
+
+def test_the_gradient_experiment_plays_the_normal_error():
+    seen = []
+    run = runner()
+
+    def recording(request):
+        seen.append(request)
+        return run(request)
+    Tuner(TuningSettings(target_m=1e-3, iterations=1), CONFIG).run(recording)
+    normal, gradient = seen[0], seen[1]
+    out = run(normal)
+    assert gradient.kind == 'gradient' and gradient.reference.hold_s == pytest.approx(0.1)
+    assert np.array(gradient.reference.levels_m) == pytest.approx(
+        out.reference_m - out.measurement_m, abs=1e-15)
+
+
+def test_a_killed_session_resumes_at_the_last_completed_iteration(tmp_path):
+    path = tmp_path / 'state.json'
+    whole = Tuner(SETTINGS, CONFIG).run(runner())
+    run, calls = runner(), []
+
+    def dies_in_iteration_2(request):
+        calls.append(request)
+        if len(calls) == 6:                     # the gradient experiment of iteration 2
+            raise KeyboardInterrupt
+        return run(request)
+    with pytest.raises(KeyboardInterrupt):
+        Tuner(SETTINGS, CONFIG).run(dies_in_iteration_2, save=lambda s: save_state(path, s))
+    state = load_state(path)
+    assert state['iteration'] == 2 and len(state['history']) == 2
+    resumed_calls = []
+
+    def counting(request):
+        resumed_calls.append(request)
+        return run(request)
+    resumed = Tuner(SETTINGS, CONFIG, state).run(counting)
+    assert resumed_calls[0].iteration == 2 and resumed_calls[0].kind == 'normal'
+    assert resumed['final'] == whole['final']   # the plant is deterministic
+    assert resumed['history'] == whole['history']
+
+
+def test_a_state_file_of_other_settings_is_refused(tmp_path):
+    state = Tuner(SETTINGS, CONFIG).state
+    with pytest.raises(ConfigError, match='other settings'):
+        Tuner(TuningSettings(target_m=2e-3, iterations=4), CONFIG, state)
+    (tmp_path / 'bad.json').write_text('{"version": 99}')
+    with pytest.raises(ConfigError, match='version'):
+        load_state(tmp_path / 'bad.json')
+
+
+def test_an_unstable_iteration_restores_the_last_good_gains_with_half_the_step():
+    run, spoiled = runner(), []
+
+    def unstable_in_iteration_1(request):
+        out = run(request)
+        if request.kind == 'normal' and request.iteration == 1 and not spoiled:
+            spoiled.append(request)             # once: a 5 mm excursion
+            return Outcome(out.reference_m, out.measurement_m + 5e-3, out.saturated)
+        return out
+    reports = []
+    state = Tuner(SETTINGS, CONFIG).run(unstable_in_iteration_1, report=reports.append)
+    rejected = [e for e in reports if e.phase == 'rejected']
+    assert len(rejected) == 1 and 'bound' in rejected[0].message
+    first = state['history'][0]
+    rho0 = np.array([first['gains'][k] for k in ('kp', 'ki', 'kd')])
+    retried = state['history'][1]['gains']
+    assert [retried[k] for k in ('kp', 'ki', 'kd')] == pytest.approx(
+        rho0 + 0.5 * np.array(first['step']), rel=1e-12)
+    assert state['step_sizes'] == pytest.approx({'kp': 0.5, 'ki': 0.5, 'kd': 0.25})
+
+
+def test_unstable_initial_gains_stop_the_session():
+    run = runner()
+
+    def saturated(request):
+        out = run(request)
+        return Outcome(out.reference_m, out.measurement_m, np.ones_like(out.saturated))
+    with pytest.raises(TuningStopped, match='initial gains are unstable: output saturated'):
+        Tuner(SETTINGS, CONFIG).run(saturated)
+
+
+def test_settings_are_checked_with_their_ranges():
+    with pytest.raises(ConfigError, match="'iterations' must be an integer in"):
+        TuningSettings(iterations=0)
+    with pytest.raises(ConfigError, match="'gradient_experiment' must be one of"):
+        TuningSettings(gradient_experiment='other')
+    with pytest.raises(ConfigError, match='does not match'):
+        Tuner(TuningSettings(sample_rate_hz=20.0), CONFIG)
