@@ -20,8 +20,10 @@ setup(
         'controller = ipmc_control.controller_node:main',
         'recorder = ipmc_control.recorder_node:main',
         'experiment_runner = ipmc_control.experiment_runner_node:main',
+        'ift_supervisor = ipmc_control.ift_supervisor_node:main',
         'run_experiment = ipmc_control.cli.run_experiment:main',
         'wait_for_graph = ipmc_control.cli.wait_for_graph:main',
         'bag_recover = ipmc_control.cli.bag_recover:main',
+        'tune = ipmc_control.cli.tune:main',
     ]},
 )

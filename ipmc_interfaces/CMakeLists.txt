@@ -15,6 +15,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/StartRecording.srv"
   "srv/StopRecording.srv"
   "action/RunExperiment.action"
+  "action/Tune.action"
   DEPENDENCIES std_msgs
 )
 

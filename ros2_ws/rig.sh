@@ -1,30 +1,39 @@
 #!/usr/bin/env bash
 # Start the rig's node graph from one experiment YAML, run the experiment, stop everything.
 #
-#   ros2_ws/rig.sh CONFIG.yaml [OUT_DIR] [--hardware | --emulate]
+#   ros2_ws/rig.sh CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--job run_experiment|tune]
 #
 # Starts plant_sim (or, with --hardware, the lifecycle driver of ipmc_driver, configured and
 # activated; --emulate is --hardware against the device emulator on a pseudo-terminal),
-# controller, recorder and experiment_runner, each with --params-file CONFIG.yaml (every node
-# reads its own section), waits until all are in the graph, runs run_experiment with it,
-# and leaves result.json, experiment.png, the node logs and the bag (under OUT_DIR/bags) in
-# OUT_DIR (default out/<config name>). On exit, error or Ctrl-C every node is stopped; none
+# controller, recorder and experiment_runner (and ift_supervisor for --job tune), each with
+# --params-file CONFIG.yaml (every node reads its own section), waits until all are in the
+# graph, then runs the job with --config CONFIG.yaml --out OUT_DIR: run_experiment (default:
+# result.json, experiment.png) or tune (tuning.json, tuning.png). The node logs and the bags
+# (under OUT_DIR/bags) stay in OUT_DIR (default out/<config name>). On exit, error or Ctrl-C every node is stopped; none
 # is left behind. Each run gets its own ROS_DOMAIN_ID (unless set) and localhost discovery.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(cd "$WS/.." && pwd)"
 hardware=0
 emulate=0
+job=run_experiment
 args=()
-for a in "$@"; do
-    case "$a" in
+while [ $# -gt 0 ]; do
+    case "$1" in
         --hardware) hardware=1 ;;
         --emulate) hardware=1; emulate=1 ;;
-        *) args+=("$a") ;;
+        --job) job="${2:-}"; shift ;;
+        *) args+=("$1") ;;
     esac
+    shift
 done
+usage="usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--job run_experiment|tune]"
+case "$job" in
+    run_experiment|tune) ;;
+    *) echo "[rig] unknown job '$job'; $usage" >&2; exit 2 ;;
+esac
 if [ ${#args[@]} -lt 1 ]; then
-    echo "usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate]" >&2
+    echo "$usage" >&2
     exit 2
 fi
 config="$(cd "$(dirname "${args[0]}")" && pwd)/$(basename "${args[0]}")"
@@ -93,6 +102,10 @@ runner_args=(-p "bag_root:=$out/bags" -p "config_files:=[$config]")
 # A real rig cannot be reset: the runner waits until the laser reading is still instead.
 [ $hardware -eq 1 ] && runner_args+=(-p "plant_reset_service:=''")
 start ipmc_control experiment_runner "${runner_args[@]}"
+if [ "$job" = tune ]; then
+    start ipmc_control ift_supervisor -p "state_dir:=$out/ift_state"
+    nodes+=(ift_supervisor)
+fi
 
 echo "[rig] domain $ROS_DOMAIN_ID, logs in $out/logs; waiting for ${nodes[*]}"
 # Wait for the graph, but stop at once when a node exits (a bad parameter: exit code 2).
@@ -117,4 +130,4 @@ fi
 if [ $hardware -eq 1 ]; then
     "$WS/run.sh" ipmc_driver driver_lifecycle configure activate
 fi
-"$WS/run.sh" ipmc_control run_experiment --config "$config" --out "$out"
+"$WS/run.sh" ipmc_control "$job" --config "$config" --out "$out"

@@ -35,27 +35,36 @@ class GoalSpec:
     label: str
 
 
-def load_goal(document) -> GoalSpec:
+def section(document, name: str, keys) -> dict:
+    """The `name: ros__parameters:` mapping of a parameter file, with no unknown keys."""
     try:
-        params = document[SECTION]['ros__parameters']
+        params = document[name]['ros__parameters']
     except (KeyError, TypeError):
-        raise ConfigError(f"needs a '{SECTION}: ros__parameters:' section") from None
+        raise ConfigError(f"needs a '{name}: ros__parameters:' section") from None
     if not isinstance(params, dict):
-        raise ConfigError(f"'{SECTION}.ros__parameters' must be a mapping")
-    unknown = sorted(set(params) - _KEYS)
+        raise ConfigError(f"'{name}.ros__parameters' must be a mapping")
+    unknown = sorted(set(params) - set(keys))
     if unknown:
-        raise ConfigError(f"unknown key(s) in '{SECTION}': {', '.join(unknown)} "
-                          f"(accepted: {', '.join(sorted(_KEYS))})")
-    ref = params.get('reference')
+        raise ConfigError(f"unknown key(s) in '{name}': {', '.join(unknown)} "
+                          f"(accepted: {', '.join(sorted(keys))})")
+    return params
+
+
+def reference_from_dict(ref) -> Reference:
     if not isinstance(ref, dict):
         raise ConfigError("'reference' must be a mapping with 'kind' and its fields")
     unknown = sorted(set(ref) - _REFERENCE_KEYS)
     if unknown:
         raise ConfigError(f"unknown key(s) in 'reference': {', '.join(unknown)} "
                           f"(accepted: {', '.join(sorted(_REFERENCE_KEYS))})")
-    reference = Reference(ref.get('kind', ''), ref.get('amplitude_m', 0.0),
-                          ref.get('hold_s', 15.0), ref.get('frequency_hz', 0.0),
-                          tuple(ref.get('levels_m', ())))
+    return Reference(ref.get('kind', ''), ref.get('amplitude_m', 0.0),
+                     ref.get('hold_s', 15.0), ref.get('frequency_hz', 0.0),
+                     tuple(ref.get('levels_m', ())))
+
+
+def load_goal(document) -> GoalSpec:
+    params = section(document, SECTION, _KEYS)
+    reference = reference_from_dict(params.get('reference'))
     mode = params.get('mode', 'pid')
     if mode not in ('pid', 'gain_scheduled'):
         raise ConfigError(f"'mode' must be pid or gain_scheduled, got {mode!r}")

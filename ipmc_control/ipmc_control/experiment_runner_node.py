@@ -17,7 +17,6 @@ events, so service replies and the executor keep running meanwhile; nothing spin
 import datetime
 import math
 import subprocess
-import threading
 import time
 
 from rclpy.action import ActionServer, CancelResponse
@@ -36,6 +35,7 @@ from ipmc_sim.ros_params import ParameterError, declare, reject_unknown_override
 from .errors import ConfigError
 from .messages import reference_from_msg
 from .rest import at_rest
+from .ros_calls import CallFailed, call_service
 
 NODE_NAME = 'experiment_runner'
 POLL_S = 0.1      # progress polls of the recorder while an experiment runs [s]
@@ -123,15 +123,10 @@ class ExperimentRunnerNode(Node):
             self.readings.pop(0)
 
     def call(self, client, request, what: str, timeout_s: float = 10.0):
-        """A service call from the action's thread: wait on an event, not by spinning."""
-        if not client.wait_for_service(timeout_sec=min(timeout_s, 5.0)):
-            raise ExperimentFailed(f'{what}: service {client.srv_name} not available')
-        answered = threading.Event()
-        future = client.call_async(request)
-        future.add_done_callback(lambda _: answered.set())
-        if not answered.wait(timeout_s):
-            raise ExperimentFailed(f'{what}: no answer from {client.srv_name} in {timeout_s:g} s')
-        return future.result()
+        try:
+            return call_service(client, request, what, timeout_s)
+        except CallFailed as err:
+            raise ExperimentFailed(str(err)) from err
 
     def execute(self, goal_handle):
         goal = goal_handle.request

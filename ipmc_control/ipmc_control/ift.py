@@ -16,7 +16,6 @@ All of this is exact only for a linear loop; saturation and the plant's voltage-
 parameters bias it (docs/ift-note.md).
 """
 from dataclasses import dataclass
-from typing import Tuple
 
 import numpy as np
 from scipy.signal import lfilter

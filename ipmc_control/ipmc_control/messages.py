@@ -1,5 +1,6 @@
 """Conversions between ipmc_interfaces messages and the pure control types (ROS-facing)."""
 from .reference import Reference
+from .tuning_file import TuneSpec, settings_from_dict
 
 
 def reference_from_msg(spec) -> Reference:
@@ -15,3 +16,37 @@ def reference_to_msg(reference: Reference, spec):
     spec.frequency_hz = float(reference.frequency_hz)
     spec.levels_m = [float(v) for v in reference.levels_m]
     return spec
+
+
+_TUNE_FIELDS = ('target_m', 'duration_s', 'sample_rate_hz', 'iterations', 'max_change',
+                'gradient_experiment', 'perturbation', 'saturated_samples', 'error_bound_m',
+                'max_saturated_fraction', 'reject_cost_increase')
+
+
+def tune_goal_from_spec(spec, goal):
+    """Fill a Tune.Goal from a tuning_file.TuneSpec."""
+    s = spec.settings
+    for name in _TUNE_FIELDS:
+        setattr(goal, name, getattr(s, name))
+    for k in ('kp', 'ki', 'kd'):
+        setattr(goal, k, float(getattr(s.initial, k)))
+        setattr(goal, f'step_size_{k}', float(getattr(s.step_sizes, k)))
+    if s.reference is not None:
+        reference_to_msg(s.reference, goal.reference)
+    goal.state_file, goal.label = spec.state_file, spec.label
+    return goal
+
+
+def tune_spec_from_goal(goal):
+    """Tune.Goal -> TuneSpec; raises ConfigError naming the bad field."""
+    params = {name: getattr(goal, name) for name in _TUNE_FIELDS}
+    params['iterations'] = int(goal.iterations)
+    for k in ('kp', 'ki', 'kd'):
+        params[k] = getattr(goal, k)
+        params[f'step_size_{k}'] = getattr(goal, f'step_size_{k}')
+    if goal.reference.kind:
+        r = goal.reference
+        params['reference'] = {'kind': r.kind, 'amplitude_m': r.amplitude_m,
+                               'hold_s': r.hold_s, 'frequency_hz': r.frequency_hz,
+                               'levels_m': list(r.levels_m)}
+    return TuneSpec(settings_from_dict(params), goal.state_file, goal.label)

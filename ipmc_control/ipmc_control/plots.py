@@ -33,3 +33,37 @@ def plot_experiment(bag_path, png_path) -> pathlib.Path:
     fig.savefig(png_path, dpi=120)
     plt.close(fig)
     return png_path
+
+
+def plot_tuning(normal_bags, costs, gains, png_path) -> pathlib.Path:
+    """An IFT session as in Fig. 2.21: the normal experiment of every iteration (initial to
+    final), J per iteration, and the gains. `gains`: dict kp/ki/kd -> list per iteration."""
+    fig = plt.figure(figsize=(10, 6.5))
+    top = fig.add_subplot(2, 1, 1)
+    for i, bag in enumerate(normal_bags):
+        ctrl = read_experiment(bag).topics['/controller_state']
+        t = ctrl['stamp_s'] - ctrl['stamp_s'][0]
+        if i == 0:
+            top.plot(t, 1e3 * ctrl['reference'], 'k--', lw=1, label='reference')
+        last = i == len(normal_bags) - 1
+        top.plot(t, 1e3 * ctrl['measurement'], lw=1.6 if last or i == 0 else 0.8,
+                 alpha=1.0 if last or i == 0 else 0.5,
+                 label='initial' if i == 0 else ('final' if last else None))
+    top.set_xlabel('time [s]')
+    top.set_ylabel('displacement [mm]')
+    top.legend(loc='best')
+    left, right = fig.add_subplot(2, 2, 3), fig.add_subplot(2, 2, 4)
+    left.semilogy(range(len(costs)), costs, 'o-')
+    left.set_xlabel('iteration')
+    left.set_ylabel('J [m$^2$]')
+    for name, unit in (('kp', 'V/m'), ('ki', 'V/(m s)'), ('kd', 'V s/m')):
+        right.plot(range(len(gains[name])), gains[name], 'o-', label=f'{name} [{unit}]')
+    right.set_xlabel('iteration')
+    right.legend(loc='best')
+    for ax in (top, left, right):
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    png_path = pathlib.Path(png_path)
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+    return png_path

@@ -152,7 +152,6 @@ class Tuner:
             report: Callable[[Event], None] = None) -> dict:
         """Go on from the present state until the final J is measured; returns the state."""
         s, report = self.settings, report or (lambda event: None)
-        reference = s.normal_reference.sample(s.samples, 1.0 / s.sample_rate_hz)
         while not self.done:
             i, gains = self.state['iteration'], _gains(self.state['gains'])
             final = i >= s.iterations
@@ -162,7 +161,7 @@ class Tuner:
             cost = 0.5 * float(np.mean(error ** 2))
             why = self._unstable(normal, error) or self._worse(cost)
             if why and self._retreat(why):
-                report(Event(i, 'rejected', gains, cost, message=(
+                report(Event(i, 'rejected', _gains(self.state['gains']), cost, message=(
                     f'{why}: back to the last good gains plus a halved step '
                     f'(retry {self.state["retries"]})')))
                 continue

@@ -6,7 +6,7 @@ import pytest
 
 from ipmc_control.closed_loop import loop_runner
 from ipmc_control.errors import ConfigError
-from ipmc_control.pid import Gains, PidConfig
+from ipmc_control.pid import PidConfig
 from ipmc_control.tuning import (Outcome, Tuner, TuningSettings, TuningStopped, load_state,
                                  save_state)
 from linear_rig import LinearRig

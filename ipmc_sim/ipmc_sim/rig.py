@@ -52,13 +52,17 @@ class SimulatedRig:
         self.plant = plant
         self.sample_period_s = float(sample_period_s)
         self.sequence = 0
+        self.resets = -1
         self.reset()
 
     def reset(self):
-        """Back to rest at 0 V, the noise generator restarted from the seed; the sequence
-        keeps counting so that samples stay unique."""
+        """Back to rest at 0 V; the sequence keeps counting so that samples stay unique.
+        The n-th reset draws the laser noise from stream n of the seed: experiments after
+        each other get independent noise (IFT's two experiments must), and the same seed
+        replays the same series of experiments exactly."""
         self._state = PlantState()
-        self._rng = np.random.default_rng(self.plant.sensor.seed)
+        self.resets += 1
+        self._rng = np.random.default_rng([self.plant.sensor.seed, self.resets])
         self._sample = self._reading(step(self.plant, self._state, 0.0, 0.0))
 
     @property

@@ -1,5 +1,4 @@
 """Parameter file against the chapter's transcription, and every error message."""
-import copy
 
 import numpy as np
 import pytest

@@ -28,15 +28,22 @@ def test_rig_readings_equal_the_batch_simulation(params):
     assert readings[-1].applied_voltage_v == v[-2]
 
 
-def test_reset_restarts_rest_and_noise_but_not_the_sequence(params):
-    rig = rig_from_settings({'parameters_file': str(CONFIG / 'materials' /
-                                                   'nafion_pt_table_2_2.yaml'),
-                             'laser_noise_m': 5e-6, 'seed': 3})
-    first = [rig.advance(2.0).displacement_m for _ in range(20)]
+def test_reset_restarts_rest_with_fresh_noise_but_not_the_sequence(params):
+    settings = {'parameters_file': str(CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml'),
+                'laser_noise_m': 5e-6, 'seed': 3}
+    rig = rig_from_settings(settings)
+    first = np.array([rig.advance(2.0).displacement_m for _ in range(20)])
     rig.reset()
     assert rig.sequence == 20 and rig.sample.applied_voltage_v == 0.0
-    again = [rig.advance(2.0).displacement_m for _ in range(20)]
-    assert again == first                      # same seed, same noise, same physics
+    again = np.array([rig.advance(2.0).displacement_m for _ in range(20)])
+    # Same physics (the means agree within the noise), independent noise (IFT needs it)...
+    assert abs(np.mean(again - first)) < 5 * 5e-6 * np.sqrt(2 / 20)
+    assert np.std(again - first) > 5e-6        # sqrt(2) x 5 um if independent, 0 if not
+    # ... and a new rig with the same seed replays the same series of experiments.
+    replay = rig_from_settings(settings)
+    assert [replay.advance(2.0).displacement_m for _ in range(20)] == list(first)
+    replay.reset()
+    assert [replay.advance(2.0).displacement_m for _ in range(20)] == list(again)
 
 
 def test_rig_settings_are_checked():

@@ -1,0 +1,104 @@
+"""tune: auto-tune the PID on the rig by IFT through the ift_supervisor, and keep the result.
+
+    tune --config config/ift_tune_1p5mm.yaml --out out/tune
+
+The config's `tune: ros__parameters:` section is the goal (target, iterations, initial gains,
+step sizes...; README). Prints a line per experiment, then writes `tuning.json` (gains and
+J per iteration, bags) and `tuning.png` into --out. Ctrl-C cancels (0 V; the session state
+keeps the last completed iteration, and the same command resumes from it).
+Exit 0 on success, 1 on a failed session, 2 on a bad config.
+"""
+import argparse
+import json
+import pathlib
+import sys
+
+import rclpy
+from rclpy.action import ActionClient
+from rclpy.signals import SignalHandlerOptions
+
+from ipmc_interfaces.action import Tune
+from ipmc_sim.model.errors import ConfigError as ModelConfigError
+from ipmc_sim.model.parameters import read_yaml_file
+
+from ..errors import ConfigError
+from ..messages import tune_goal_from_spec
+from ..plots import plot_tuning
+from ..tuning_file import load_tune
+
+
+def on_feedback(fb):
+    f = fb.feedback
+    line = (f'  [{f.experiments_done:2d}] iteration {f.iteration} {f.phase:9s} '
+            f'J {f.cost_j:.4e} m^2  next Kp {f.kp:8.1f} Ki {f.ki:8.1f} Kd {f.kd:7.1f}')
+    print(line + (f'  ({f.message})' if f.message else ''), flush=True)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog='tune', description=__doc__.split('\n')[0])
+    parser.add_argument('--config', required=True, help='parameter YAML with a tune: section')
+    parser.add_argument('--out', required=True, help='output folder (created)')
+    parser.add_argument('--timeout', type=float, default=7200.0, help='seconds to wait')
+    args = parser.parse_args(argv)
+    try:
+        spec = load_tune(read_yaml_file(args.config, 'tuning file'))
+    except (ConfigError, ModelConfigError) as err:
+        print(f'tune: {args.config}: {err}', file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node('tune')
+    client = ActionClient(node, Tune, 'ift_supervisor/tune')
+    try:
+        if not client.wait_for_server(timeout_sec=20.0):
+            print('tune: no ift_supervisor answers', file=sys.stderr)
+            return 1
+        s = spec.settings
+        print(f'tune: IFT at {s.target_m * 1e3:g} mm, {s.iterations} iterations from Kp '
+              f'{s.initial.kp:g} Ki {s.initial.ki:g} Kd {s.initial.kd:g}', flush=True)
+        sent = client.send_goal_async(tune_goal_from_spec(spec, Tune.Goal()),
+                                      feedback_callback=on_feedback)
+        rclpy.spin_until_future_complete(node, sent, timeout_sec=10.0)
+        handle = sent.result()
+        if handle is None or not handle.accepted:
+            print('tune: goal rejected', file=sys.stderr)
+            return 1
+        done = handle.get_result_async()
+        try:
+            rclpy.spin_until_future_complete(node, done, timeout_sec=args.timeout)
+        except KeyboardInterrupt:
+            print('tune: cancelling', file=sys.stderr)
+            cancel = handle.cancel_goal_async()
+            rclpy.spin_until_future_complete(node, cancel, timeout_sec=10.0)
+            rclpy.spin_until_future_complete(node, done, timeout_sec=60.0)
+        if done.result() is None:
+            print('tune: no result in time', file=sys.stderr)
+            return 1
+        result = done.result().result
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    summary = {
+        'success': result.success, 'message': result.message, 'target_m': s.target_m,
+        'kp': list(result.kp), 'ki': list(result.ki), 'kd': list(result.kd),
+        'cost_j': list(result.cost_j), 'final': {
+            'kp': result.final_kp, 'ki': result.final_ki, 'kd': result.final_kd,
+            'cost_j': result.final_cost_j}, 'improvement_percent': result.improvement_percent,
+        'bag_paths': list(result.bag_paths), 'state_file': result.state_file}
+    (out / 'tuning.json').write_text(json.dumps(summary, indent=2) + '\n')
+    print(f'tune: {result.message}')
+    if result.success:
+        # One normal experiment per iteration, then the final one (rejected tries left out).
+        state = json.loads(pathlib.Path(result.state_file).read_text())
+        plot_tuning([h['bags'][0] for h in state['history']] + [state['final']['bag_path']],
+                    list(result.cost_j), {k: list(getattr(result, k)) for k in ('kp', 'ki', 'kd')},
+                    out / 'tuning.png')
+        print(f'plot: {out / "tuning.png"}')
+        print(f'tuned gains: Kp {result.final_kp:.2f} V/m, Ki {result.final_ki:.2f} V/(m s), '
+              f'Kd {result.final_kd:.2f} V s/m')
+    return 0 if result.success else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

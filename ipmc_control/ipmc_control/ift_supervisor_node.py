@@ -1,0 +1,182 @@
+"""ift_supervisor: tunes the PID on the rig by IFT, as the action `~/tune` (Tune.action).
+
+A thin adapter around tuning.Tuner: every experiment the tuner asks for goes to the
+experiment runner's `run_experiment` action (normal and gradient experiments alike, each
+in its own bag); the samples come back from that bag's /controller_state. Before the first
+experiment the controller's own parameters (rate, output limits, derivative form and filter)
+are read, so the IFT filters are those of the controller actually in the loop.
+
+The session state is saved after every iteration (`state_dir`/<label>.json, or the goal's
+state_file); a goal matching a saved state resumes there. Cancel: the running experiment is
+cancelled (the runner stops the controller: 0 V) and the state stays as last saved.
+"""
+import math
+import pathlib
+import threading
+
+from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.srv import GetParameters
+from rclpy.action import ActionClient, ActionServer, CancelResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+
+from ipmc_interfaces.action import RunExperiment, Tune
+from ipmc_sim.ros_node import run_node
+from ipmc_sim.ros_params import declare, reject_unknown_overrides
+
+from .bags import read_experiment
+from .errors import ConfigError
+from .messages import reference_to_msg, tune_spec_from_goal
+from .pid import PidConfig
+from .ros_calls import CallFailed, call_service, wait_future
+from .tuning import Outcome, Tuner, TuningStopped, load_state, save_state
+
+NODE_NAME = 'ift_supervisor'
+CONTROLLER_PARAMETERS = ('rate_hz', 'output_min_v', 'output_max_v', 'anti_windup',
+                         'tracking_time_s', 'derivative_filter_s', 'derivative_on')
+
+
+class Cancelled(Exception):
+    pass
+
+
+class IftSupervisorNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+        self.state_dir = pathlib.Path(d('state_dir', 'ift_state', 'directory of the session '
+                                        'state files (resume after a kill)'))
+        self.controller = d('controller_node', 'controller', 'name of the controller node '
+                            'whose parameters define the PID being tuned')
+        self.timeout_s = d('experiment_timeout_s', 600.0, 'longest wait for one experiment '
+                           '[s]', 1.0, 86400.0)
+        reject_unknown_overrides(self)
+        group = ReentrantCallbackGroup()
+        self.runner = ActionClient(self, RunExperiment, 'run_experiment', callback_group=group)
+        self.params = self.create_client(GetParameters, f'{self.controller}/get_parameters',
+                                         callback_group=group)
+        self.busy = threading.Lock()
+        ActionServer(self, Tune, '~/tune', self.execute, callback_group=group,
+                     cancel_callback=lambda _: CancelResponse.ACCEPT)
+
+    def controller_config(self) -> PidConfig:
+        reply = call_service(self.params, GetParameters.Request(
+            names=list(CONTROLLER_PARAMETERS)), 'controller parameters')
+        get = {}
+        for name, value in zip(CONTROLLER_PARAMETERS, reply.values):
+            if value.type not in (ParameterType.PARAMETER_DOUBLE,
+                                  ParameterType.PARAMETER_STRING):
+                raise ConfigError(f"the controller '{self.controller}' has no parameter "
+                                  f"'{name}'")
+            get[name] = (value.double_value if value.type == ParameterType.PARAMETER_DOUBLE
+                         else value.string_value)
+        if len(get) != len(CONTROLLER_PARAMETERS):
+            raise ConfigError(f"the controller '{self.controller}' did not report its "
+                              'parameters')
+        return PidConfig(period_s=1.0 / get['rate_hz'], output_min_v=get['output_min_v'],
+                         output_max_v=get['output_max_v'], anti_windup=get['anti_windup'],
+                         tracking_time_s=get['tracking_time_s'],
+                         derivative_filter_s=get['derivative_filter_s'],
+                         derivative_on=get['derivative_on'])
+
+    def execute(self, goal_handle):
+        result = Tune.Result()
+        if not self.busy.acquire(blocking=False):
+            result.message = 'another tuning session is running'
+            goal_handle.abort()
+            return result
+        try:
+            self._tune(goal_handle, result)
+        finally:
+            self.busy.release()
+        self.get_logger().info(f'tuning: {result.message}')
+        return result
+
+    def _tune(self, goal_handle, result):
+        goal, bags = goal_handle.request, []
+        try:
+            spec = tune_spec_from_goal(goal)
+            config = self.controller_config()
+            if config.derivative_on != 'error':
+                raise ConfigError(f"the controller's 'derivative_on' is "
+                                  f"{config.derivative_on!r}: IFT (eq. 2.20) tunes the 1-DOF "
+                                  "PID, set it to 'error'")
+            name = spec.label or f'target_{spec.settings.target_m * 1e6:.0f}um'
+            path = pathlib.Path(spec.state_file or self.state_dir / f'{name}.json')
+            result.state_file = str(path)
+            state = load_state(path)
+            tuner = Tuner(spec.settings, config, state)
+            if state is not None:
+                self.get_logger().info(f'resuming {path} at iteration {state["iteration"]}')
+            state = tuner.run(lambda request: self._experiment(goal_handle, spec, request, bags),
+                              save=lambda s: save_state(path, s),
+                              report=lambda event: self._feedback(goal_handle, event, bags))
+        except (ConfigError, TuningStopped, CallFailed) as err:
+            result.message = str(err)
+            goal_handle.abort()
+            return
+        except Cancelled:
+            result.message = 'cancelled; the state file keeps the last completed iteration'
+            result.bag_paths = bags
+            goal_handle.canceled()
+            return
+        history = state['history']
+        for k in ('kp', 'ki', 'kd'):
+            setattr(result, k, [h['gains'][k] for h in history] + [state['final']['gains'][k]])
+            setattr(result, f'final_{k}', state['final']['gains'][k])
+        result.cost_j = [h['cost_j'] for h in history] + [state['final']['cost_j']]
+        result.final_cost_j = state['final']['cost_j']
+        result.improvement_percent = tuner.table_row()['improvement_percent']
+        result.bag_paths = bags
+        result.success = True
+        result.message = (f'{len(history)} iterations: J {result.cost_j[0]:.4g} -> '
+                          f'{result.final_cost_j:.4g} m^2 ({result.improvement_percent:.1f}%)')
+        goal_handle.succeed()
+
+    def _experiment(self, goal_handle, spec, request, bags) -> Outcome:
+        s = spec.settings
+        goal = RunExperiment.Goal(duration_s=s.duration_s, sample_rate_hz=s.sample_rate_hz,
+                                  mode='pid', kp=request.gains.kp, ki=request.gains.ki,
+                                  kd=request.gains.kd,
+                                  label=f'{spec.label}_{request.label}' if spec.label
+                                  else request.label)
+        reference_to_msg(request.reference, goal.reference)
+        if not self.runner.wait_for_server(timeout_sec=10.0):
+            raise CallFailed('no experiment_runner answers run_experiment')
+        sent = self.runner.send_goal_async(goal)
+        if not wait_future(sent, 10.0) or not sent.result().accepted:
+            raise CallFailed('the experiment runner did not accept the experiment')
+        handle = sent.result()
+        done = handle.get_result_async()
+        waited = 0.0
+        while not wait_future(done, 0.1):
+            waited += 0.1
+            if goal_handle.is_cancel_requested:
+                wait_future(handle.cancel_goal_async(), 10.0)
+                wait_future(done, 30.0)
+                if done.done() and done.result().result.bag_path:
+                    bags.append(done.result().result.bag_path)
+                raise Cancelled()
+            if waited > self.timeout_s:
+                raise CallFailed(f'experiment {request.label} gave no result in '
+                                 f'{self.timeout_s:g} s')
+        outcome = done.result().result
+        if outcome.bag_path:
+            bags.append(outcome.bag_path)
+        if not outcome.success:
+            raise TuningStopped(f'experiment {request.label} failed: {outcome.message}')
+        ctrl = read_experiment(outcome.bag_path).topics['/controller_state']
+        return Outcome(ctrl['reference'], ctrl['measurement'],
+                       ctrl['saturated'].astype(bool), outcome.bag_path)
+
+    def _feedback(self, goal_handle, event, bags):
+        fb = Tune.Feedback(iteration=event.iteration, phase=event.phase,
+                           experiments_done=len(bags), kp=event.gains.kp, ki=event.gains.ki,
+                           kd=event.gains.kd, gradient=list(event.gradient),
+                           message=event.message)
+        fb.cost_j = event.cost_j if math.isfinite(event.cost_j) else 0.0
+        goal_handle.publish_feedback(fb)
+
+
+def main(args=None):
+    run_node(IftSupervisorNode, NODE_NAME, args, threads=3)
