@@ -13,9 +13,10 @@ NODES = {'plant_sim': 'ipmc_sim', 'controller': 'ipmc_control', 'recorder': 'ipm
          'experiment_runner': 'ipmc_control'}
 
 
-def experiment_config(tmp_path, name='experiment.yaml', **changes) -> pathlib.Path:
-    """config/pid_stairs_1mm.yaml with `changes` = {node: {key: value}} applied."""
-    doc = yaml.safe_load((REPO / 'config' / 'pid_stairs_1mm.yaml').read_text())
+def experiment_config(tmp_path, name='experiment.yaml', base='pid_stairs_1mm.yaml',
+                      **changes) -> pathlib.Path:
+    """config/<base> with `changes` = {node: {key: value}} applied."""
+    doc = yaml.safe_load((REPO / 'config' / base).read_text())
     for node, values in changes.items():
         doc.setdefault(node, {'ros__parameters': {}})['ros__parameters'].update(values)
     path = tmp_path / name
@@ -24,35 +25,50 @@ def experiment_config(tmp_path, name='experiment.yaml', **changes) -> pathlib.Pa
 
 
 class Graph:
-    """The four nodes of the simulated rig, each a process, on the test's ROS domain."""
+    """The four nodes of the simulated rig (and the ift_supervisor with `supervisor=True`),
+    each a process, on the test's ROS domain."""
 
-    def __init__(self, config: pathlib.Path, workdir: pathlib.Path):
+    def __init__(self, config: pathlib.Path, workdir: pathlib.Path, supervisor=False):
         self.config, self.workdir = config, workdir
         self.logs = workdir / 'logs'
         self.logs.mkdir(parents=True, exist_ok=True)
+        self.nodes = dict(NODES, **({'ift_supervisor': 'ipmc_control'} if supervisor else {}))
         self.procs = {}
 
-    def __enter__(self):
-        for exe, pkg in NODES.items():
-            extra = (['-p', f'bag_root:={self.workdir / "bags"}',
-                      '-p', f'config_files:=[{self.config}]']
-                     if exe == 'experiment_runner' else [])
-            self.procs[exe] = subprocess.Popen(
-                [RUN, pkg, exe, '--ros-args', '--params-file', str(self.config), *extra],
-                stdout=open(self.logs / f'{exe}.log', 'w'), stderr=subprocess.STDOUT,
-                cwd=REPO, start_new_session=True)
-        done = subprocess.run([RUN, 'ipmc_control', 'wait_for_graph', *NODES, '--timeout', '30'],
+    def start(self, exe: str):
+        extra = {'experiment_runner': ['-p', f'bag_root:={self.workdir / "bags"}',
+                                       '-p', f'config_files:=[{self.config}]'],
+                 'ift_supervisor': ['-p', f'state_dir:={self.workdir / "ift_state"}']}
+        self.procs[exe] = subprocess.Popen(
+            [RUN, self.nodes[exe], exe, '--ros-args', '--params-file', str(self.config),
+             *extra.get(exe, [])],
+            stdout=open(self.logs / f'{exe}.log', 'a'), stderr=subprocess.STDOUT,
+            cwd=REPO, start_new_session=True)
+
+    def wait_for(self, *nodes):
+        done = subprocess.run([RUN, 'ipmc_control', 'wait_for_graph', *nodes, '--timeout', '30'],
                               capture_output=True, text=True, cwd=REPO)
         if done.returncode != 0:
-            self.__exit__()
             raise RuntimeError(f'graph did not come up: {done.stderr}\n{self.log_tails()}')
+
+    def __enter__(self):
+        for exe in self.nodes:
+            self.start(exe)
+        try:
+            self.wait_for(*self.nodes)
+        except RuntimeError:
+            self.__exit__()
+            raise
         return self
 
-    def run_experiment(self, out: pathlib.Path, timeout=120):
-        return subprocess.run([RUN, 'ipmc_control', 'run_experiment', '--config',
-                               str(self.config), '--out', str(out)],
+    def client(self, exe: str, *args, timeout=300):
+        """Run one of the rig's CLIs (run_experiment, tune) with this graph's config."""
+        return subprocess.run([RUN, 'ipmc_control', exe, '--config', str(self.config), *args],
                               capture_output=True, text=True, cwd=REPO, timeout=timeout,
                               env=dict(os.environ, MPLBACKEND='Agg'))
+
+    def run_experiment(self, out: pathlib.Path, timeout=120):
+        return self.client('run_experiment', '--out', str(out), timeout=timeout)
 
     def log_tails(self) -> str:
         return '\n'.join(f'--- {p.name}\n' + ''.join(p.read_text().splitlines(True)[-5:])

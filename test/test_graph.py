@@ -245,14 +245,21 @@ def test_gain_change_at_run_time_is_bumpless(tmp_path):
         try:
             params = AsyncParameterClient(node, 'controller')
             assert params.wait_for_services(timeout_sec=20)
+            # A long first level (1 mm for 150 s): the change lands inside it however fast
+            # the lockstep graph runs; the experiment is cancelled soon after.
             progress = []
-            done = send_stairs_goal(node, 60.0, 15.0, 'gains', lambda f: progress.append(
-                f.feedback.samples_done)).get_result_async()
-            changed = None
+            handle = send_stairs_goal(node, 600.0, 150.0, 'gains', lambda f: progress.append(
+                f.feedback.samples_done))
+            done = handle.get_result_async()
+            changed, cancel = None, None
             while not done.done():
                 rclpy.spin_once(node, timeout_sec=0.01)
-                if changed is None and progress and progress[-1] >= 155:   # just after 15 s
+                if changed is None and progress and progress[-1] >= 155:
                     changed = params.set_parameters([Parameter('kp', value=3000.0)])
+                    changed_at = progress[-1]
+                if changed is not None and cancel is None and progress[-1] > changed_at + 100:
+                    cancel = handle.cancel_goal_async()
+            assert changed is not None, 'the experiment ended before the change was sent'
             rclpy.spin_until_future_complete(node, changed, timeout_sec=10)
             assert changed.result().results[0].successful
             refused = params.set_parameters([Parameter('kp', value=-1.0)])
@@ -265,7 +272,7 @@ def test_gain_change_at_run_time_is_bumpless(tmp_path):
             rclpy.try_shutdown()
     ctrl = read_experiment(bag).topics['/controller_state']
     k = int(np.flatnonzero(ctrl['kp'] == 3000.0)[0])
-    assert 150 < k < 300 and np.all(ctrl['kp'][k:] == 3000.0) and not ctrl['saturated'][k]
+    assert 150 < k < 1500 and np.all(ctrl['kp'][k:] == 3000.0) and not ctrl['saturated'][k]
     e = -ctrl['error']                               # control error r - y
     u = ctrl['output']
     # Integrator re-based at the switch: u_k = u_k-1 + Kp_new (e_k - e_k-1) + Ki T e_k-1,

@@ -1,0 +1,146 @@
+"""The IFT supervisor on the simulated rig, as real processes over DDS: a short tuning
+session end to end, its arithmetic re-done from the bags, cancel at 0 V, and a supervisor
+killed mid-session that resumes at its last completed iteration."""
+import json
+import os
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from graph import REPO, RUN, Graph, experiment_config
+from ipmc_control.bags import read_experiment
+from ipmc_control.ift import gauss_newton_step
+from ipmc_control.pid import Gains, PidConfig
+
+# Two iterations of 20 s experiments (5 s levels) at 1 mm: short, but the real thing.
+SHORT = {'iterations': 2, 'duration_s': 20.0, 'target_m': 1e-3, 'label': 'short'}
+
+
+def short_config(tmp_path, **tune):
+    return experiment_config(tmp_path, base='ift_tune_1p5mm.yaml', tune={**SHORT, **tune})
+
+
+@pytest.fixture(scope='module')
+def session(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp('ift')
+    config = short_config(tmp)
+    with Graph(config, tmp, supervisor=True) as graph:
+        done = graph.client('tune', '--out', str(tmp / 'out'))
+        logs = graph.log_tails()
+    assert done.returncode == 0, done.stdout + done.stderr + logs
+    return config, done.stdout, json.loads((tmp / 'out' / 'tuning.json').read_text()), tmp
+
+
+def test_a_tuning_session_runs_through_the_graph(session):
+    config, stdout, result, tmp = session
+    assert result['success'] and len(result['cost_j']) == 3
+    assert result['cost_j'][-1] < result['cost_j'][0]
+    assert result['final']['cost_j'] == result['cost_j'][-1]
+    assert len(result['bag_paths']) >= 5        # normal + gradient per iteration, final
+    assert stdout.count('iteration 0 normal') == 1 and 'final' in stdout
+    assert (tmp / 'out' / 'tuning.png').stat().st_size > 10_000
+    for bag in result['bag_paths']:
+        assert read_experiment(bag).count('/controller_state') == 200
+
+
+def test_the_supervisor_step_is_ift_on_the_recorded_samples(session):
+    config, _, result, _ = session
+    state = json.loads(open(result['state_file']).read())
+    first = state['history'][0]
+    normal = read_experiment(first['bags'][0]).topics['/controller_state']
+    gradient = read_experiment(first['bags'][1]).topics['/controller_state']
+    # The gradient experiment's reference is the normal experiment's r - y, sample by sample.
+    np.testing.assert_allclose(gradient['reference'], -normal['error'], rtol=0, atol=1e-15)
+    # Re-doing the step from the two bags with the controller's own settings (10 Hz, D on the
+    # error through a 0.1 s filter) gives the gains the supervisor used next.
+    controller = yaml.safe_load(config.read_text())['controller']['ros__parameters']
+    pid = PidConfig(period_s=0.1, derivative_on='error',
+                    derivative_filter_s=controller['derivative_filter_s'])
+    step = gauss_newton_step(Gains(1000.0, 500.0, 0.0), pid, normal['error'],
+                             gradient['measurement'])
+    assert [result['kp'][1], result['ki'][1], result['kd'][1]] == pytest.approx(
+        [step.gains.kp, step.gains.ki, step.gains.kd], rel=1e-9)
+    # ... and the normal bag of iteration 1 ran with those gains.
+    second = read_experiment(state['history'][1]['bags'][0]).topics['/controller_state']
+    assert second['kp'][0] == pytest.approx(step.gains.kp, rel=1e-12)
+
+
+def test_a_measurement_derivative_controller_is_refused(tmp_path):
+    config = experiment_config(tmp_path, base='ift_tune_1p5mm.yaml', tune=SHORT,
+                               controller={'derivative_on': 'measurement'})
+    with Graph(config, tmp_path, supervisor=True) as graph:
+        done = graph.client('tune', '--out', str(tmp_path / 'out'))
+    assert done.returncode == 1
+    assert "'derivative_on' is 'measurement'" in done.stdout + done.stderr
+    assert not (tmp_path / 'bags').exists()      # refused before any experiment
+
+
+def test_cancel_leaves_zero_volts_and_the_saved_state(tmp_path):
+    import threading
+
+    import rclpy
+    from ipmc_interfaces.msg import VoltageCommand
+    from ipmc_sim.ros_qos import SAMPLE_QOS
+
+    config = short_config(tmp_path, iterations=5)
+    with Graph(config, tmp_path, supervisor=True):
+        rclpy.init()
+        node = rclpy.create_node('ift_cancel_test')
+        commands = []
+        node.create_subscription(VoltageCommand, 'voltage_command',
+                                 lambda m: commands.append(m.voltage), SAMPLE_QOS)
+        stop = threading.Event()
+        spinner = threading.Thread(target=lambda: [rclpy.spin_once(node, timeout_sec=0.05)
+                                                   for _ in iter(stop.is_set, True)])
+        spinner.start()
+        try:
+            tune = subprocess.Popen([RUN, 'ipmc_control', 'tune', '--config', str(config),
+                                     '--out', str(tmp_path / 'out')], stdout=subprocess.PIPE,
+                                    text=True, cwd=REPO, start_new_session=True)
+            for line in tune.stdout:              # into the second iteration
+                if 'iteration 1 normal' in line:
+                    break
+            os.killpg(tune.pid, signal.SIGINT)    # Ctrl-C: the CLI cancels the goal
+            rest = tune.communicate(timeout=60)[0]
+            time.sleep(1.0)                       # let the last commands arrive
+        finally:
+            stop.set()
+            spinner.join()
+            node.destroy_node()
+            rclpy.try_shutdown()
+    state = json.loads((tmp_path / 'ift_state' / 'short.json').read_text())
+    assert 'cancelled' in rest and tune.returncode == 1
+    # Cancelled in iteration 1 (its gradient experiment may have finished meanwhile).
+    assert state['iteration'] in (1, 2) and len(state['history']) == state['iteration']
+    assert len(commands) > 400 and commands[-1] == 0.0   # the runner stopped the controller
+
+
+def test_a_killed_supervisor_resumes_at_the_last_iteration(tmp_path):
+    config = short_config(tmp_path)
+    state_file = tmp_path / 'ift_state' / 'short.json'
+    with Graph(config, tmp_path, supervisor=True) as graph:
+        tune = subprocess.Popen([RUN, 'ipmc_control', 'tune', '--config', str(config), '--out',
+                                 str(tmp_path / 'out1')], stdout=subprocess.PIPE, text=True,
+                                cwd=REPO, start_new_session=True)
+        deadline = time.monotonic() + 120
+        while not state_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        os.killpg(graph.procs['ift_supervisor'].pid, signal.SIGKILL)
+        graph.procs['ift_supervisor'].wait()
+        os.killpg(tune.pid, signal.SIGKILL)
+        tune.wait()
+        saved = json.loads(state_file.read_text())
+        graph.start('ift_supervisor')
+        graph.wait_for('ift_supervisor')
+        done = graph.client('tune', '--out', str(tmp_path / 'out2'))
+        logs = graph.log_tails()
+    assert done.returncode == 0, done.stdout + done.stderr + logs
+    assert saved['iteration'] >= 1
+    resumed = json.loads(state_file.read_text())
+    assert resumed['history'][:len(saved['history'])] == saved['history']
+    assert len(resumed['history']) == 2 and resumed['final'] is not None
+    assert 'resuming' in (tmp_path / 'logs' / 'ift_supervisor.log').read_text()
