@@ -25,5 +25,6 @@ setup(
         'wait_for_graph = ipmc_control.cli.wait_for_graph:main',
         'bag_recover = ipmc_control.cli.bag_recover:main',
         'tune = ipmc_control.cli.tune:main',
+        'sweep = ipmc_control.cli.sweep:main',
     ]},
 )

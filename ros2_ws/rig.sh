@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Start the rig's node graph from one experiment YAML, run the experiment, stop everything.
 #
-#   ros2_ws/rig.sh CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--job run_experiment|tune]
+#   ros2_ws/rig.sh CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--job run_experiment|tune|sweep]
 #
 # Starts plant_sim (or, with --hardware, the lifecycle driver of ipmc_driver, configured and
 # activated; --emulate is --hardware against the device emulator on a pseudo-terminal),
-# controller, recorder and experiment_runner (and ift_supervisor for --job tune), each with
+# controller, recorder and experiment_runner (and ift_supervisor for tune, sweep), each with
 # --params-file CONFIG.yaml (every node reads its own section), waits until all are in the
 # graph, then runs the job with --config CONFIG.yaml --out OUT_DIR: run_experiment (default:
-# result.json, experiment.png) or tune (tuning.json, tuning.png). The node logs and the bags
+# result.json, experiment.png), tune (tuning.json, tuning.png) or sweep (table_2_3.md,
+# schedule.yaml, schedule.png). The node logs and the bags
 # (under OUT_DIR/bags) stay in OUT_DIR (default out/<config name>). On exit, error or Ctrl-C every node is stopped; none
 # is left behind. Each run gets its own ROS_DOMAIN_ID (unless set) and localhost discovery.
 set -euo pipefail
@@ -27,9 +28,9 @@ while [ $# -gt 0 ]; do
     esac
     shift
 done
-usage="usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--job run_experiment|tune]"
+usage="usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--job run_experiment|tune|sweep]"
 case "$job" in
-    run_experiment|tune) ;;
+    run_experiment|tune|sweep) ;;
     *) echo "[rig] unknown job '$job'; $usage" >&2; exit 2 ;;
 esac
 if [ ${#args[@]} -lt 1 ]; then
@@ -102,7 +103,7 @@ runner_args=(-p "bag_root:=$out/bags" -p "config_files:=[$config]")
 # A real rig cannot be reset: the runner waits until the laser reading is still instead.
 [ $hardware -eq 1 ] && runner_args+=(-p "plant_reset_service:=''")
 start ipmc_control experiment_runner "${runner_args[@]}"
-if [ "$job" = tune ]; then
+if [ "$job" = tune ] || [ "$job" = sweep ]; then
     start ipmc_control ift_supervisor -p "state_dir:=$out/ift_state"
     nodes+=(ift_supervisor)
 fi

@@ -78,15 +78,31 @@ class ControllerNode(Node):
         self.add_on_set_parameters_callback(self.on_set_parameters)
 
     def on_set_parameters(self, params):
-        """Run-time gain changes: checked, then applied bumplessly; the rest is fixed."""
+        """Run-time changes, checked first: gains (applied bumplessly) at any time; the
+        schedule (schedule_*) between experiments; everything else only at start-up."""
         new = dict(kp=self.pid.gains.kp, ki=self.pid.gains.ki, kd=self.pid.gains.kd)
+        schedule = {name: list(getattr(self.schedule, name)) for name in ('kp', 'ki', 'kd')}
+        cutoff, schedule_changed = self.schedule.cutoff_m, False
         for p in params:
-            if p.name not in new:
-                return SetParametersResult(successful=False,
-                                           reason=f"'{p.name}' can only be set at start-up")
-            new[p.name] = p.value
+            if p.name in new:
+                new[p.name] = p.value
+            elif p.name.startswith('schedule_') and self.experiment is None:
+                schedule_changed = True
+                if p.name == 'schedule_cutoff_m':
+                    cutoff = p.value
+                else:                                   # schedule_<gain>_<a|b>
+                    _, gain, which = p.name.split('_')
+                    schedule[gain]['ab'.index(which)] = p.value
+            else:
+                return SetParametersResult(successful=False, reason=(
+                    f"'{p.name}' can only be set between experiments"
+                    if p.name.startswith('schedule_') else
+                    f"'{p.name}' can only be set at start-up"))
         try:
             gains = Gains(**new)
+            if schedule_changed:
+                self.schedule = LogGainSchedule(**{k: tuple(v) for k, v in schedule.items()},
+                                                cutoff_m=cutoff)
         except ConfigError as err:
             return SetParametersResult(successful=False, reason=str(err))
         self.pid.set_gains(gains)

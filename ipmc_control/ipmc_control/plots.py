@@ -67,3 +67,29 @@ def plot_tuning(normal_bags, costs, gains, png_path) -> pathlib.Path:
     fig.savefig(png_path, dpi=120)
     plt.close(fig)
     return png_path
+
+
+def plot_schedule(targets_m, gains, fit, png_path, chapter=None) -> pathlib.Path:
+    """Tuned gains against the target with the fitted K = a ln(r) + b (as Fig. 2.23);
+    `chapter`: {target: (Kp, Ki, Kd, ...)} drawn as open markers."""
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.8))
+    r = np.geomspace(min(targets_m), max(targets_m), 200)
+    for i, (ax, (name, unit)) in enumerate(zip(axes, (('kp', 'V/m'), ('ki', 'V/(m s)'),
+                                                      ('kd', 'V s/m')))):
+        ax.semilogx(1e3 * np.asarray(targets_m), [getattr(g, name) for g in gains], 'o',
+                    label='IFT (this rig)')
+        ax.semilogx(1e3 * r, [getattr(fit.schedule.gains(x), name) for x in r], '-',
+                    label=f'fit, R$^2$ = {fit.r_squared[name]:.2f}')
+        if chapter:
+            ax.semilogx([1e3 * t for t in chapter], [v[i] for v in chapter.values()], 's',
+                        mfc='none', label='chapter, Table 2.3')
+        ax.axvline(1e3 * fit.schedule.cutoff_m, color='k', lw=0.8, ls=':')
+        ax.set_xlabel('target [mm]')
+        ax.set_ylabel(f'{name} [{unit}]')
+        ax.grid(True, which='both', alpha=0.3)
+    axes[0].legend(loc='best', fontsize=8)
+    fig.tight_layout()
+    png_path = pathlib.Path(png_path)
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+    return png_path

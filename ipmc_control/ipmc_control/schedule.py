@@ -8,6 +8,9 @@ gains inconsistent, and Kp, Ki would grow without bound as r -> 0). Gains are fl
 """
 from dataclasses import dataclass
 import math
+from typing import Sequence
+
+import numpy as np
 
 from .checks import check_range
 from .pid import Gains
@@ -33,3 +36,47 @@ class LogGainSchedule:
     def gains(self, reference_m: float) -> Gains:
         x = math.log(max(abs(reference_m), self.cutoff_m))
         return Gains(*(max(0.0, a * x + b) for a, b in (self.kp, self.ki, self.kd)))
+
+
+@dataclass(frozen=True)
+class ScheduleFit:
+    """Least-squares fit of K = a ln(r) + b to tuned gains, with its quality per gain."""
+
+    schedule: LogGainSchedule
+    r_squared: dict        # coefficient of determination per gain (1: perfect)
+    rms: dict              # root-mean-square residual per gain [its unit]
+    targets_m: tuple       # the targets that entered the fit
+
+
+def fit_log_schedule(targets_m: Sequence[float], gains: Sequence[Gains],
+                     cutoff_m: float = 3e-4) -> ScheduleFit:
+    """Fit eqs. 2.21-2.23 to the gains tuned at `targets_m` [m], using the targets at or
+    above the cut-off (below it the schedule holds its cut-off values, so they do not
+    enter the fit, as in the chapter)."""
+    if len(targets_m) != len(gains):
+        raise ValueError('one set of gains per target')
+    used = [(abs(r), g) for r, g in zip(targets_m, gains) if abs(r) >= cutoff_m * (1 - 1e-9)]
+    if len(used) < 2:
+        raise ValueError(f'a fit needs at least two targets at or above the cut-off '
+                         f'{cutoff_m:g} m, got {len(used)}')
+    x = np.log([r for r, _ in used])
+    coefficients, r_squared, rms = {}, {}, {}
+    for name in ('kp', 'ki', 'kd'):
+        k = np.array([getattr(g, name) for _, g in used])
+        a, b = np.polyfit(x, k, 1)
+        residual = k - (a * x + b)
+        spread = float(np.sum((k - k.mean()) ** 2))
+        coefficients[name] = (float(a), float(b))
+        r_squared[name] = 1.0 - float(np.sum(residual ** 2)) / spread if spread else 1.0
+        rms[name] = float(np.sqrt(np.mean(residual ** 2)))
+    return ScheduleFit(LogGainSchedule(**coefficients, cutoff_m=cutoff_m), r_squared, rms,
+                       tuple(r for r, _ in used))
+
+
+def schedule_parameters(schedule: LogGainSchedule) -> dict:
+    """The controller node's parameters for this schedule (schedule_kp_a, ...)."""
+    params = {'schedule_cutoff_m': schedule.cutoff_m}
+    for name in ('kp', 'ki', 'kd'):
+        a, b = getattr(schedule, name)
+        params[f'schedule_{name}_a'], params[f'schedule_{name}_b'] = a, b
+    return params

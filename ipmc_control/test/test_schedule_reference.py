@@ -4,17 +4,58 @@ import math
 import numpy as np
 import pytest
 
+from ipmc_control.chapter import GS_VS_PID, TABLE_2_3
 from ipmc_control.cost import tracking_cost
 from ipmc_control.errors import ConfigError
 from ipmc_control.experiment_file import load_goal
 from ipmc_control.reference import Reference
-from ipmc_control.schedule import CHAPTER_COEFFICIENTS, LogGainSchedule
+from ipmc_control.pid import Gains
+from ipmc_control.schedule import (CHAPTER_COEFFICIENTS, LogGainSchedule, fit_log_schedule,
+                                   schedule_parameters)
 
 
 def test_schedule_coefficients_are_the_chapters(chapter):
     for name, (a, b) in CHAPTER_COEFFICIENTS.items():
         assert chapter['gain_schedule'][name[0].upper() + name[1:]] == {'a': a, 'b': b}
     assert LogGainSchedule().cutoff_m == chapter['gain_schedule']['cutoff_m']
+
+
+def test_fitting_table_2_3_gives_eqs_2_21_to_2_23(chapter):
+    # The chapter's schedule is the least-squares log fit of its Table 2.3 (0.3-3 mm).
+    rows = chapter['table_2_3']
+    fit = fit_log_schedule([row['target_mm'] * 1e-3 for row in rows],
+                           [Gains(row['Kp'], row['Ki'], row['Kd']) for row in rows])
+    for name in ('kp', 'ki', 'kd'):
+        expected = chapter['gain_schedule'][name[0].upper() + name[1:]]
+        # The chapter prints a to 4 significant figures, b to 5.
+        assert getattr(fit.schedule, name) == pytest.approx((expected['a'], expected['b']),
+                                                            rel=2e-4)
+    assert fit.r_squared['kp'] > 0.9 and fit.r_squared['kd'] < 0.5   # Kd scatters
+    assert schedule_parameters(fit.schedule)['schedule_kp_a'] == fit.schedule.kp[0]
+
+
+def test_the_chapter_results_module_matches_the_transcription(chapter):
+    for row in chapter['table_2_3']:
+        ours = TABLE_2_3[min(TABLE_2_3, key=lambda r: abs(r - row['target_mm'] * 1e-3))]
+        assert ours == pytest.approx((row['Kp'], row['Ki'], row['Kd'], row['J_initial_e9'] * 1e-9,
+                                      row['J_final_e9'] * 1e-9, row['improvement_percent']),
+                                     rel=1e-12)
+    assert len(TABLE_2_3) == len(chapter['table_2_3'])
+    for name, values in chapter['gs_vs_pid'].items():
+        assert GS_VS_PID[name] == pytest.approx({'pid': values['PID'], 'gs': values['GS']},
+                                                rel=1e-12)
+
+
+def test_fit_leaves_out_targets_below_the_cutoff():
+    exact = LogGainSchedule(kp=(-800.0, -3000.0), ki=(-700.0, -3000.0), kd=(80.0, 1000.0))
+    targets = [1e-4, 2e-4, 3e-4, 1e-3, 3e-3]
+    gains = [exact.gains(r) if r >= 3e-4 else Gains(1.0, 1.0, 1.0) for r in targets]
+    fit = fit_log_schedule(targets, gains)
+    assert fit.targets_m == (3e-4, 1e-3, 3e-3)
+    assert fit.schedule.kp == pytest.approx((-800.0, -3000.0), rel=1e-9)
+    assert fit.rms['kd'] == pytest.approx(0.0, abs=1e-6)
+    with pytest.raises(ValueError, match='at least two targets'):
+        fit_log_schedule([1e-4, 1e-3], [Gains(1, 1, 1)] * 2, cutoff_m=5e-4)
 
 
 def test_schedule_values_and_cutoff():

@@ -24,6 +24,7 @@ from ..errors import ConfigError
 from ..experiment_file import load_goal
 from ..messages import reference_to_msg
 from ..plots import plot_experiment
+from .actions import run_goal
 
 
 def main(argv=None):
@@ -45,9 +46,6 @@ def main(argv=None):
     node = rclpy.create_node('run_experiment')
     client = ActionClient(node, RunExperiment, 'run_experiment')
     try:
-        if not client.wait_for_server(timeout_sec=20.0):
-            print('run_experiment: no experiment_runner answers', file=sys.stderr)
-            return 1
         goal = RunExperiment.Goal(duration_s=goal_spec.duration_s,
                                   sample_rate_hz=goal_spec.sample_rate_hz, mode=goal_spec.mode,
                                   kp=goal_spec.kp, ki=goal_spec.ki, kd=goal_spec.kd,
@@ -60,24 +58,9 @@ def main(argv=None):
             if f.samples_done % every == 0 or f.samples_done == f.samples_total:
                 print(f'  sample {f.samples_done}/{f.samples_total}: error '
                       f'{f.error_m * 1e6:+.1f} um, J so far {f.cost_j:.3e} m^2', flush=True)
-        sent = client.send_goal_async(goal, feedback_callback=on_feedback)
-        rclpy.spin_until_future_complete(node, sent, timeout_sec=10.0)
-        handle = sent.result()
-        if handle is None or not handle.accepted:
-            print('run_experiment: goal rejected', file=sys.stderr)
+        result, _ = run_goal(node, client, goal, 'run_experiment', on_feedback, args.timeout)
+        if result is None:
             return 1
-        done = handle.get_result_async()
-        try:
-            rclpy.spin_until_future_complete(node, done, timeout_sec=args.timeout)
-        except KeyboardInterrupt:
-            print('run_experiment: cancelling', file=sys.stderr)
-            cancel = handle.cancel_goal_async()
-            rclpy.spin_until_future_complete(node, cancel, timeout_sec=10.0)
-            rclpy.spin_until_future_complete(node, done, timeout_sec=20.0)
-        if done.result() is None:
-            print('run_experiment: no result in time', file=sys.stderr)
-            return 1
-        result = done.result().result
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

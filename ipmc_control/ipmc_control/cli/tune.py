@@ -25,6 +25,7 @@ from ..errors import ConfigError
 from ..messages import tune_goal_from_spec
 from ..plots import plot_tuning
 from ..tuning_file import load_tune
+from .actions import run_goal
 
 
 def on_feedback(fb):
@@ -51,31 +52,13 @@ def main(argv=None):
     node = rclpy.create_node('tune')
     client = ActionClient(node, Tune, 'ift_supervisor/tune')
     try:
-        if not client.wait_for_server(timeout_sec=20.0):
-            print('tune: no ift_supervisor answers', file=sys.stderr)
-            return 1
         s = spec.settings
         print(f'tune: IFT at {s.target_m * 1e3:g} mm, {s.iterations} iterations from Kp '
               f'{s.initial.kp:g} Ki {s.initial.ki:g} Kd {s.initial.kd:g}', flush=True)
-        sent = client.send_goal_async(tune_goal_from_spec(spec, Tune.Goal()),
-                                      feedback_callback=on_feedback)
-        rclpy.spin_until_future_complete(node, sent, timeout_sec=10.0)
-        handle = sent.result()
-        if handle is None or not handle.accepted:
-            print('tune: goal rejected', file=sys.stderr)
+        result, _ = run_goal(node, client, tune_goal_from_spec(spec, Tune.Goal()), 'tune',
+                             on_feedback, args.timeout)
+        if result is None:
             return 1
-        done = handle.get_result_async()
-        try:
-            rclpy.spin_until_future_complete(node, done, timeout_sec=args.timeout)
-        except KeyboardInterrupt:
-            print('tune: cancelling', file=sys.stderr)
-            cancel = handle.cancel_goal_async()
-            rclpy.spin_until_future_complete(node, cancel, timeout_sec=10.0)
-            rclpy.spin_until_future_complete(node, done, timeout_sec=60.0)
-        if done.result() is None:
-            print('tune: no result in time', file=sys.stderr)
-            return 1
-        result = done.result().result
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
