@@ -26,5 +26,6 @@ setup(
         'bag_recover = ipmc_control.cli.bag_recover:main',
         'tune = ipmc_control.cli.tune:main',
         'sweep = ipmc_control.cli.sweep:main',
+        'compare = ipmc_control.cli.compare:main',
     ]},
 )

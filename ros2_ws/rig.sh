@@ -1,36 +1,38 @@
 #!/usr/bin/env bash
 # Start the rig's node graph from one experiment YAML, run the experiment, stop everything.
 #
-#   ros2_ws/rig.sh CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--job run_experiment|tune|sweep]
+#   ros2_ws/rig.sh CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--job JOB] [-- JOB_ARGS...]
 #
 # Starts plant_sim (or, with --hardware, the lifecycle driver of ipmc_driver, configured and
 # activated; --emulate is --hardware against the device emulator on a pseudo-terminal),
 # controller, recorder and experiment_runner (and ift_supervisor for tune, sweep), each with
 # --params-file CONFIG.yaml (every node reads its own section), waits until all are in the
-# graph, then runs the job with --config CONFIG.yaml --out OUT_DIR: run_experiment (default:
-# result.json, experiment.png), tune (tuning.json, tuning.png) or sweep (table_2_3.md,
-# schedule.yaml, schedule.png). The node logs and the bags
-# (under OUT_DIR/bags) stay in OUT_DIR (default out/<config name>). On exit, error or Ctrl-C every node is stopped; none
-# is left behind. Each run gets its own ROS_DOMAIN_ID (unless set) and localhost discovery.
+# graph, then runs the job JOB --config CONFIG.yaml --out OUT_DIR JOB_ARGS: run_experiment
+# (default: result.json, experiment.png), tune (tuning.json, tuning.png), sweep
+# (table_2_3.md, schedule.yaml, schedule.png) or compare (report.md, plots). The node logs
+# and the bags (under OUT_DIR/bags) stay in OUT_DIR (default out/<config name>). On exit,
+# error or Ctrl-C every node is stopped; none is left behind. Each run gets its own ROS_DOMAIN_ID (unless set) and localhost discovery.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(cd "$WS/.." && pwd)"
 hardware=0
 emulate=0
 job=run_experiment
+job_args=()
 args=()
 while [ $# -gt 0 ]; do
     case "$1" in
         --hardware) hardware=1 ;;
         --emulate) hardware=1; emulate=1 ;;
         --job) job="${2:-}"; shift ;;
+        --) shift; job_args=("$@"); break ;;
         *) args+=("$1") ;;
     esac
     shift
 done
-usage="usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--job run_experiment|tune|sweep]"
+usage="usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--job JOB] [-- JOB_ARGS...]"
 case "$job" in
-    run_experiment|tune|sweep) ;;
+    run_experiment|tune|sweep|compare) ;;
     *) echo "[rig] unknown job '$job'; $usage" >&2; exit 2 ;;
 esac
 if [ ${#args[@]} -lt 1 ]; then
@@ -131,4 +133,4 @@ fi
 if [ $hardware -eq 1 ]; then
     "$WS/run.sh" ipmc_driver driver_lifecycle configure activate
 fi
-"$WS/run.sh" ipmc_control "$job" --config "$config" --out "$out"
+"$WS/run.sh" ipmc_control "$job" --config "$config" --out "$out" "${job_args[@]}"

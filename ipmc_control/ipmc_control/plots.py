@@ -93,3 +93,25 @@ def plot_schedule(targets_m, gains, fit, png_path, chapter=None) -> pathlib.Path
     fig.savefig(png_path, dpi=120)
     plt.close(fig)
     return png_path
+
+
+def plot_comparison(title, bags, png_path) -> pathlib.Path:
+    """Several runs of one reference (`bags`: label -> bag), overlaid, J in the legend."""
+    fig, ax = plt.subplots(figsize=(9, 3.8))
+    for i, (label, bag) in enumerate(bags.items()):
+        ctrl = read_experiment(bag).topics['/controller_state']
+        t = ctrl['stamp_s'] - ctrl['stamp_s'][0]
+        if i == 0:
+            ax.plot(t, 1e3 * ctrl['reference'], 'k--', lw=1, label='reference')
+        cost = float(np.mean(ctrl['error'] ** 2) / 2)
+        ax.plot(t, 1e3 * ctrl['measurement'], lw=1, label=f'{label}: J = {cost:.3g} m$^2$')
+    ax.set_xlabel('time [s]')
+    ax.set_ylabel('displacement [mm]')
+    ax.set_title(title)
+    ax.legend(loc='best', fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    png_path = pathlib.Path(png_path)
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+    return png_path
