@@ -39,6 +39,7 @@ from .ros_calls import CallFailed, call_service
 
 NODE_NAME = 'experiment_runner'
 POLL_S = 0.1      # progress polls of the recorder while an experiment runs [s]
+END_POLL_S = 0.01  # ... and over its last samples, so that the end is seen at once [s]
 
 
 class ExperimentFailed(Exception):
@@ -219,7 +220,9 @@ class ExperimentRunnerNode(Node):
                 return 'canceled', status
             if time.monotonic() - last_change > self.sample_timeout_s:
                 return f'no sample for {self.sample_timeout_s:g} s', status
-            time.sleep(POLL_S)
+            # Polls cost the loop CPU; poll fast only when the last samples are due.
+            near_end = samples - status.controller_states <= max(2, samples // 50)
+            time.sleep(END_POLL_S if near_end else POLL_S)
 
     def rest(self, rate_hz: float) -> int:
         """Bring the plant to rest; returns the sequence of the experiment's first sample."""

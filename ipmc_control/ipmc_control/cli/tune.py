@@ -4,7 +4,7 @@
 
 The config's `tune: ros__parameters:` section is the goal (target, iterations, initial gains,
 step sizes...; README). Prints a line per experiment, then writes `tuning.json` (gains and
-J per iteration, bags) and `tuning.png` into --out. Ctrl-C cancels (0 V; the session state
+J per iteration, bags, wall time of the session) and `tuning.png` into --out. Ctrl-C cancels (0 V; the session state
 keeps the last completed iteration, and the same command resumes from it).
 Exit 0 on success, 1 on a failed session, 2 on a bad config.
 """
@@ -12,6 +12,7 @@ import argparse
 import json
 import pathlib
 import sys
+import time
 
 import rclpy
 from rclpy.action import ActionClient
@@ -55,8 +56,10 @@ def main(argv=None):
         s = spec.settings
         print(f'tune: IFT at {s.target_m * 1e3:g} mm, {s.iterations} iterations from Kp '
               f'{s.initial.kp:g} Ki {s.initial.ki:g} Kd {s.initial.kd:g}', flush=True)
+        start = time.monotonic()
         result, _ = run_goal(node, client, tune_goal_from_spec(spec, Tune.Goal()), 'tune',
                              on_feedback, args.timeout)
+        wall_time_s = time.monotonic() - start
         if result is None:
             return 1
     finally:
@@ -68,7 +71,8 @@ def main(argv=None):
         'cost_j': list(result.cost_j), 'final': {
             'kp': result.final_kp, 'ki': result.final_ki, 'kd': result.final_kd,
             'cost_j': result.final_cost_j}, 'improvement_percent': result.improvement_percent,
-        'bag_paths': list(result.bag_paths), 'state_file': result.state_file}
+        'bag_paths': list(result.bag_paths), 'state_file': result.state_file,
+        'wall_time_s': wall_time_s}
     (out / 'tuning.json').write_text(json.dumps(summary, indent=2) + '\n')
     print(f'tune: {result.message}')
     if result.success:
