@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from .model.driver import VoltageDriver
+from .model.dynamics import BeamMode, ReadingPath
 from .model.errors import ConfigError
 from .model.geometry import Geometry
 from .model.parameters import load_parameters
@@ -28,6 +29,10 @@ RIG_DEFAULTS = {
     'laser_position_m': 0.028, 'laser_resolution_m': 3e-6, 'laser_noise_m': 0.0, 'seed': 0,
     'medium': 'water', 'driver_limit_v': 3.0, 'allow_extrapolation': False,
     'sample_rate_hz': 10.0,
+    # Rig features beyond the chapter's quasi-static model (model/dynamics.py); the
+    # defaults leave them off.
+    'mode_frequency_hz': 0.0, 'mode_damping_ratio': 0.3, 'sensor_delay_s': 0.0,
+    'sensor_filter_s': 0.0,
 }
 
 
@@ -46,11 +51,13 @@ class RigSample:
 class SimulatedRig:
     """A plant with a laser, stepped sample by sample with a zero-order-held voltage."""
 
-    def __init__(self, plant: Plant, sample_period_s: float):
+    def __init__(self, plant: Plant, sample_period_s: float, path: ReadingPath = None):
         if plant.sensor is None:
             raise ValueError('the simulated rig needs a plant with a laser sensor')
         self.plant = plant
         self.sample_period_s = float(sample_period_s)
+        # Beam mode, delay and laser filter (none: the chapter's quasi-static reading).
+        self.path = path or ReadingPath(BeamMode(), 0.0, 0.0, self.sample_period_s)
         self.sequence = 0
         self.resets = -1
         self.reset()
@@ -63,7 +70,7 @@ class SimulatedRig:
         self._state = PlantState()
         self.resets += 1
         self._rng = np.random.default_rng([self.plant.sensor.seed, self.resets])
-        self._sample = self._reading(step(self.plant, self._state, 0.0, 0.0))
+        self._sample = self._reading(step(self.plant, self._state, 0.0, 0.0), at_rest=True)
 
     @property
     def sample(self) -> RigSample:
@@ -80,9 +87,15 @@ class SimulatedRig:
         self._sample = self._reading(held)
         return self._sample
 
-    def _reading(self, held) -> RigSample:
+    def _reading(self, held, at_rest=False) -> RigSample:
         curve = self.plant.beam.shape(np.array([held.moment_nm]))
-        reading = self.plant.sensor.measure(curve, self._rng)
+        quasi_static = float(curve.displacement_at_x(self.plant.sensor.position_m)[0])
+        if at_rest:
+            self.path.reset(quasi_static)
+            seen = quasi_static
+        else:
+            seen = self.path.advance(quasi_static)
+        reading = self.plant.sensor.observe(np.array([seen]), self._rng)
         return RigSample(self.sequence, self.sequence * self.sample_period_s, held.voltage_v,
                          held.current_a, float(reading[0]), float(curve.tip_angle[0]))
 
@@ -105,4 +118,7 @@ def rig_from_settings(settings: dict) -> SimulatedRig:
                   LaserSensor(s['laser_position_m'], s['laser_resolution_m'],
                               s['laser_noise_m'], s['seed']),
                   s['allow_extrapolation'])
-    return SimulatedRig(plant, 1.0 / s['sample_rate_hz'])
+    period = 1.0 / s['sample_rate_hz']
+    path = ReadingPath(BeamMode(s['mode_frequency_hz'], s['mode_damping_ratio']),
+                       s['sensor_delay_s'], s['sensor_filter_s'], period)
+    return SimulatedRig(plant, period, path)

@@ -38,7 +38,12 @@ class LaserSensor:
         The noise comes from `rng`, or from a generator seeded with `seed` when none is given
         (a whole run at once); a caller reading sample by sample passes one generator along.
         """
-        reading = curve.displacement_at_x(self.position_m)
+        return self.observe(curve.displacement_at_x(self.position_m), rng)
+
+    def observe(self, displacement_m: np.ndarray,
+                rng: Optional[np.random.Generator] = None) -> np.ndarray:
+        """Readings [m] of a displacement at the spot: noise, then quantisation."""
+        reading = np.asarray(displacement_m, dtype=float)
         if self.noise_std_m > 0:
             rng = rng if rng is not None else np.random.default_rng(self.seed)
             reading = reading + rng.normal(0.0, self.noise_std_m, reading.shape)

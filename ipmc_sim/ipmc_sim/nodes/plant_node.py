@@ -55,6 +55,11 @@ RIG_PARAMETERS = {
     'driver_limit_v': ('driver output limit [V]', 0.01, 10.0),
     'allow_extrapolation': ('allow |V| beyond the identified 3 V (flagged)', None, None),
     'sample_rate_hz': ('sample rate [Hz]', 1.0, 1000.0),
+    'mode_frequency_hz': ('first bending mode of the strip in its medium [Hz] (0: '
+                          'quasi-static, the chapter model)', 0.0, 1e4),
+    'mode_damping_ratio': ('damping ratio of that mode (water ~0.3, air ~0.02)', 1e-4, 10.0),
+    'sensor_delay_s': ('delay of the laser reading [s], whole sample periods', 0.0, 10.0),
+    'sensor_filter_s': ('time constant of the laser averaging [s] (0: none)', 0.0, 100.0),
 }
 
 

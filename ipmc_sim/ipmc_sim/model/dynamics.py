@@ -1,0 +1,102 @@
+"""What happens between the quasi-static beam and the laser reading on a real rig (pure).
+
+The chapter's beam model is quasi-static: the strip takes its elastic curve at once. On the
+rig the strip is a cantilever in water with a first bending mode, and the laser and its
+electronics average and delay. `ReadingPath` applies, per sample, in this order:
+  1. BeamMode: y'' + 2 z w y' + w^2 y = w^2 y_qs(t), the displacement at the laser driven
+     by the quasi-static one, y_qs taken linear between samples (first-order hold) and
+     discretised exactly for it; off when frequency_hz = 0;
+  2. a delay of whole sample periods;
+  3. a first-order low-pass of the samples, y_f,k = a y_f,k-1 + (1 - a) y_k, a = exp(-T/tau)
+     (the laser's averaging); off when tau = 0.
+Noise and quantisation come after it, in LaserSensor.observe.
+"""
+from collections import deque
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.linalg import expm
+
+from .errors import ConfigError
+
+
+@dataclass(frozen=True)
+class BeamMode:
+    """First bending mode of the strip in its medium: natural frequency [Hz] (0: none, the
+    quasi-static model) and damping ratio (water damps far more than air)."""
+
+    frequency_hz: float = 0.0
+    damping_ratio: float = 0.3
+
+    def __post_init__(self):
+        if not (math.isfinite(self.frequency_hz) and 0.0 <= self.frequency_hz <= 1e4):
+            raise ConfigError(f"'mode_frequency_hz' must be in [0, 1e4] Hz, "
+                              f"got {self.frequency_hz!r}")
+        if not (math.isfinite(self.damping_ratio) and 0.0 < self.damping_ratio <= 10.0):
+            raise ConfigError(f"'mode_damping_ratio' must be in (0, 10], "
+                              f"got {self.damping_ratio!r}")
+
+    def discretise(self, period_s: float):
+        """(Phi, g0, g1): x_k+1 = Phi x_k + g0 u_k + g1 u_k+1 for x = (y, dy/dt) and an
+        input u linear between samples."""
+        w = 2.0 * math.pi * self.frequency_hz
+        z = self.damping_ratio
+        # State (y, y', u, u'), u' constant over the sample: the exponential gives the FOH.
+        a = np.array([[0.0, 1.0, 0.0, 0.0],
+                      [-w * w, -2.0 * z * w, w * w, 0.0],
+                      [0.0, 0.0, 0.0, 1.0],
+                      [0.0, 0.0, 0.0, 0.0]])
+        m = expm(a * period_s)
+        phi, from_u, from_slope = m[:2, :2], m[:2, 2], m[:2, 3] / period_s
+        return phi, from_u - from_slope, from_slope
+
+
+class ReadingPath:
+    """Mode, delay and filter between the quasi-static displacement and the laser."""
+
+    def __init__(self, mode: BeamMode, delay_s: float, filter_s: float, period_s: float):
+        samples = delay_s / period_s
+        if not (math.isfinite(delay_s) and 0.0 <= delay_s <= 10.0
+                and abs(samples - round(samples)) < 1e-6):
+            raise ConfigError(f"'sensor_delay_s' must be a whole number of sample periods "
+                              f"({period_s:g} s) in [0, 10] s, got {delay_s!r}")
+        if not (math.isfinite(filter_s) and 0.0 <= filter_s <= 100.0):
+            raise ConfigError(f"'sensor_filter_s' must be in [0, 100] s, got {filter_s!r}")
+        self.mode, self.delay = mode, int(round(samples))
+        self.step = mode.discretise(period_s) if mode.frequency_hz > 0 else None
+        self.keep = math.exp(-period_s / filter_s) if filter_s > 0 else 0.0
+        self.reset(0.0)
+
+    @property
+    def passes_through(self) -> bool:
+        return self.step is None and self.delay == 0 and self.keep == 0.0
+
+    def reset(self, displacement_m: float):
+        """At rest at `displacement_m` (the quasi-static value)."""
+        self.x = np.array([displacement_m, 0.0])
+        self.last_input = displacement_m
+        self.queue = deque([displacement_m] * self.delay)
+        self.filtered = displacement_m
+
+    def advance(self, displacement_m: float) -> float:
+        """The next sample: quasi-static displacement at t_k+1 in, what reaches the laser's
+        output at t_k+1 out (before noise). NaN (no reading) passes as NaN; the mode then
+        holds its last input."""
+        if self.passes_through:
+            return displacement_m
+        value = displacement_m
+        if self.step is not None:
+            u1 = displacement_m if math.isfinite(displacement_m) else self.last_input
+            phi, g0, g1 = self.step
+            self.x = phi @ self.x + g0 * self.last_input + g1 * u1
+            self.last_input = u1
+            value = float(self.x[0]) if math.isfinite(displacement_m) else math.nan
+        if self.delay:
+            self.queue.append(value)
+            value = self.queue.popleft()
+        if self.keep:
+            if math.isfinite(value):
+                self.filtered = self.keep * self.filtered + (1.0 - self.keep) * value
+                value = self.filtered
+        return value
