@@ -30,7 +30,7 @@ for pkg in ('ipmc_sim', 'ipmc_control'):
     sys.path.insert(0, str(REPO / pkg))
 
 from ipmc_control.closed_loop import loop_runner  # noqa: E402
-from ipmc_control.pid import PidConfig  # noqa: E402
+from ipmc_control.pid import config_from_parameters  # noqa: E402
 from ipmc_control.tuning import Tuner  # noqa: E402
 from ipmc_control.tuning_file import load_tune  # noqa: E402
 from ipmc_sim.rig import rig_from_settings  # noqa: E402
@@ -44,11 +44,7 @@ def in_process():
     settings = dict(doc['plant_sim']['ros__parameters'])
     settings.pop('time_mode')
     settings['parameters_file'] = str(REPO / settings['parameters_file'])
-    c = doc['controller']['ros__parameters']
-    config = PidConfig(period_s=1.0 / c['rate_hz'], output_min_v=c['output_min_v'],
-                       output_max_v=c['output_max_v'], anti_windup=c['anti_windup'],
-                       derivative_on=c['derivative_on'],
-                       derivative_filter_s=c['derivative_filter_s'])
+    config = config_from_parameters(doc['controller']['ros__parameters'])
     spec = load_tune(doc)
     start = time.perf_counter()
     tuner = Tuner(spec.settings, config)

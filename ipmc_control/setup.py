@@ -27,5 +27,6 @@ setup(
         'tune = ipmc_control.cli.tune:main',
         'sweep = ipmc_control.cli.sweep:main',
         'compare = ipmc_control.cli.compare:main',
+        'rig_study = ipmc_control.cli.rig_study:main',
     ]},
 )

@@ -27,7 +27,7 @@ from ipmc_sim.ros_params import declare, reject_unknown_overrides
 from .bags import read_experiment
 from .errors import ConfigError
 from .messages import reference_to_msg, tune_spec_from_goal
-from .pid import PidConfig
+from .pid import PidConfig, config_from_parameters
 from .ros_calls import CallFailed, call_service, wait_future
 from .tuning import Outcome, Tuner, TuningStopped, load_state, save_state
 
@@ -73,11 +73,7 @@ class IftSupervisorNode(Node):
         if len(get) != len(CONTROLLER_PARAMETERS):
             raise ConfigError(f"the controller '{self.controller}' did not report its "
                               'parameters')
-        return PidConfig(period_s=1.0 / get['rate_hz'], output_min_v=get['output_min_v'],
-                         output_max_v=get['output_max_v'], anti_windup=get['anti_windup'],
-                         tracking_time_s=get['tracking_time_s'],
-                         derivative_filter_s=get['derivative_filter_s'],
-                         derivative_on=get['derivative_on'])
+        return config_from_parameters(get)
 
     def execute(self, goal_handle):
         result = Tune.Result()

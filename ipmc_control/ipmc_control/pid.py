@@ -65,6 +65,18 @@ class PidConfig:
                                   f"got {getattr(self, name)!r}")
 
 
+def config_from_parameters(params: dict) -> PidConfig:
+    """PidConfig from the controller node's parameters (rate_hz [Hz], output_min_v, ...);
+    missing ones take the node's defaults. For tools that run the controller offline."""
+    return PidConfig(period_s=1.0 / params.get('rate_hz', 10.0),
+                     output_min_v=params.get('output_min_v', -3.0),
+                     output_max_v=params.get('output_max_v', 3.0),
+                     anti_windup=params.get('anti_windup', 'clamping'),
+                     tracking_time_s=params.get('tracking_time_s', 1.0),
+                     derivative_filter_s=params.get('derivative_filter_s', 0.0),
+                     derivative_on=params.get('derivative_on', 'measurement'))
+
+
 @dataclass(frozen=True)
 class PidOutput:
     output_v: float        # after saturation [V]

@@ -1,0 +1,44 @@
+"""The rig study's trend checks and its config validation (pure)."""
+import pytest
+import yaml
+
+from ipmc_control.chapter import TABLE_2_3
+from ipmc_control.cli.rig_study import load_study, trends
+from ipmc_control.errors import ConfigError
+from ipmc_sim.model.errors import ConfigError as ModelConfigError
+from conftest import REPO
+
+
+def rows_from(table):
+    return [{'target_m': t, 'kp': v[0], 'ki': v[1], 'kd': v[2], 'cost_j_initial': v[3],
+             'cost_j_final': v[4], 'improvement_percent': v[5]} for t, v in table.items()]
+
+
+def test_the_chapters_own_table_passes_every_trend_it_can_be_checked_for():
+    checks = trends(rows_from(TABLE_2_3))
+    assert checks == {'kp_falls': True, 'ki_falls': True, 'kp_range': True,
+                      'kd_hundreds': True, 'improves': True}   # no 0.1/0.2 mm rows: no low_snr
+
+
+def test_each_trend_can_fail():
+    rows = rows_from(TABLE_2_3)
+    flat = [dict(r, kp=1000.0 + 100.0 * i) for i, r in enumerate(rows)]   # Kp rising
+    assert trends(flat)['kp_falls'] is False
+    assert trends([dict(r, kd=2000.0) for r in rows])['kd_hundreds'] is False
+    assert trends([dict(r, improvement_percent=10.0) for r in rows])['improves'] is False
+    low = rows + [{'target_m': 1e-4, 'kp': 9000.0, 'ki': 1.0, 'kd': 1.0,
+                   'cost_j_initial': 1.0, 'cost_j_final': 1.0, 'improvement_percent': 50.0}]
+    assert trends(low)['low_snr'] is False
+
+
+def test_a_bad_variant_setting_stops_before_any_tuning():
+    doc = yaml.safe_load((REPO / 'config' / 'rig_study.yaml').read_text())
+    doc['plant_sim']['ros__parameters']['parameters_file'] = str(
+        REPO / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml')
+    variants, targets, config, settings = load_study(doc)
+    assert 'mode_water' in variants and len(targets) == 9
+    assert variants['mode_water']['mode_frequency_hz'] == 2.3
+    assert config.derivative_on == 'error' and settings.iterations == 5
+    doc['rig_study']['ros__parameters']['mode_water']['sensor_delay_s'] = 0.05
+    with pytest.raises((ConfigError, ModelConfigError), match="'sensor_delay_s' must be a whole"):
+        load_study(doc)
