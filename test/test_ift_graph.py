@@ -144,3 +144,22 @@ def test_a_killed_supervisor_resumes_at_the_last_iteration(tmp_path):
     assert resumed['history'][:len(saved['history'])] == saved['history']
     assert len(resumed['history']) == 2 and resumed['final'] is not None
     assert 'resuming' in (tmp_path / 'logs' / 'ift_supervisor.log').read_text()
+
+
+def test_online_ift_inserts_a_gradient_period_every_kth(tmp_path):
+    config = short_config(tmp_path, online_every=2, online_periods=4, label='online')
+    with Graph(config, tmp_path, supervisor=True) as graph:
+        done = graph.client('tune', '--out', str(tmp_path / 'out'))
+        logs = graph.log_tails()
+    assert done.returncode == 0, done.stdout + done.stderr + logs
+    online = json.loads((tmp_path / 'out' / 'tuning.json').read_text())['online']
+    assert online['periods'] == ['normal', 'gradient', 'normal', 'gradient']
+    costs = online['period_cost_j']
+    # The deviation is J over all periods against J of the normal ones, as reported.
+    normal = [c for c, k in zip(costs, online['periods']) if k == 'normal']
+    assert online['deviation_percent'] == pytest.approx(
+        100 * (np.mean(costs) / np.mean(normal) - 1), rel=1e-9)
+    # A gradient period follows r - y1 (small), not r: against r it scores about
+    # 1/2 mean(r^2) = A^2 / 4 of the stair step.
+    assert 0.5 * 0.25e-6 < costs[1] < 1.5 * 0.25e-6
+    assert not (tmp_path / 'ift_state' / 'online.json').exists()   # online: no state file

@@ -29,6 +29,7 @@ from .errors import ConfigError
 from .messages import reference_to_msg, tune_spec_from_goal
 from .pid import PidConfig, config_from_parameters
 from .ros_calls import CallFailed, call_service, wait_future
+from .online import run_online
 from .tuning import Outcome, Tuner, TuningStopped, load_state, save_state
 
 NODE_NAME = 'ift_supervisor'
@@ -97,6 +98,11 @@ class IftSupervisorNode(Node):
                 raise ConfigError(f"the controller's 'derivative_on' is "
                                   f"{config.derivative_on!r}: IFT (eq. 2.20) tunes the 1-DOF "
                                   "PID, set it to 'error'")
+            def run(request):
+                return self._experiment(goal_handle, spec, request, bags)
+            if spec.online_every:
+                self._online(goal_handle, spec, config, run, bags, result)
+                return
             name = spec.label or f'target_{spec.settings.target_m * 1e6:.0f}um'
             path = pathlib.Path(spec.state_file or self.state_dir / f'{name}.json')
             result.state_file = str(path)
@@ -104,15 +110,15 @@ class IftSupervisorNode(Node):
             tuner = Tuner(spec.settings, config, state)
             if state is not None:
                 self.get_logger().info(f'resuming {path} at iteration {state["iteration"]}')
-            state = tuner.run(lambda request: self._experiment(goal_handle, spec, request, bags),
-                              save=lambda s: save_state(path, s),
+            state = tuner.run(run, save=lambda s: save_state(path, s),
                               report=lambda event: self._feedback(goal_handle, event, bags))
         except (ConfigError, TuningStopped, CallFailed) as err:
             result.message = str(err)
             goal_handle.abort()
             return
         except Cancelled:
-            result.message = 'cancelled; the state file keeps the last completed iteration'
+            result.message = ('cancelled' if spec.online_every else
+                              'cancelled; the state file keeps the last completed iteration')
             result.bag_paths = bags
             goal_handle.canceled()
             return
@@ -127,6 +133,36 @@ class IftSupervisorNode(Node):
         result.success = True
         result.message = (f'{len(history)} iterations: J {result.cost_j[0]:.4g} -> '
                           f'{result.final_cost_j:.4g} m^2 ({result.improvement_percent:.1f}%)')
+        goal_handle.succeed()
+
+    def _online(self, goal_handle, spec, config, run, bags, result):
+        """Online IFT: every k-th period of normal operation is a gradient experiment."""
+        def report(period):
+            fb = Tune.Feedback(iteration=len(result.period_kind), phase=period.kind,
+                               experiments_done=len(bags), cost_j=period.cost_vs_reference,
+                               kp=period.gains.kp, ki=period.gains.ki, kd=period.gains.kd,
+                               message=period.note)
+            result.period_kind.append(period.kind)
+            result.period_cost_j.append(period.cost_vs_reference)
+            goal_handle.publish_feedback(fb)
+        online = run_online(spec.settings, config, run, spec.online_periods,
+                            spec.online_every, report)
+        # The gains of the last normal period: a step after it is not yet tried.
+        normal = [p for p in online.periods if p.kind == 'normal']
+        for k in ('kp', 'ki', 'kd'):
+            setattr(result, k, [getattr(p.gains, k) for p in normal])
+            setattr(result, f'final_{k}', getattr(normal[-1].gains, k))
+        result.cost_j = [p.cost_vs_reference for p in normal]
+        result.final_cost_j = normal[-1].cost_vs_reference
+        result.improvement_percent = 100.0 * (1.0 - result.final_cost_j / result.cost_j[0])
+        result.online_deviation_percent = online.deviation_percent
+        result.bag_paths = bags
+        result.success = True
+        result.message = (f'online, one period in {spec.online_every} of '
+                          f'{spec.online_periods} a gradient experiment: J of the normal '
+                          f'periods {result.cost_j[0]:.4g} -> {result.final_cost_j:.4g} m^2; '
+                          f'J over the whole run {online.deviation_percent:.0f}% above that '
+                          'of the normal periods alone')
         goal_handle.succeed()
 
     def _experiment(self, goal_handle, spec, request, bags) -> Outcome:

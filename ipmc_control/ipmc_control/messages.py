@@ -34,6 +34,7 @@ def tune_goal_from_spec(spec, goal):
     if s.reference is not None:
         reference_to_msg(s.reference, goal.reference)
     goal.state_file, goal.label = spec.state_file, spec.label
+    goal.online_every, goal.online_periods = spec.online_every, spec.online_periods
     return goal
 
 
@@ -49,4 +50,5 @@ def tune_spec_from_goal(goal):
         params['reference'] = {'kind': r.kind, 'amplitude_m': r.amplitude_m,
                                'hold_s': r.hold_s, 'frequency_hz': r.frequency_hz,
                                'levels_m': list(r.levels_m)}
-    return TuneSpec(settings_from_dict(params), goal.state_file, goal.label)
+    return TuneSpec(settings_from_dict(params), goal.state_file, goal.label,
+                    int(goal.online_every), int(goal.online_periods))

@@ -11,6 +11,8 @@
         step_size_ki: 1.0
         step_size_kd: 0.5
         label: ift_1p5mm
+        online_every: 0           # online IFT: every k-th period a gradient experiment
+        online_periods: 0
 
 Every key is optional (defaults: the chapter's, TuningSettings); `reference` as in
 run_experiment (default: the stair step at target_m).
@@ -26,7 +28,7 @@ from .tuning import TuningSettings
 SECTION = 'tune'
 _SETTINGS = {f.name for f in fields(TuningSettings)} - {'initial', 'step_sizes', 'reference'}
 _KEYS = _SETTINGS | {'kp', 'ki', 'kd', 'step_size_kp', 'step_size_ki', 'step_size_kd',
-                     'reference', 'state_file', 'label'}
+                     'reference', 'state_file', 'label', 'online_every', 'online_periods'}
 
 
 @dataclass(frozen=True)
@@ -34,6 +36,8 @@ class TuneSpec:
     settings: TuningSettings
     state_file: str = ''
     label: str = ''
+    online_every: int = 0       # 0: offline session; k >= 2: online, every k-th period
+    online_periods: int = 0
 
 
 def settings_from_dict(params: dict) -> TuningSettings:
@@ -61,5 +65,11 @@ def load_tune(document) -> TuneSpec:
     for name in ('state_file', 'label'):
         if not isinstance(params.get(name, ''), str):
             raise ConfigError(f"'{name}' must be a string, got {params[name]!r}")
+    online = []
+    for name in ('online_every', 'online_periods'):
+        value = params.get(name, 0)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ConfigError(f"'{name}' must be an integer >= 0, got {value!r}")
+        online.append(value)
     return TuneSpec(settings_from_dict(params), params.get('state_file', ''),
-                    params.get('label', ''))
+                    params.get('label', ''), *online)

@@ -54,8 +54,10 @@ def main(argv=None):
     client = ActionClient(node, Tune, 'ift_supervisor/tune')
     try:
         s = spec.settings
-        print(f'tune: IFT at {s.target_m * 1e3:g} mm, {s.iterations} iterations from Kp '
-              f'{s.initial.kp:g} Ki {s.initial.ki:g} Kd {s.initial.kd:g}', flush=True)
+        plan = (f'online, {spec.online_periods} periods, every {spec.online_every}th a '
+                'gradient experiment' if spec.online_every else f'{s.iterations} iterations')
+        print(f'tune: IFT at {s.target_m * 1e3:g} mm, {plan}, from Kp {s.initial.kp:g} '
+              f'Ki {s.initial.ki:g} Kd {s.initial.kd:g}', flush=True)
         start = time.monotonic()
         result, _ = run_goal(node, client, tune_goal_from_spec(spec, Tune.Goal()), 'tune',
                              on_feedback, args.timeout)
@@ -73,15 +75,20 @@ def main(argv=None):
             'cost_j': result.final_cost_j}, 'improvement_percent': result.improvement_percent,
         'bag_paths': list(result.bag_paths), 'state_file': result.state_file,
         'wall_time_s': wall_time_s}
+    if spec.online_every:
+        summary['online'] = {'every': spec.online_every, 'periods': list(result.period_kind),
+                             'period_cost_j': list(result.period_cost_j),
+                             'deviation_percent': result.online_deviation_percent}
     (out / 'tuning.json').write_text(json.dumps(summary, indent=2) + '\n')
     print(f'tune: {result.message}')
-    if result.success:
+    if result.success and not spec.online_every:
         # One normal experiment per iteration, then the final one (rejected tries left out).
         state = json.loads(pathlib.Path(result.state_file).read_text())
         plot_tuning([h['bags'][0] for h in state['history']] + [state['final']['bag_path']],
                     list(result.cost_j), {k: list(getattr(result, k)) for k in ('kp', 'ki', 'kd')},
                     out / 'tuning.png')
         print(f'plot: {out / "tuning.png"}')
+    if result.success:
         print(f'tuned gains: Kp {result.final_kp:.2f} V/m, Ki {result.final_ki:.2f} V/(m s), '
               f'Kd {result.final_kd:.2f} V s/m')
     return 0 if result.success else 1
