@@ -96,7 +96,7 @@ def report_markdown(rows, gains, cutoffs) -> str:
              'V s/m. J of eq. 2.15 [m^2].', '',
              '| reference | ' + ' | '.join(f'J {x}' for x in labels)
              + ' | GS/PID (ours, 300 um) | chapter J PID | chapter J GS | GS/PID (chapter) | '
-             'same direction |', '|' + '---|' * (len(labels) + 5)]
+             'same direction |', '|' + '---|' * (len(labels) + 6)]
     for name, row in rows.items():
         j = [row[x]['cost_j'] for x in labels]
         ours = j[1] / j[0]
