@@ -9,6 +9,14 @@ import numpy as np  # noqa: E402
 from .bags import read_experiment  # noqa: E402
 
 
+def _save(fig, png_path) -> pathlib.Path:
+    fig.tight_layout()
+    png_path = pathlib.Path(png_path)
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+    return png_path
+
+
 def plot_experiment(bag_path, png_path) -> pathlib.Path:
     """Reference, measurement and voltage against time, J in the title."""
     data = read_experiment(bag_path)
@@ -28,11 +36,7 @@ def plot_experiment(bag_path, png_path) -> pathlib.Path:
     ax2.set_xlabel('time [s]')
     for ax in (ax1, ax2):
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    png_path = pathlib.Path(png_path)
-    fig.savefig(png_path, dpi=120)
-    plt.close(fig)
-    return png_path
+    return _save(fig, png_path)
 
 
 def plot_tuning(normal_bags, costs, gains, png_path) -> pathlib.Path:
@@ -62,11 +66,7 @@ def plot_tuning(normal_bags, costs, gains, png_path) -> pathlib.Path:
     right.legend(loc='best')
     for ax in (top, left, right):
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    png_path = pathlib.Path(png_path)
-    fig.savefig(png_path, dpi=120)
-    plt.close(fig)
-    return png_path
+    return _save(fig, png_path)
 
 
 def plot_schedule(targets_m, gains, fit, png_path, chapter=None) -> pathlib.Path:
@@ -88,11 +88,7 @@ def plot_schedule(targets_m, gains, fit, png_path, chapter=None) -> pathlib.Path
         ax.set_ylabel(f'{name} [{unit}]')
         ax.grid(True, which='both', alpha=0.3)
     axes[0].legend(loc='best', fontsize=8)
-    fig.tight_layout()
-    png_path = pathlib.Path(png_path)
-    fig.savefig(png_path, dpi=120)
-    plt.close(fig)
-    return png_path
+    return _save(fig, png_path)
 
 
 def plot_comparison(title, bags, png_path) -> pathlib.Path:
@@ -110,8 +106,4 @@ def plot_comparison(title, bags, png_path) -> pathlib.Path:
     ax.set_title(title)
     ax.legend(loc='best', fontsize=8)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    png_path = pathlib.Path(png_path)
-    fig.savefig(png_path, dpi=120)
-    plt.close(fig)
-    return png_path
+    return _save(fig, png_path)
