@@ -282,3 +282,30 @@ def test_gain_change_at_run_time_is_bumpless(tmp_path):
     # The bump hypothesis differs from the one checked by 2000 e_k; the test tells them apart
     # as long as that is far beyond the tolerance above (e_k is set by when the change lands).
     assert abs(2000.0 * e[k]) > 1e-4
+
+
+def test_a_second_experiment_is_refused_while_one_runs(tmp_path):
+    import rclpy
+    from rclpy.action import ActionClient
+    from ipmc_interfaces.action import RunExperiment
+
+    config = experiment_config(tmp_path)
+    with Graph(config, tmp_path):
+        rclpy.init()
+        node = rclpy.create_node('second_goal_test')
+        try:
+            first = send_stairs_goal(node, 600.0, 150.0, 'first', lambda f: None)
+            client = ActionClient(node, RunExperiment, 'run_experiment')
+            second = client.send_goal_async(RunExperiment.Goal(
+                duration_s=1.0, sample_rate_hz=10.0, mode='pid', kp=1.0, label='second'))
+            rclpy.spin_until_future_complete(node, second, timeout_sec=20)
+            refused = not second.result().accepted
+            cancel = first.cancel_goal_async()
+            rclpy.spin_until_future_complete(node, cancel, timeout_sec=20)
+            done = first.get_result_async()
+            rclpy.spin_until_future_complete(node, done, timeout_sec=30)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+    assert refused
+    assert done.result().status == 5               # the first ran on until cancelled

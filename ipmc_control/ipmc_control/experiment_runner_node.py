@@ -17,9 +17,10 @@ events, so service replies and the executor keep running meanwhile; nothing spin
 import datetime
 import math
 import subprocess
+import threading
 import time
 
-from rclpy.action import ActionServer, CancelResponse
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from std_srvs.srv import Trigger
@@ -95,8 +96,19 @@ class ExperimentRunnerNode(Node):
         if not self.reset_name:
             self.watch_rest()
         self.count = 0
+        # One experiment at a time: a goal that arrives while one runs is rejected.
+        self.busy, self.busy_lock = False, threading.Lock()
         ActionServer(self, RunExperiment, 'run_experiment', self.execute,
+                     goal_callback=self.on_goal,
                      cancel_callback=lambda _: CancelResponse.ACCEPT, callback_group=group)
+
+    def on_goal(self, goal):
+        with self.busy_lock:
+            if self.busy:
+                self.get_logger().warning('experiment refused: another one is running')
+                return GoalResponse.REJECT
+            self.busy = True
+            return GoalResponse.ACCEPT
 
     def _read_configs(self) -> dict:
         texts = {}
@@ -130,6 +142,13 @@ class ExperimentRunnerNode(Node):
             raise ExperimentFailed(str(err)) from err
 
     def execute(self, goal_handle):
+        try:
+            return self._execute(goal_handle)
+        finally:
+            with self.busy_lock:
+                self.busy = False
+
+    def _execute(self, goal_handle):
         goal = goal_handle.request
         result = RunExperiment.Result()
         controller_armed = recording = False

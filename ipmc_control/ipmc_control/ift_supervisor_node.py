@@ -13,6 +13,7 @@ cancelled (the runner stops the controller: 0 V) and the state stays as last sav
 import math
 import pathlib
 import threading
+import time
 
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import GetParameters
@@ -175,9 +176,18 @@ class IftSupervisorNode(Node):
         reference_to_msg(request.reference, goal.reference)
         if not self.runner.wait_for_server(timeout_sec=10.0):
             raise CallFailed('no experiment_runner answers run_experiment')
-        sent = self.runner.send_goal_async(goal)
-        if not wait_future(sent, 10.0) or not sent.result().accepted:
-            raise CallFailed('the experiment runner did not accept the experiment')
+        # The runner takes one experiment at a time: one still running (say, sent by a
+        # supervisor that was killed) is waited for.
+        deadline = time.monotonic() + self.timeout_s
+        while True:
+            sent = self.runner.send_goal_async(goal)
+            if not wait_future(sent, 10.0):
+                raise CallFailed('the experiment runner did not answer the experiment goal')
+            if sent.result().accepted:
+                break
+            if time.monotonic() > deadline or goal_handle.is_cancel_requested:
+                raise CallFailed('the experiment runner stayed busy')
+            time.sleep(0.2)
         handle = sent.result()
         done = handle.get_result_async()
         waited = 0.0
