@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Start the rig's node graph from one experiment YAML, run the experiment, stop everything.
 #
-#   ros2_ws/rig.sh CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--job JOB] [-- JOB_ARGS...]
+#   ros2_ws/rig.sh CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--params FILE]...
+#                  [--job JOB] [-- JOB_ARGS...]
 #
 # Starts plant_sim (or, with --hardware, the lifecycle driver of ipmc_driver, configured and
 # activated; --emulate is --hardware against the device emulator on a pseudo-terminal),
@@ -11,7 +12,8 @@
 # (default: result.json, experiment.png), tune (tuning.json, tuning.png), sweep
 # (table_2_3.md, schedule.yaml, schedule.png) or compare (report.md, plots). The node logs
 # and the bags (under OUT_DIR/bags) stay in OUT_DIR (default out/<config name>). On exit,
-# error or Ctrl-C every node is stopped; none is left behind. Each run gets its own ROS_DOMAIN_ID (unless set) and localhost discovery.
+# error or Ctrl-C every node is stopped; none is left behind. --params FILE gives every node
+# one more parameter file after CONFIG (e.g. a fitted schedule.yaml for the controller). Each run gets its own ROS_DOMAIN_ID (unless set) and localhost discovery.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(cd "$WS/.." && pwd)"
@@ -19,18 +21,23 @@ hardware=0
 emulate=0
 job=run_experiment
 job_args=()
+extra_params=()
 args=()
 while [ $# -gt 0 ]; do
     case "$1" in
         --hardware) hardware=1 ;;
         --emulate) hardware=1; emulate=1 ;;
         --job) job="${2:-}"; shift ;;
+        --params)
+            [ -f "${2:-}" ] || { echo "[rig] --params: no file '${2:-}'" >&2; exit 2; }
+            extra_params+=(--params-file "$(cd "$(dirname "$2")" && pwd)/$(basename "$2")")
+            shift ;;
         --) shift; job_args=("$@"); break ;;
         *) args+=("$1") ;;
     esac
     shift
 done
-usage="usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--job JOB] [-- JOB_ARGS...]"
+usage="usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--params FILE]... [--job JOB] [-- JOB_ARGS...]"
 case "$job" in
     run_experiment|tune|sweep|compare) ;;
     *) echo "[rig] unknown job '$job'; $usage" >&2; exit 2 ;;
@@ -81,7 +88,8 @@ trap 'exit 130' INT TERM
 # which rclpy turns into a clean shutdown).
 start() {   # start <package> <executable> [extra ros args...]
     local pkg="$1" exe="$2"; shift 2
-    setsid "$WS/run.sh" "$pkg" "$exe" --ros-args --params-file "$config" "$@" \
+    setsid "$WS/run.sh" "$pkg" "$exe" --ros-args --params-file "$config" \
+        "${extra_params[@]}" "$@" \
         >"$out/logs/$exe.log" 2>&1 &
     pids+=($!)
 }

@@ -309,3 +309,24 @@ def test_a_second_experiment_is_refused_while_one_runs(tmp_path):
             rclpy.try_shutdown()
     assert refused
     assert done.result().status == 5               # the first ran on until cancelled
+
+
+def test_rig_script_loads_a_fitted_schedule_for_the_controller(tmp_path):
+    import yaml
+    from ipmc_control.schedule import LogGainSchedule
+
+    schedule_file = REPO / 'config' / 'schedule_simulated_rig.yaml'
+    config = experiment_config(tmp_path, run_experiment={
+        'mode': 'gain_scheduled', 'duration_s': 20.0,
+        'reference': {'kind': 'stairs', 'amplitude_m': 1.0e-3, 'hold_s': 5.0}})
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out'),
+                           '--params', str(schedule_file)],
+                          capture_output=True, text=True, cwd=REPO, timeout=180)
+    assert done.returncode == 0, done.stdout + done.stderr
+    bag = json.loads((tmp_path / 'out' / 'result.json').read_text())['bag_path']
+    ctrl = read_experiment(bag).topics['/controller_state']
+    p = yaml.safe_load(schedule_file.read_text())['controller']['ros__parameters']
+    fitted = LogGainSchedule(**{k: (p[f'schedule_{k}_a'], p[f'schedule_{k}_b'])
+                                for k in ('kp', 'ki', 'kd')}, cutoff_m=p['schedule_cutoff_m'])
+    assert ctrl['kp'][0] == pytest.approx(fitted.gains(1e-3).kp, rel=1e-12)
+    assert ctrl['kp'][0] != pytest.approx(LogGainSchedule().gains(1e-3).kp, rel=1e-3)
