@@ -104,8 +104,9 @@ class ExperimentData:
 _NUMERIC = (int, float, bool, np.integer, np.floating)
 
 
-def read_experiment(path) -> ExperimentData:
-    """Every numeric field of every message (header stamps as `stamp_s`), per topic."""
+def read_experiment(path, topics=None) -> ExperimentData:
+    """Every numeric field of every message (header stamps as `stamp_s`), per topic; only
+    the topics named in `topics` (and the metadata) when given."""
     path = pathlib.Path(path)
     if not (path / 'metadata.yaml').exists():
         raise BagError(f"'{path}' is not a complete bag (no metadata.yaml); if its recorder "
@@ -113,7 +114,9 @@ def read_experiment(path) -> ExperimentData:
     columns: Dict[str, Dict[str, list]] = {}
     metadata = ''
     with AnyReader([path]) as reader:
-        for connection, _, raw in reader.messages():
+        wanted = [c for c in reader.connections
+                  if topics is None or c.topic in topics or c.topic == METADATA_TOPIC]
+        for connection, _, raw in reader.messages(connections=wanted):
             msg = reader.deserialize(raw, connection.msgtype)
             if connection.topic == METADATA_TOPIC:
                 metadata = msg.data

@@ -207,7 +207,8 @@ class IftSupervisorNode(Node):
             bags.append(outcome.bag_path)
         if not outcome.success:
             raise TuningStopped(f'experiment {request.label} failed: {outcome.message}')
-        ctrl = read_experiment(outcome.bag_path).topics['/controller_state']
+        topic = '/controller_state'
+        ctrl = read_experiment(outcome.bag_path, [topic]).topics[topic]
         return Outcome(ctrl['reference'], ctrl['measurement'],
                        ctrl['saturated'].astype(bool), outcome.bag_path)
 

@@ -42,6 +42,8 @@ def test_written_bag_reads_back(store, tmp_path):
     assert data.count('/actuator_state') == 50
     np.testing.assert_allclose(data.topics['/actuator_state']['displacement'], 1e-6 * np.arange(50))
     np.testing.assert_allclose(data.topics['/actuator_state']['stamp_s'], 0.1 * np.arange(50))
+    only = read_experiment(tmp_path / 'bag', ['/controller_state'])   # not in this bag
+    assert only.topics == {} and only.metadata == 'seed: 4\n'
     with pytest.raises(BagError, match='exists already'):
         ExperimentBagWriter(tmp_path / 'bag', {'/actuator_state': TYPE}, store)
 
