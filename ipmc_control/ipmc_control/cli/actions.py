@@ -4,9 +4,24 @@ The CLIs init rclpy with SignalHandlerOptions.NO, so Ctrl-C arrives here as
 KeyboardInterrupt: the goal is cancelled (the runner stops the controller: 0 V) and the
 result of the cancelled goal is still collected.
 """
+import contextlib
 import sys
 
 import rclpy
+from rclpy.signals import SignalHandlerOptions
+
+
+@contextlib.contextmanager
+def client_node(name: str):
+    """rclpy up with a node for a CLI; Ctrl-C stays a KeyboardInterrupt (to cancel goals)
+    instead of shutting rclpy down."""
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node(name)
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
 
 
 def run_goal(node, client, goal, prog: str, on_feedback=None, timeout_s: float = 3600.0):

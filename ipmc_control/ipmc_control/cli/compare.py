@@ -18,7 +18,6 @@ import rclpy
 from rclpy.action import ActionClient
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.signals import SignalHandlerOptions
 
 from ipmc_interfaces.action import RunExperiment
 from ipmc_sim.model.errors import ConfigError as ModelConfigError
@@ -33,7 +32,7 @@ from ..messages import reference_to_msg
 from ..metrics import step_figures
 from ..pid import Gains
 from ..plots import plot_comparison
-from .actions import run_goal
+from .actions import client_node, run_goal
 
 SECTION = 'compare'
 KEYS = {'references', 'kp', 'ki', 'kd', 'schedule_file', 'cutoffs_m', 'sample_rate_hz'}
@@ -140,46 +139,43 @@ def main(argv=None):
         return 2
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node('compare')
-    client = ActionClient(node, RunExperiment, 'run_experiment')
-    params = AsyncParameterClient(node, 'controller')
     rows, ok = {}, True
     try:
-        if not params.wait_for_services(timeout_sec=20.0):
-            print('compare: the controller does not answer', file=sys.stderr)
-            return 1
-        if schedule:
-            set_controller(node, params, schedule)
-        for name, reference, duration in runs:
-            rows[name] = {}
-            controllers = [('PID', None)] + [(f'GS {c * 1e6:.0f} um', c) for c in cutoffs]
-            for label, cutoff in controllers:
-                if cutoff is not None:
-                    set_controller(node, params, {'schedule_cutoff_m': cutoff})
-                goal = RunExperiment.Goal(duration_s=duration, sample_rate_hz=rate,
-                                          mode='pid' if cutoff is None else 'gain_scheduled',
-                                          kp=gains.kp, ki=gains.ki, kd=gains.kd,
-                                          label=f"{name}_{label.replace(' ', '_')}")
-                reference_to_msg(reference, goal.reference)
-                result, cancelled = run_goal(node, client, goal, 'compare')
-                if cancelled:
-                    return 1
-                if result is None or not result.success:
-                    ok = False
-                    print(f'compare: {name} {label} failed', file=sys.stderr)
-                    continue
-                steps = (step_summary(result.bag_path, rate)
-                         if reference.kind in ('stairs', 'levels', 'step') else [])
-                rows[name][label] = {'cost_j': result.cost_j, 'bag_path': result.bag_path,
-                                     'steps': steps}
-                print(f'compare: {name:22s} {label:10s} J = {result.cost_j:.4g} m^2', flush=True)
+        with client_node('compare') as node:
+            client = ActionClient(node, RunExperiment, 'run_experiment')
+            params = AsyncParameterClient(node, 'controller')
+            if not params.wait_for_services(timeout_sec=20.0):
+                print('compare: the controller does not answer', file=sys.stderr)
+                return 1
+            if schedule:
+                set_controller(node, params, schedule)
+            for name, reference, duration in runs:
+                rows[name] = {}
+                controllers = [('PID', None)] + [(f'GS {c * 1e6:.0f} um', c) for c in cutoffs]
+                for label, cutoff in controllers:
+                    if cutoff is not None:
+                        set_controller(node, params, {'schedule_cutoff_m': cutoff})
+                    goal = RunExperiment.Goal(duration_s=duration, sample_rate_hz=rate,
+                                              mode='pid' if cutoff is None else 'gain_scheduled',
+                                              kp=gains.kp, ki=gains.ki, kd=gains.kd,
+                                              label=f"{name}_{label.replace(' ', '_')}")
+                    reference_to_msg(reference, goal.reference)
+                    result, cancelled = run_goal(node, client, goal, 'compare')
+                    if cancelled:
+                        return 1
+                    if result is None or not result.success:
+                        ok = False
+                        print(f'compare: {name} {label} failed', file=sys.stderr)
+                        continue
+                    steps = (step_summary(result.bag_path, rate)
+                             if reference.kind in ('stairs', 'levels', 'step') else [])
+                    rows[name][label] = {'cost_j': result.cost_j, 'bag_path': result.bag_path,
+                                         'steps': steps}
+                    print(f'compare: {name:22s} {label:10s} J = {result.cost_j:.4g} m^2',
+                          flush=True)
     except ConfigError as err:
         print(f'compare: {err}', file=sys.stderr)
         return 1
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
     (out / 'compare.json').write_text(json.dumps({
         'pid_gains': gains.__dict__, 'cutoffs_m': cutoffs, 'runs': rows}, indent=1) + '\n')
     complete = {n: r for n, r in rows.items() if len(r) == 1 + len(cutoffs)}

@@ -12,9 +12,7 @@ import json
 import pathlib
 import sys
 
-import rclpy
 from rclpy.action import ActionClient
-from rclpy.signals import SignalHandlerOptions
 
 from ipmc_interfaces.action import RunExperiment
 from ipmc_sim.model.errors import ConfigError as ModelConfigError
@@ -24,7 +22,7 @@ from ..errors import ConfigError
 from ..experiment_file import load_goal
 from ..messages import reference_to_msg
 from ..plots import plot_experiment
-from .actions import run_goal
+from .actions import client_node, run_goal
 
 
 def main(argv=None):
@@ -41,11 +39,8 @@ def main(argv=None):
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    # Ctrl-C must reach us as KeyboardInterrupt (to cancel the goal), not shut rclpy down.
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node('run_experiment')
-    client = ActionClient(node, RunExperiment, 'run_experiment')
-    try:
+    with client_node('run_experiment') as node:
+        client = ActionClient(node, RunExperiment, 'run_experiment')
         goal = RunExperiment.Goal(duration_s=goal_spec.duration_s,
                                   sample_rate_hz=goal_spec.sample_rate_hz, mode=goal_spec.mode,
                                   kp=goal_spec.kp, ki=goal_spec.ki, kd=goal_spec.kd,
@@ -61,9 +56,6 @@ def main(argv=None):
         result, _ = run_goal(node, client, goal, 'run_experiment', on_feedback, args.timeout)
         if result is None:
             return 1
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
     summary = {k: getattr(result, k) for k in ('success', 'message', 'experiment_id',
                                                  'bag_path', 'cost_j', 'samples_recorded',
                                                  'saturated_fraction', 'wall_time_s')}

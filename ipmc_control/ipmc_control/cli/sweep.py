@@ -17,9 +17,7 @@ import json
 import pathlib
 import sys
 
-import rclpy
 from rclpy.action import ActionClient
-from rclpy.signals import SignalHandlerOptions
 import yaml
 
 from ipmc_interfaces.action import Tune
@@ -35,7 +33,7 @@ from ..pid import Gains
 from ..plots import plot_schedule
 from ..schedule import CHAPTER_COEFFICIENTS, fit_log_schedule, schedule_parameters
 from ..tuning_file import load_tune
-from .actions import run_goal
+from .actions import client_node, run_goal
 from .tune import on_feedback
 
 SECTION = 'sweep'
@@ -103,11 +101,9 @@ def main(argv=None):
         return 2
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node('sweep')
-    client = ActionClient(node, Tune, 'ift_supervisor/tune')
-    rows, failed = [], []
-    try:
+    with client_node('sweep') as node:
+        client = ActionClient(node, Tune, 'ift_supervisor/tune')
+        rows, failed = [], []
         for spec in specs:
             print(f'sweep: target {spec.settings.target_m * 1e3:g} mm', flush=True)
             result, cancelled = run_goal(node, client, tune_goal_from_spec(spec, Tune.Goal()),
@@ -128,9 +124,6 @@ def main(argv=None):
                                      'kd': list(result.kd), 'cost_j': list(result.cost_j)},
                          'bag_paths': list(result.bag_paths)})
             print(f'sweep: {spec.settings.target_m * 1e3:g} mm: {result.message}', flush=True)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
     (out / 'sweep.json').write_text(json.dumps({'rows': rows, 'failed_targets_m': failed},
                                                indent=1) + '\n')
     targets = [row['target_m'] for row in rows]

@@ -4,8 +4,9 @@
 
 The config's `tune: ros__parameters:` section is the goal (target, iterations, initial gains,
 step sizes...; README). Prints a line per experiment, then writes `tuning.json` (gains and
-J per iteration, bags, wall time of the session) and `tuning.png` into --out. Ctrl-C cancels (0 V; the session state
-keeps the last completed iteration, and the same command resumes from it).
+J per iteration, bags, wall time of the session) and `tuning.png` into --out. Ctrl-C
+cancels (0 V; the session state keeps the last completed iteration, and the same command
+resumes from it).
 Exit 0 on success, 1 on a failed session, 2 on a bad config.
 """
 import argparse
@@ -14,9 +15,7 @@ import pathlib
 import sys
 import time
 
-import rclpy
 from rclpy.action import ActionClient
-from rclpy.signals import SignalHandlerOptions
 
 from ipmc_interfaces.action import Tune
 from ipmc_sim.model.errors import ConfigError as ModelConfigError
@@ -26,7 +25,7 @@ from ..errors import ConfigError
 from ..messages import tune_goal_from_spec
 from ..plots import plot_tuning
 from ..tuning_file import load_tune
-from .actions import run_goal
+from .actions import client_node, run_goal
 
 
 def on_feedback(fb):
@@ -49,10 +48,8 @@ def main(argv=None):
         return 2
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node('tune')
-    client = ActionClient(node, Tune, 'ift_supervisor/tune')
-    try:
+    with client_node('tune') as node:
+        client = ActionClient(node, Tune, 'ift_supervisor/tune')
         s = spec.settings
         plan = (f'online, {spec.online_periods} periods, every {spec.online_every}th a '
                 'gradient experiment' if spec.online_every else f'{s.iterations} iterations')
@@ -64,9 +61,6 @@ def main(argv=None):
         wall_time_s = time.monotonic() - start
         if result is None:
             return 1
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
     summary = {
         'success': result.success, 'message': result.message, 'target_m': s.target_m,
         'kp': list(result.kp), 'ki': list(result.ki), 'kd': list(result.kd),
