@@ -15,10 +15,12 @@ import pathlib
 import threading
 import time
 
+import rclpy
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import GetParameters
 from rclpy.action import ActionClient, ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from ipmc_interfaces.action import RunExperiment, Tune
@@ -29,7 +31,7 @@ from .bags import read_experiment
 from .errors import ConfigError
 from .messages import reference_to_msg, tune_spec_from_goal
 from .pid import PidConfig, config_from_parameters
-from .ros_calls import CallFailed, call_service, wait_future
+from .ros_calls import CallFailed, call_service
 from .online import run_online
 from .tuning import Outcome, Tuner, TuningStopped, load_state, save_state
 
@@ -54,7 +56,15 @@ class IftSupervisorNode(Node):
                            '[s]', 1.0, 86400.0)
         reject_unknown_overrides(self)
         group = ReentrantCallbackGroup()
-        self.runner = ActionClient(self, RunExperiment, 'run_experiment', callback_group=group)
+        # The experiment runner's client lives on a node of its own, spun only by the
+        # tuning thread that sends the goals: rclpy 7.1.6's ActionClient drops a goal
+        # response that another executor thread takes before send_goal_async has recorded
+        # the request (ros2/rclpy#1123, fixed after this release).
+        self.client_node = rclpy.create_node(f'{NODE_NAME}_runner_client',
+                                             context=self.context)
+        self.client_executor = SingleThreadedExecutor(context=self.context)
+        self.client_executor.add_node(self.client_node)
+        self.runner = ActionClient(self.client_node, RunExperiment, 'run_experiment')
         self.params = self.create_client(GetParameters, f'{self.controller}/get_parameters',
                                          callback_group=group)
         self.busy = threading.Lock()
@@ -181,7 +191,7 @@ class IftSupervisorNode(Node):
         deadline = time.monotonic() + self.timeout_s
         while True:
             sent = self.runner.send_goal_async(goal)
-            if not wait_future(sent, 10.0):
+            if not self.spin_until(sent, 10.0):
                 raise CallFailed('the experiment runner did not answer the experiment goal')
             if sent.result().accepted:
                 break
@@ -191,11 +201,11 @@ class IftSupervisorNode(Node):
         handle = sent.result()
         done = handle.get_result_async()
         waited = 0.0
-        while not wait_future(done, 0.1):
+        while not self.spin_until(done, 0.1):
             waited += 0.1
             if goal_handle.is_cancel_requested:
-                wait_future(handle.cancel_goal_async(), 10.0)
-                wait_future(done, 30.0)
+                self.spin_until(handle.cancel_goal_async(), 10.0)
+                self.spin_until(done, 30.0)
                 if done.done() and done.result().result.bag_path:
                     bags.append(done.result().result.bag_path)
                 raise Cancelled()
@@ -211,6 +221,16 @@ class IftSupervisorNode(Node):
         ctrl = read_experiment(outcome.bag_path, [topic]).topics[topic]
         return Outcome(ctrl['reference'], ctrl['measurement'],
                        ctrl['saturated'].astype(bool), outcome.bag_path)
+
+    def spin_until(self, future, timeout_s: float) -> bool:
+        """Serve the runner client (from the tuning thread only) until `future` is done."""
+        self.client_executor.spin_until_future_complete(future, timeout_sec=timeout_s)
+        return future.done()
+
+    def destroy_node(self):
+        self.client_executor.shutdown()
+        self.client_node.destroy_node()
+        return super().destroy_node()
 
     def _feedback(self, goal_handle, event, bags):
         fb = Tune.Feedback(iteration=event.iteration, phase=event.phase,
