@@ -101,8 +101,8 @@ def test_gradient_on_the_noise_free_ipmc_plant():
     """The chapter's IFT sample, noise-free and below saturation (0.3 mm, max |u| 0.3 V).
     The plant is nonlinear (voltage-dependent parameters), so IFT is not exact here: the
     gradient experiment runs at the small voltages of r - y1, not along the normal run.
-    Measured (bench/ift_bias.py): error 4% of the gradient's size. Tolerance 10%, with the
-    size taken in dJ/dln(rho) = rho dJ/drho so the three units compare."""
+    Measured: error 5.9% of the gradient's size (bench/ift_bias.py: 6%). Tolerance 10%,
+    with the size taken in dJ/dln(rho) = rho dJ/drho so the three units compare."""
     from ipmc_sim.rig import rig_from_settings
     rig = rig_from_settings({'laser_resolution_m': 0.0, 'laser_noise_m': 0.0})
     gains = Gains(1000.0, 500.0, 50.0)
