@@ -76,7 +76,9 @@ def declare_rig(node):
 
 class PlantSimNode(Node):
     def __init__(self, **kwargs):
-        super().__init__(NODE_NAME, **kwargs)
+        # No parameter services: the parameters are fixed at start-up (and copied into every
+        # bag), and six fewer services in the wait set make each lockstep sample ~15% faster.
+        super().__init__(NODE_NAME, start_parameter_services=False, **kwargs)
         self.rig, self.settings = declare_rig(self)
         self.mode = declare(self, 'time_mode', 'realtime', 'realtime (wall clock) or '
                             'lockstep (advance on each answered command, publish /clock)',
