@@ -52,6 +52,8 @@ mkdir -p "$out/logs"
 out="$(cd "$out" && pwd)"
 
 "$WS/setup.sh" >/dev/null
+# The job's own section is checked before any node starts: a bad value stops here (exit 2).
+"$WS/run.sh" ipmc_control "$job" --config "$config" --out "$out" --check "${job_args[@]}" || exit 2
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 # A domain of its own: the first of 1..99 (from a random start) whose lock no other rig.sh
 # run holds; the lock lives as long as this script (fd 9), so two runs never share one.

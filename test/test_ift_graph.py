@@ -163,3 +163,13 @@ def test_online_ift_inserts_a_gradient_period_every_kth(tmp_path):
     # 1/2 mean(r^2) = A^2 / 4 of the stair step.
     assert 0.5 * 0.25e-6 < costs[1] < 1.5 * 0.25e-6
     assert not (tmp_path / 'ift_state' / 'online.json').exists()   # online: no state file
+
+
+def test_a_bad_tune_section_stops_rig_sh_before_any_node_starts(tmp_path):
+    config = short_config(tmp_path, iterations=0)
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out'),
+                           '--job', 'tune'], capture_output=True, text=True, cwd=REPO,
+                          timeout=120)
+    assert done.returncode == 2
+    assert "'iterations' must be an integer in [1, 100], got 0" in done.stderr
+    assert list((tmp_path / 'out' / 'logs').iterdir()) == []     # no node was started

@@ -129,6 +129,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog='compare', description=__doc__.split('\n')[0])
     parser.add_argument('--config', required=True, help='YAML with a compare: section')
     parser.add_argument('--out', required=True, help='output folder (created)')
+    parser.add_argument('--check', action='store_true',
+                        help='only validate the config (exit 0 or 2), touch nothing')
     parser.add_argument('--pid-from', help="tuning.json of a tune run: its final gains")
     args = parser.parse_args(argv)
     try:
@@ -137,6 +139,8 @@ def main(argv=None):
     except (ConfigError, ModelConfigError, OSError, KeyError, ValueError) as err:
         print(f'compare: {args.config}: {err}', file=sys.stderr)
         return 2
+    if args.check:
+        return 0
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows, ok = {}, True

@@ -29,6 +29,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog='run_experiment', description=__doc__.split('\n')[0])
     parser.add_argument('--config', required=True, help='experiment parameter YAML')
     parser.add_argument('--out', required=True, help='output folder (created)')
+    parser.add_argument('--check', action='store_true',
+                        help='only validate the config (exit 0 or 2), touch nothing')
     parser.add_argument('--timeout', type=float, default=3600.0, help='seconds to wait')
     args = parser.parse_args(argv)
     try:
@@ -36,6 +38,8 @@ def main(argv=None):
     except (ConfigError, ModelConfigError) as err:
         print(f'run_experiment: {args.config}: {err}', file=sys.stderr)
         return 2
+    if args.check:
+        return 0
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 

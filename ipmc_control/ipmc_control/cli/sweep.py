@@ -89,6 +89,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog='sweep', description=__doc__.split('\n')[0])
     parser.add_argument('--config', required=True, help='YAML with tune: and sweep: sections')
     parser.add_argument('--out', required=True, help='output folder (created)')
+    parser.add_argument('--check', action='store_true',
+                        help='only validate the config (exit 0 or 2), touch nothing')
     args = parser.parse_args(argv)
     try:
         document = read_yaml_file(args.config, 'sweep file')
@@ -99,6 +101,8 @@ def main(argv=None):
     except (ConfigError, ModelConfigError) as err:
         print(f'sweep: {args.config}: {err}', file=sys.stderr)
         return 2
+    if args.check:
+        return 0
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     with client_node('sweep') as node:

@@ -39,6 +39,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog='tune', description=__doc__.split('\n')[0])
     parser.add_argument('--config', required=True, help='parameter YAML with a tune: section')
     parser.add_argument('--out', required=True, help='output folder (created)')
+    parser.add_argument('--check', action='store_true',
+                        help='only validate the config (exit 0 or 2), touch nothing')
     parser.add_argument('--timeout', type=float, default=7200.0, help='seconds to wait')
     args = parser.parse_args(argv)
     try:
@@ -46,6 +48,8 @@ def main(argv=None):
     except (ConfigError, ModelConfigError) as err:
         print(f'tune: {args.config}: {err}', file=sys.stderr)
         return 2
+    if args.check:
+        return 0
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     with client_node('tune') as node:
