@@ -121,25 +121,30 @@ if [ "$job" = tune ] || [ "$job" = sweep ]; then
 fi
 
 echo "[rig] domain $ROS_DOMAIN_ID, logs in $out/logs; waiting for ${nodes[*]}"
-# Wait for the graph, but stop at once when a node exits (a bad parameter: exit code 2).
-"$WS/run.sh" ipmc_control wait_for_graph "${nodes[@]}" --timeout 30 &
-waiter=$!
-while kill -0 "$waiter" 2>/dev/null; do
+all_alive() {   # stop at once when a node has exited (a bad parameter: exit code 2)
     for pid in "${pids[@]}"; do
         if ! kill -0 "$pid" 2>/dev/null; then
-            kill "$waiter" 2>/dev/null || true
+            [ -n "${waiter:-}" ] && kill "$waiter" 2>/dev/null || true
             echo "[rig] a node stopped at start-up:" >&2
             grep -h "configuration error" "$out"/logs/*.log >&2 || \
                 for log in "$out"/logs/*.log; do echo "--- $log"; tail -5 "$log"; done >&2
             exit 2
         fi
     done
+}
+"$WS/run.sh" ipmc_control wait_for_graph "${nodes[@]}" --timeout 30 &
+waiter=$!
+while kill -0 "$waiter" 2>/dev/null; do
+    all_alive
     sleep 0.2
 done
 if ! wait "$waiter"; then
     for log in "$out"/logs/*.log; do echo "--- $log"; tail -5 "$log"; done >&2
     exit 1
 fi
+# A node is in the graph a moment before it reads its parameters: look once more.
+sleep 0.5
+all_alive
 if [ $hardware -eq 1 ]; then
     "$WS/run.sh" ipmc_driver driver_lifecycle configure activate
 fi
