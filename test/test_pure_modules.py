@@ -10,7 +10,8 @@ PURE = sorted((REPO / 'ipmc_sim' / 'ipmc_sim' / 'model').glob('*.py')) + [
     for name in ('inputs.py', 'studies.py', 'experiment.py', 'report.py', 'rig.py')] + [
     REPO / 'ipmc_control' / 'ipmc_control' / f'{name}.py'
     for name in ("pid", "schedule", "reference", "cost", "checks", "errors", "experiment_file",
-                 "rest")]
+                 "rest", "ift", "tuning", "tuning_file", "online", "closed_loop", "metrics",
+                 "chapter", "cli/rig_study")]
 # Offline data tools: free of the ROS runtime, but they read and write bags.
 BAG_TOOLS = [REPO / 'ipmc_control' / 'ipmc_control' / f'{name}.py' for name in ('bags', 'plots')]
 
