@@ -50,6 +50,19 @@ def section(document, name: str, keys) -> dict:
     return params
 
 
+def section_with_named_entries(document, name: str, list_key: str, keys, entry: str):
+    """A section whose `list_key` lists names that are keys of the same section, each with
+    a mapping of its own (rcl parameter files allow no list of mappings). Returns the
+    checked mapping and the names."""
+    head = document.get(name) if isinstance(document, dict) else None
+    params = head.get('ros__parameters') if isinstance(head, dict) else None
+    names = params.get(list_key) if isinstance(params, dict) else None
+    if not (isinstance(names, list) and names and all(isinstance(n, str) for n in names)):
+        raise ConfigError(f"'{name}.{list_key}' must be a non-empty list of names, each "
+                          f'with its own mapping of {entry}')
+    return section(document, name, set(keys) | {list_key} | set(names)), names
+
+
 def reference_from_dict(ref) -> Reference:
     if not isinstance(ref, dict):
         raise ConfigError("'reference' must be a mapping with 'kind' and its fields")

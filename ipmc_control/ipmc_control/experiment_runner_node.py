@@ -168,9 +168,7 @@ class ExperimentRunnerNode(Node):
                 'experiment_id': result.experiment_id, 'label': goal.label,
                 'git_revision': self.revision, 'mode': goal.mode,
                 'gains': {'kp': goal.kp, 'ki': goal.ki, 'kd': goal.kd},
-                'reference': {'kind': reference.kind, 'amplitude_m': reference.amplitude_m,
-                              'hold_s': reference.hold_s, 'frequency_hz': reference.frequency_hz,
-                              'levels_m': list(reference.levels_m)},
+                'reference': reference.as_dict(),
                 'duration_s': goal.duration_s, 'sample_rate_hz': goal.sample_rate_hz,
                 'samples': samples, 'first_sequence': first, 'config_files': self.config_text},
                 sort_keys=False)

@@ -46,9 +46,6 @@ def tune_spec_from_goal(goal):
         params[k] = getattr(goal, k)
         params[f'step_size_{k}'] = getattr(goal, f'step_size_{k}')
     if goal.reference.kind:
-        r = goal.reference
-        params['reference'] = {'kind': r.kind, 'amplitude_m': r.amplitude_m,
-                               'hold_s': r.hold_s, 'frequency_hz': r.frequency_hz,
-                               'levels_m': list(r.levels_m)}
+        params['reference'] = reference_from_msg(goal.reference).as_dict()
     return TuneSpec(settings_from_dict(params), goal.state_file, goal.label,
                     int(goal.online_every), int(goal.online_periods))

@@ -57,3 +57,8 @@ class Reference:
 
     def sample(self, samples: int, period_s: float) -> np.ndarray:
         return np.array([self.at(k * period_s) for k in range(samples)])
+
+    def as_dict(self) -> dict:
+        """The fields as plain types, in the form experiment_file.reference_from_dict reads."""
+        return {'kind': self.kind, 'amplitude_m': self.amplitude_m, 'hold_s': self.hold_s,
+                'frequency_hz': self.frequency_hz, 'levels_m': list(self.levels_m)}

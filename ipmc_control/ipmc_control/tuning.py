@@ -269,9 +269,7 @@ class Tuner:
 
 def _settings_dict(settings: TuningSettings) -> dict:
     d = asdict(settings)
-    ref = settings.normal_reference
-    d['reference'] = {'kind': ref.kind, 'amplitude_m': ref.amplitude_m, 'hold_s': ref.hold_s,
-                      'frequency_hz': ref.frequency_hz, 'levels_m': list(ref.levels_m)}
+    d['reference'] = settings.normal_reference.as_dict()
     return json.loads(json.dumps(d))     # plain JSON types, as it comes back from the file
 
 

@@ -42,3 +42,10 @@ def test_a_bad_variant_setting_stops_before_any_tuning():
     doc['rig_study']['ros__parameters']['mode_water']['sensor_delay_s'] = 0.05
     with pytest.raises((ConfigError, ModelConfigError), match="'sensor_delay_s' must be a whole"):
         load_study(doc)
+
+
+def test_a_missing_variant_list_is_named():
+    doc = yaml.safe_load((REPO / 'config' / 'rig_study.yaml').read_text())
+    del doc['rig_study']['ros__parameters']['variants']
+    with pytest.raises(ConfigError, match="'rig_study.variants' must be a non-empty list"):
+        load_study(doc)

@@ -27,7 +27,7 @@ from ..bags import read_experiment
 from ..chapter import GS_VS_PID
 from ..checks import check_range
 from ..errors import ConfigError
-from ..experiment_file import reference_from_dict, section
+from ..experiment_file import reference_from_dict, section_with_named_entries
 from ..messages import reference_to_msg
 from ..metrics import step_figures
 from ..pid import Gains
@@ -39,13 +39,8 @@ KEYS = {'references', 'kp', 'ki', 'kd', 'schedule_file', 'cutoffs_m', 'sample_ra
 
 
 def load_compare(document, pid_from=None):
-    params = document.get(SECTION, {}).get('ros__parameters') if isinstance(
-        document.get(SECTION), dict) else None
-    names = params.get('references') if isinstance(params, dict) else None
-    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
-        raise ConfigError(f"'{SECTION}.references' must be a non-empty list of names, each "
-                          'with its own {duration_s, reference} mapping')
-    params = section(document, SECTION, KEYS | set(names))
+    params, names = section_with_named_entries(document, SECTION, 'references', KEYS,
+                                               'duration_s and reference')
     runs = []
     for name in names:
         item = params.get(name)

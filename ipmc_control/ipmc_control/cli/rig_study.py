@@ -29,7 +29,7 @@ from ipmc_sim.rig import rig_from_settings
 from ..checks import check_range
 from ..closed_loop import loop_runner
 from ..errors import ConfigError
-from ..experiment_file import section
+from ..experiment_file import section_with_named_entries
 from ..pid import Gains, config_from_parameters
 from ..schedule import fit_log_schedule
 from ..tuning import Tuner, TuningStopped
@@ -40,13 +40,8 @@ TREND_NAMES = ('kp_falls', 'kp_range', 'ki_falls', 'kd_hundreds', 'improves', 'l
 
 
 def load_study(document):
-    head = document.get(SECTION, {}).get('ros__parameters', {}) if isinstance(
-        document.get(SECTION), dict) else {}
-    names = head.get('variants') if isinstance(head, dict) else None
-    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
-        raise ConfigError(f"'{SECTION}.variants' must be a non-empty list of names, each "
-                          'with a mapping of plant_sim settings')
-    params = section(document, SECTION, {'variants', 'targets_m'} | set(names))
+    params, names = section_with_named_entries(document, SECTION, 'variants', {'targets_m'},
+                                               'plant_sim settings')
     targets = [check_range(f'targets_m[{i}]', t, 0.0, 0.05, 'm', low_open=True)
                for i, t in enumerate(params.get('targets_m', []))]
     if not targets:
