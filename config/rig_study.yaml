@@ -68,10 +68,11 @@ rig_study:
                mode_water_delay_noise_10um]
     quasi_static: {}             # the chapter's model as it is (laser noise 2 um)
     noise_10um: {laser_noise_m: 1.0e-5}
-    # First bending mode in water: ~10.6 Hz in air, ~2.3 Hz with the added mass of water
-    # (pi/4 rho_w w^2 per length) for 30 mm x 10 mm x 0.2 mm at E = 175.7 MPa.
-    mode_water: {mode_frequency_hz: 2.3, mode_damping_ratio: 0.2}
-    mode_water_delay: {mode_frequency_hz: 2.3, mode_damping_ratio: 0.2, sensor_delay_s: 0.1}
-    mode_water_filter: {mode_frequency_hz: 2.3, mode_damping_ratio: 0.2, sensor_filter_s: 0.1}
-    mode_water_delay_noise_10um: {mode_frequency_hz: 2.3, mode_damping_ratio: 0.2,
-                                  sensor_delay_s: 0.1, laser_noise_m: 1.0e-5}
+    # First bending mode in water, computed from the strip (30 mm free, 10 x 0.2 mm,
+    # E = 175.7 MPa, 2000 kg/m^3) with the added mass of water (pi/4 rho_w w^2 per length):
+    # 2.34 Hz (10.6 Hz in air), damping ratio 0.2 (medium: water).
+    mode_water: {beam_dynamics: first_mode}
+    mode_water_delay: {beam_dynamics: first_mode, sensor_delay_s: 0.1}
+    mode_water_filter: {beam_dynamics: first_mode, sensor_filter_s: 0.1}
+    mode_water_delay_noise_10um: {beam_dynamics: first_mode, sensor_delay_s: 0.1,
+                                  laser_noise_m: 1.0e-5}

@@ -9,7 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ipmc_interfaces</exec_depend>
-  <exec_depend>ipmc_sim</exec_depend>
+  <exec_depend>ipmc_common</exec_depend>
   <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-serial</exec_depend>

@@ -19,6 +19,5 @@ setup(
     entry_points={'console_scripts': [
         'driver = ipmc_driver.driver_node:main',
         'driver_lifecycle = ipmc_driver.driver_lifecycle:main',
-        'device_emulator = ipmc_driver.device_emulator:main',
     ]},
 )

@@ -3,12 +3,14 @@
 <package format="3">
   <name>ipmc_sim</name>
   <version>0.1.0</version>
-  <description>Scalable gray-box electromechanical IPMC model (circuit, coupling, segmented beam), its simulation CLI and, later, the plant simulator node.</description>
+  <description>Scalable gray-box electromechanical IPMC model (circuit, coupling, segmented beam), its CLIs, the plant simulator node and the rig board's emulator.</description>
   <maintainer email="maintainers@ipmc-toolkit.org">IPMC toolkit maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ipmc_common</exec_depend>
   <exec_depend>ipmc_interfaces</exec_depend>
+  <exec_depend>ipmc_driver</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

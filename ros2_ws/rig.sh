@@ -96,7 +96,7 @@ start() {   # start <package> <executable> [extra ros args...]
     pids+=($!)
 }
 if [ $emulate -eq 1 ]; then
-    setsid "$WS/run.sh" ipmc_driver device_emulator --config "$config" --link "$out/rig.pty" \
+    setsid "$WS/run.sh" ipmc_sim device_emulator --config "$config" --link "$out/rig.pty" \
         >"$out/logs/device_emulator.log" 2>&1 &
     pids+=($!)
     for _ in $(seq 100); do [ -e "$out/rig.pty" ] && break; sleep 0.1; done

@@ -21,7 +21,7 @@ SLEW_V_PER_S = 20.0   # V/s: a 5 V swing takes 0.25 s, several samples at 10 Hz
 def rig(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('driver')
     pty = tmp / 'rig.pty'
-    emulator = subprocess.Popen([RUN, 'ipmc_driver', 'device_emulator', '--config',
+    emulator = subprocess.Popen([RUN, 'ipmc_sim', 'device_emulator', '--config',
                                  str(REPO / 'config' / 'pid_stairs_1mm.yaml'), '--link', str(pty)],
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                 cwd=REPO, start_new_session=True)

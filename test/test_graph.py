@@ -150,7 +150,7 @@ def test_bad_parameter_stops_node_at_startup(tmp_path, node, package, key, value
 def test_cancel_stops_the_experiment_at_zero_volts(tmp_path):
     import rclpy
     from ipmc_interfaces.msg import VoltageCommand
-    from ipmc_sim.ros_qos import SAMPLE_QOS
+    from ipmc_common.ros.qos import SAMPLE_QOS
 
     config = experiment_config(tmp_path, run_experiment={'duration_s': 600.0})
     with Graph(config, tmp_path):

@@ -84,7 +84,7 @@ def test_cancel_leaves_zero_volts_and_the_saved_state(tmp_path):
 
     import rclpy
     from ipmc_interfaces.msg import VoltageCommand
-    from ipmc_sim.ros_qos import SAMPLE_QOS
+    from ipmc_common.ros.qos import SAMPLE_QOS
 
     config = short_config(tmp_path, iterations=5)
     with Graph(config, tmp_path, supervisor=True):

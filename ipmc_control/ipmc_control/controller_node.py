@@ -14,11 +14,11 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
+from ipmc_common.ros.qos import SAMPLE_QOS as QOS
+from ipmc_common.ros.node import run_node
+from ipmc_common.ros.params import declare, reject_unknown_overrides
 from ipmc_interfaces.msg import ActuatorState, ControllerState, VoltageCommand
 from ipmc_interfaces.srv import StartExperiment
-from ipmc_sim.ros_qos import SAMPLE_QOS as QOS
-from ipmc_sim.ros_node import run_node
-from ipmc_sim.ros_params import ParameterError, declare, reject_unknown_overrides
 
 from .errors import ConfigError
 from .messages import reference_from_msg
@@ -37,31 +37,28 @@ class ControllerNode(Node):
                          'at this rate', 1.0, 1000.0)
         gains = {name: d(name, default, f'{name} [{GAIN_UNITS[name]}]', 0.0, GAIN_LIMIT)
                  for name, default in (('kp', 1000.0), ('ki', 500.0), ('kd', 0.0))}
-        try:
-            self.config = PidConfig(
-                period_s=1.0 / self.rate_hz,
-                output_min_v=d('output_min_v', -3.0, 'lower output limit [V]', -10.0, 10.0),
-                output_max_v=d('output_max_v', 3.0, 'upper output limit [V]', -10.0, 10.0),
-                anti_windup=d('anti_windup', 'clamping', 'anti-windup scheme',
-                              choices=ANTI_WINDUP),
-                tracking_time_s=d('tracking_time_s', 1.0, 'back-calculation tracking time '
-                                  'constant [s]', 1e-3, 1e3),
-                derivative_filter_s=d('derivative_filter_s', 0.0, 'time constant of the '
-                                      'derivative filter [s] (0: none)', 0.0, 1e3),
-                derivative_on=d('derivative_on', 'measurement', 'what the D term '
-                                'differentiates', choices=DERIVATIVE_ON))
-            self.schedule = LogGainSchedule(
-                **{name: (d(f'schedule_{name}_a', CHAPTER_COEFFICIENTS[name][0],
-                            f'gain schedule slope a of {name} = a ln(r) + b '
-                            f'[{GAIN_UNITS[name]}]', -1e6, 1e6),
-                          d(f'schedule_{name}_b', CHAPTER_COEFFICIENTS[name][1],
-                            f'gain schedule offset b of {name} [{GAIN_UNITS[name]}]',
-                            -1e7, 1e7))
-                   for name in ('kp', 'ki', 'kd')},
-                cutoff_m=d('schedule_cutoff_m', 3e-4, 'schedule cut-off: gains held below '
-                           'this |reference| [m]', 1e-6, 0.1))
-        except ConfigError as err:
-            raise ParameterError(str(err)) from err
+        self.config = PidConfig(
+            period_s=1.0 / self.rate_hz,
+            output_min_v=d('output_min_v', -3.0, 'lower output limit [V]', -10.0, 10.0),
+            output_max_v=d('output_max_v', 3.0, 'upper output limit [V]', -10.0, 10.0),
+            anti_windup=d('anti_windup', 'clamping', 'anti-windup scheme',
+                          choices=ANTI_WINDUP),
+            tracking_time_s=d('tracking_time_s', 1.0, 'back-calculation tracking time '
+                              'constant [s]', 1e-3, 1e3),
+            derivative_filter_s=d('derivative_filter_s', 0.0, 'time constant of the '
+                                  'derivative filter [s] (0: none)', 0.0, 1e3),
+            derivative_on=d('derivative_on', 'measurement', 'what the D term '
+                            'differentiates', choices=DERIVATIVE_ON))
+        self.schedule = LogGainSchedule(
+            **{name: (d(f'schedule_{name}_a', CHAPTER_COEFFICIENTS[name][0],
+                        f'gain schedule slope a of {name} = a ln(r) + b '
+                        f'[{GAIN_UNITS[name]}]', -1e6, 1e6),
+                      d(f'schedule_{name}_b', CHAPTER_COEFFICIENTS[name][1],
+                        f'gain schedule offset b of {name} [{GAIN_UNITS[name]}]',
+                        -1e7, 1e7))
+               for name in ('kp', 'ki', 'kd')},
+            cutoff_m=d('schedule_cutoff_m', 3e-4, 'schedule cut-off: gains held below '
+                       'this |reference| [m]', 1e-6, 0.1))
         reject_unknown_overrides(self)
 
         self.pid = Pid(Gains(**gains), self.config)

@@ -1,9 +1,8 @@
-"""Exceptions of ipmc_control."""
+"""Exceptions of ipmc_control. ConfigError is the toolkit's one (ipmc_common.errors)."""
+from ipmc_common.errors import ConfigError, IpmcError
+
+__all__ = ['ConfigError', 'ControlError']
 
 
-class ControlError(Exception):
-    """Base class of this package's errors."""
-
-
-class ConfigError(ControlError, ValueError):
-    """A configuration value is missing, of the wrong type or out of its accepted range."""
+class ControlError(IpmcError):
+    """Base class of this package's own errors."""

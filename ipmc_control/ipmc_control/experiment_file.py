@@ -13,7 +13,9 @@
 """
 from dataclasses import dataclass
 
-from .checks import check_range
+from ipmc_common.checks import check_range
+from ipmc_common.parameter_files import section
+
 from .errors import ConfigError
 from .pid import GAIN_LIMIT
 from .reference import Reference
@@ -33,21 +35,6 @@ class GoalSpec:
     ki: float
     kd: float
     label: str
-
-
-def section(document, name: str, keys) -> dict:
-    """The `name: ros__parameters:` mapping of a parameter file, with no unknown keys."""
-    try:
-        params = document[name]['ros__parameters']
-    except (KeyError, TypeError):
-        raise ConfigError(f"needs a '{name}: ros__parameters:' section") from None
-    if not isinstance(params, dict):
-        raise ConfigError(f"'{name}.ros__parameters' must be a mapping")
-    unknown = sorted(set(params) - set(keys))
-    if unknown:
-        raise ConfigError(f"unknown key(s) in '{name}': {', '.join(unknown)} "
-                          f"(accepted: {', '.join(sorted(keys))})")
-    return params
 
 
 def section_with_named_entries(document, name: str, list_key: str, keys, entry: str):

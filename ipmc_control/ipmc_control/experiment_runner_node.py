@@ -26,12 +26,12 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 import yaml
 
+from ipmc_common.ros.qos import SAMPLE_QOS
+from ipmc_common.ros.node import run_node
+from ipmc_common.ros.params import declare, reject_unknown_overrides
 from ipmc_interfaces.action import RunExperiment
 from ipmc_interfaces.msg import ActuatorState
 from ipmc_interfaces.srv import ResetPlant, StartExperiment, StartRecording, StopRecording
-from ipmc_sim.ros_qos import SAMPLE_QOS
-from ipmc_sim.ros_node import run_node
-from ipmc_sim.ros_params import ParameterError, declare, reject_unknown_overrides
 
 from .errors import ConfigError
 from .messages import reference_from_msg
@@ -118,7 +118,7 @@ class ExperimentRunnerNode(Node):
                     with open(path) as f:
                         texts[path] = f.read()
                 except OSError as err:
-                    raise ParameterError(f"parameter 'config_files': cannot read {path}: "
+                    raise ConfigError(f"parameter 'config_files': cannot read {path}: "
                                          f"{err}") from err
         return texts
 

@@ -23,9 +23,9 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
+from ipmc_common.ros.node import run_node
+from ipmc_common.ros.params import declare, reject_unknown_overrides
 from ipmc_interfaces.action import RunExperiment, Tune
-from ipmc_sim.ros_node import run_node
-from ipmc_sim.ros_params import declare, reject_unknown_overrides
 
 from .bags import read_experiment
 from .errors import ConfigError

@@ -20,7 +20,8 @@ integrator is also re-based so that the output computed from the last sample is 
 from dataclasses import dataclass
 import math
 
-from .checks import check_range
+from ipmc_common.checks import check_range
+
 from .errors import ConfigError
 
 GAIN_LIMIT = 1e6   # largest accepted gain, in its unit (V/m, V/(m s), V s/m)

@@ -16,11 +16,11 @@ from ament_index_python.packages import get_package_share_directory
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
+from ipmc_common.ros.qos import SAMPLE_QOS as QOS
+from ipmc_common.ros.node import run_node
+from ipmc_common.ros.params import declare, reject_unknown_overrides
 from ipmc_interfaces.msg import ActuatorState, ControllerState, VoltageCommand
 from ipmc_interfaces.srv import StartRecording, StopRecording
-from ipmc_sim.ros_qos import SAMPLE_QOS as QOS
-from ipmc_sim.ros_node import run_node
-from ipmc_sim.ros_params import declare, reject_unknown_overrides
 
 from .bags import BagError, ExperimentBagWriter, typestore_with
 

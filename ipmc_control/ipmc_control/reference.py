@@ -5,7 +5,8 @@ from typing import Tuple
 
 import numpy as np
 
-from .checks import check_range
+from ipmc_common.checks import check_range
+
 from .errors import ConfigError
 
 KINDS = ('stairs', 'levels', 'step', 'sine')

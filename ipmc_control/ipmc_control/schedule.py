@@ -12,7 +12,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .checks import check_range
+from ipmc_common.checks import check_range
+
 from .pid import Gains
 
 # Eqs. 2.21-2.23, r in metres.

@@ -22,7 +22,8 @@ from typing import Callable, List, Optional
 
 import numpy as np
 
-from .checks import check_range
+from ipmc_common.checks import check_range
+
 from .errors import ConfigError
 from .ift import IftError, StepSizes, gauss_newton_step
 from .pid import Gains, PidConfig

@@ -5,7 +5,6 @@ import yaml
 from ipmc_control.chapter import TABLE_2_3
 from ipmc_control.cli.rig_study import load_study, trends
 from ipmc_control.errors import ConfigError
-from ipmc_sim.model.errors import ConfigError as ModelConfigError
 from conftest import REPO
 
 
@@ -37,10 +36,10 @@ def test_a_bad_variant_setting_stops_before_any_tuning():
         REPO / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml')
     variants, targets, config, settings = load_study(doc)
     assert 'mode_water' in variants and len(targets) == 9
-    assert variants['mode_water']['mode_frequency_hz'] == 2.3
+    assert variants['mode_water']['beam_dynamics'] == 'first_mode'
     assert config.derivative_on == 'error' and settings.iterations == 5
     doc['rig_study']['ros__parameters']['mode_water']['sensor_delay_s'] = 0.05
-    with pytest.raises((ConfigError, ModelConfigError), match="'sensor_delay_s' must be a whole"):
+    with pytest.raises(ConfigError, match="'sensor_delay_s' must be a whole"):
         load_study(doc)
 
 

@@ -7,18 +7,17 @@ Subscribes `voltage_command`. The safety layer (clamp <= hard limit fixed at sta
 slew-rate limit, watchdog on the steady clock, non-finite command -> 0 V) applies to every
 backend. A transport error sets 0 V (if the device still listens) and goes to ErrorProcessing.
 """
-import math
 import time
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import TransitionCallbackReturn
 
+from ipmc_common.ros.messages import actuator_state
+from ipmc_common.ros.node import run_node
+from ipmc_common.ros.params import declare, reject_unknown_overrides
+from ipmc_common.ros.qos import SAMPLE_QOS as QOS
 from ipmc_interfaces.msg import ActuatorState, VoltageCommand
-from ipmc_sim.ros_qos import SAMPLE_QOS as QOS
-from ipmc_sim.ros_messages import actuator_state
-from ipmc_sim.ros_node import run_node
-from ipmc_sim.ros_params import ParameterError, declare, reject_unknown_overrides
 
 from .errors import ConfigError, TransportError
 from .safety import SafetyLayer
@@ -36,18 +35,15 @@ class DriverNode(LifecycleNode):
         self.timeout_s = d('timeout_s', 0.25, 'answer timeout of the board [s]', 0.001, 5.0)
         self.rate_hz = d('rate_hz', 10.0, 'sample rate [Hz]', 1.0, 1000.0)
         self.frame_id = d('frame_id', 'ipmc', 'frame_id of the published states')
-        try:
-            self.safety = SafetyLayer(
-                hard_limit_v=d('hard_limit_v', 3.0, 'hard output limit, fixed at start-up '
-                               '[V]', 0.01, 10.0),
-                clamp_v=d('clamp_v', 3.0, 'output clamp, changeable at run time, never '
-                          'above hard_limit_v [V]', 0.01, 10.0),
-                slew_rate_v_per_s=d('slew_rate_v_per_s', 100.0, 'largest output change per '
-                                    'second [V/s]', 0.01, 1e6),
-                watchdog_s=d('watchdog_periods', 3, 'periods without a fresh command before '
-                             'the output goes to 0 V', 1, 1000) / self.rate_hz)
-        except ConfigError as err:
-            raise ParameterError(str(err)) from err
+        self.safety = SafetyLayer(
+            hard_limit_v=d('hard_limit_v', 3.0, 'hard output limit, fixed at start-up [V]',
+                           0.01, 10.0),
+            clamp_v=d('clamp_v', 3.0, 'output clamp, changeable at run time, never above '
+                      'hard_limit_v [V]', 0.01, 10.0),
+            slew_rate_v_per_s=d('slew_rate_v_per_s', 100.0, 'largest output change per '
+                                'second [V/s]', 0.01, 1e6),
+            watchdog_s=d('watchdog_periods', 3, 'periods without a fresh command before the '
+                         'output goes to 0 V', 1, 1000) / self.rate_hz)
         reject_unknown_overrides(self)
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.transport = None
@@ -140,9 +136,9 @@ class DriverNode(LifecycleNode):
             self.get_logger().error(f'{err}: 0 V, sampling stopped')
             self.safe_stop()
             return
+        # The board measures no tip angle and no force: NaN, the interface's "not measured".
         self.pub.publish(actuator_state(stamp, self.frame_id, self.sequence,
-                                        m.applied_voltage_v, m.current_a, m.displacement_m,
-                                        math.nan, math.nan))   # angle, force: not measured
+                                        m.applied_voltage_v, m.current_a, m.displacement_m))
         self.sequence += 1
 
 

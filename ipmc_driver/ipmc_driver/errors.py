@@ -1,12 +1,11 @@
-"""Exceptions of ipmc_driver."""
+"""Exceptions of ipmc_driver. ConfigError is the toolkit's one (ipmc_common.errors)."""
+from ipmc_common.errors import ConfigError, IpmcError
+
+__all__ = ['ConfigError', 'DriverError', 'TransportError']
 
 
-class DriverError(Exception):
-    """Base class of this package's errors."""
-
-
-class ConfigError(DriverError, ValueError):
-    """A driver setting is out of its accepted range."""
+class DriverError(IpmcError):
+    """Base class of this package's own errors."""
 
 
 class TransportError(DriverError):

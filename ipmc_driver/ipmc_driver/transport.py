@@ -1,30 +1,14 @@
-"""Transports: how the driver reaches the rig. The node only sees `Transport`."""
-from abc import ABC, abstractmethod
+"""How the driver reaches the rig board: the line protocol over a serial port.
 
+A board on another link (USB HID, TCP) is another class with the same four methods: open(),
+set_voltage(v) -> applied V, read() -> Measurement, close(); the node calls nothing else.
+"""
 from . import protocol
 from .errors import TransportError
 from .protocol import Measurement
 
 
-class Transport(ABC):
-    @abstractmethod
-    def open(self):
-        """Connect; raise TransportError when the device is not there."""
-
-    @abstractmethod
-    def set_voltage(self, voltage_v: float) -> float:
-        """Apply a voltage; returns the voltage the device reports applying [V]."""
-
-    @abstractmethod
-    def read(self) -> Measurement:
-        """One reading of displacement, current and applied voltage."""
-
-    @abstractmethod
-    def close(self):
-        """Disconnect (after 0 V has been set)."""
-
-
-class SerialTransport(Transport):
+class SerialTransport:
     """The line protocol over a serial port (pyserial), e.g. /dev/ttyUSB0 or a pty."""
 
     def __init__(self, port: str, baud_rate: int = 115200, timeout_s: float = 0.05):
@@ -32,6 +16,7 @@ class SerialTransport(Transport):
         self._serial = None
 
     def open(self):
+        """Connect and check the board's ID; TransportError when it is not there."""
         import serial   # pyserial; imported here so the pure modules do not need it
         try:
             self._serial = serial.Serial(self.port, self.baud_rate, timeout=self.timeout_s)
@@ -58,12 +43,15 @@ class SerialTransport(Transport):
         return answer.strip()
 
     def set_voltage(self, voltage_v: float) -> float:
+        """Apply a voltage; returns the voltage the board reports applying [V]."""
         return protocol.parse_ok(self._ask(protocol.set_line(voltage_v)))
 
     def read(self) -> Measurement:
+        """One reading of displacement, current and applied voltage."""
         return protocol.parse_meas(self._ask(protocol.read_line()))
 
     def close(self):
+        """Disconnect (after 0 V has been set)."""
         if self._serial is not None:
             self._serial.close()
             self._serial = None

@@ -4,7 +4,6 @@ import math
 import pytest
 
 from ipmc_driver import protocol
-from ipmc_driver.device_emulator import IDENT, Board
 from ipmc_driver.errors import ConfigError, TransportError
 from ipmc_driver.safety import SafetyLayer
 
@@ -76,28 +75,3 @@ def test_protocol_parsing():
         protocol.parse_ok('MEAS 1 2 3')
     with pytest.raises(TransportError, match='not a number'):
         protocol.parse_meas('MEAS x 2 3')
-
-
-class FakeClock:
-    def __init__(self):
-        self.t = 0.0
-
-    def __call__(self):
-        return self.t
-
-
-def test_board_holds_the_set_voltage_and_advances_the_model():
-    from ipmc_sim.rig import rig_from_settings
-    import pathlib
-    repo = pathlib.Path(__file__).resolve().parents[2]
-    clock = FakeClock()
-    board = Board(rig_from_settings({'parameters_file': str(
-        repo / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml'), 'sample_rate_hz': 100.0}),
-        clock)
-    assert board.answer('ID') == IDENT + '\n'
-    assert board.answer('SET 5.0') == 'OK 3.0\n'   # the emulated driver's 3 V rail
-    clock.t = 1.0
-    m = protocol.parse_meas(board.answer('READ'))
-    assert board.rig.sequence == 100 and m.applied_voltage_v == 3.0 and m.displacement_m > 0
-    assert board.answer('SET nan').startswith('ERR')
-    assert board.answer('HELLO').startswith('ERR unknown request')

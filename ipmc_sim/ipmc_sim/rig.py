@@ -11,28 +11,66 @@ import math
 
 import numpy as np
 
+from ipmc_common.errors import ConfigError
+from ipmc_common.settings import Setting, check_settings, defaults
+
 from .model.driver import VoltageDriver
-from .model.dynamics import BeamMode, ReadingPath
-from .model.errors import ConfigError
+from .model.dynamics import MEDIA, BeamMode, ReadingPath, first_mode
 from .model.geometry import Geometry
 from .model.parameters import load_parameters
 from .model.plant import Plant, PlantState
 from .model.stepper import step
 from .model.sensor import LaserSensor
 
-# The rig settings and their defaults: the chapter's IFT sample (35 x 10 x 0.2 mm, 5 mm
-# clamped), the LG10A65PU laser, 10 Hz. The plant node declares one parameter per key.
-RIG_DEFAULTS = {
-    'parameters_file': 'config/materials/nafion_pt_table_2_2.yaml',
-    'length_total_m': 0.035, 'length_clamped_m': 0.005, 'width_m': 0.010,
-    'thickness_m': 0.0002, 'segment_length_m': 1e-3,
-    'laser_position_m': 0.028, 'laser_resolution_m': 3e-6, 'laser_noise_m': 0.0, 'seed': 0,
-    'medium': 'water', 'driver_limit_v': 3.0, 'allow_extrapolation': False,
-    'sample_rate_hz': 10.0,
-    # Rig features beyond the chapter's quasi-static model (model/dynamics.py); the
-    # defaults leave them off.
-    'mode_frequency_hz': 0.0, 'mode_damping_ratio': 0.3, 'sensor_delay_s': 0.0,
-    'sensor_filter_s': 0.0,
+BEAM_DYNAMICS = ('quasi_static', 'first_mode')
+
+# The rig's settings, once: the plant_sim node declares a parameter per entry, the device
+# emulator and the offline studies check a plant_sim section against the same table.
+# Defaults: the chapter's IFT sample (35 x 10 x 0.2 mm, 5 mm clamped) in water, the
+# LG10A65PU laser, 10 Hz, the chapter's quasi-static beam.
+RIG_SETTINGS = {
+    'parameters_file': Setting('config/materials/nafion_pt_table_2_2.yaml',
+                               'material parameter YAML (Table 2.2), relative to the working '
+                               'directory'),
+    'length_total_m': Setting(0.035, 'total IPMC length L_T [m]', 1e-4, 0.5),
+    'length_clamped_m': Setting(0.005, 'clamped length L_C [m]', 0.0, 0.5),
+    'width_m': Setting(0.010, 'width w [m]', 1e-4, 0.2),
+    'thickness_m': Setting(0.0002, 'thickness t [m]', 1e-6, 0.01),
+    'segment_length_m': Setting(1e-3, 'beam segment length [m]', 1e-5, 0.05),
+    'laser_position_m': Setting(0.028, 'laser spot distance from the clamp edge along the '
+                                'undeformed beam, at most L_B [m]', 1e-5, 0.5),
+    'laser_resolution_m': Setting(3e-6, 'laser quantisation step, LG10A65PU: 3e-6 [m]',
+                                  0.0, 1e-3),
+    'laser_noise_m': Setting(0.0, 'laser noise standard deviation [m]', 0.0, 1e-3),
+    'seed': Setting(0, 'seed of the laser noise', 0, 2 ** 31 - 1),
+    'driver_limit_v': Setting(3.0, 'driver output limit [V]', 0.01, 10.0),
+    'allow_extrapolation': Setting(False, 'allow |V| beyond the identified 3 V (flagged)'),
+    'sample_rate_hz': Setting(10.0, 'sample rate [Hz]', 1.0, 1000.0),
+    'medium': Setting('water', 'medium around the strip: sets the added mass and damping of '
+                      'the first bending mode (beam_dynamics first_mode)',
+                      choices=tuple(MEDIA)),
+    'beam_dynamics': Setting('quasi_static', 'quasi_static: the chapter model, the strip '
+                             'takes its elastic curve at once; first_mode: its first bending '
+                             'mode lies between the beam and the laser', choices=BEAM_DYNAMICS),
+    'mode_frequency_hz': Setting(0.0, 'first bending mode in the medium; 0: computed from the '
+                                 'geometry, E, strip_density_kg_per_m3 and the medium [Hz]',
+                                 0.0, 1e4),
+    'mode_damping_ratio': Setting(0.0, "damping ratio of that mode; 0: the medium's (water "
+                                  '0.2, air 0.02)', 0.0, 10.0),
+    'strip_density_kg_per_m3': Setting(2000.0, 'density of the strip, for the computed mode '
+                                       '[kg/m^3]', 100.0, 30000.0),
+    'sensor_delay_s': Setting(0.0, 'delay of the laser reading, whole sample periods [s]',
+                              0.0, 10.0),
+    'sensor_filter_s': Setting(0.0, 'time constant of the laser averaging, 0: none [s]',
+                               0.0, 100.0),
+}
+RIG_DEFAULTS = defaults(RIG_SETTINGS)
+
+# The plant_sim node's own settings besides the rig's (how it is clocked, how it stamps).
+PLANT_NODE_SETTINGS = {
+    'time_mode': Setting('realtime', 'realtime (wall clock) or lockstep (wait for the command '
+                         'of every sample)', choices=('realtime', 'lockstep')),
+    'frame_id': Setting('ipmc', 'frame_id of the published states'),
 }
 
 
@@ -101,24 +139,40 @@ class SimulatedRig:
 
 
 def rig_from_settings(settings: dict) -> SimulatedRig:
-    """Build the rig from RIG_DEFAULTS' keys (missing ones take the defaults)."""
-    unknown = sorted(set(settings) - set(RIG_DEFAULTS))
-    if unknown:
-        raise ConfigError(f"unknown rig setting(s): {', '.join(unknown)}")
-    s = {**RIG_DEFAULTS, **settings}
-    if s['medium'] not in ('water', 'air'):
-        raise ConfigError(f"'medium' must be one of water, air, got {s['medium']!r}")
-    rate = s['sample_rate_hz']
-    if not (isinstance(rate, (int, float)) and 1.0 <= rate <= 1000.0):
-        raise ConfigError(f"'sample_rate_hz' must be in [1, 1000] Hz, got {rate!r}")
-    plant = Plant(Geometry(s['length_total_m'], s['length_clamped_m'], s['width_m'],
-                           s['thickness_m']),
-                  load_parameters(s['parameters_file']), s['segment_length_m'],
-                  VoltageDriver(s['driver_limit_v']),
+    """Build the rig from RIG_SETTINGS' keys (missing ones take the defaults); every value
+    is checked against the table, and the combinations by the model's components."""
+    s = check_settings(RIG_SETTINGS, settings, 'rig')
+    geometry = Geometry(s['length_total_m'], s['length_clamped_m'], s['width_m'],
+                        s['thickness_m'])
+    params = load_parameters(s['parameters_file'])
+    plant = Plant(geometry, params, s['segment_length_m'], VoltageDriver(s['driver_limit_v']),
                   LaserSensor(s['laser_position_m'], s['laser_resolution_m'],
                               s['laser_noise_m'], s['seed']),
                   s['allow_extrapolation'])
     period = 1.0 / s['sample_rate_hz']
-    path = ReadingPath(BeamMode(s['mode_frequency_hz'], s['mode_damping_ratio']),
-                       s['sensor_delay_s'], s['sensor_filter_s'], period)
-    return SimulatedRig(plant, period, path)
+    return SimulatedRig(plant, period, ReadingPath(beam_mode(s, geometry, params), s['sensor_delay_s'],
+                                                   s['sensor_filter_s'], period))
+
+
+def beam_mode(s: dict, geometry: Geometry, params) -> BeamMode:
+    """The first bending mode the settings ask for (none for the quasi-static beam)."""
+    if s['beam_dynamics'] == 'quasi_static':
+        for name in ('mode_frequency_hz', 'mode_damping_ratio'):
+            if s[name] != 0.0:
+                raise ConfigError(f"'{name}' is set but 'beam_dynamics' is quasi_static: set "
+                                  "beam_dynamics: first_mode for the mode to act")
+        return BeamMode()
+    mode = first_mode(geometry, params.youngs_modulus_pa, s['strip_density_kg_per_m3'],
+                      s['medium'], s['mode_damping_ratio'])
+    if s['mode_frequency_hz'] > 0.0:
+        mode = BeamMode(s['mode_frequency_hz'], mode.damping_ratio)
+    return mode
+
+
+def rig_from_plant_section(section: dict) -> SimulatedRig:
+    """The rig of a parameter file's plant_sim section (the node's own clock and frame
+    settings are checked and set aside): what the device emulator and the studies run."""
+    section = dict(section or {})
+    node_only = {k: section.pop(k) for k in list(section) if k in PLANT_NODE_SETTINGS}
+    check_settings(PLANT_NODE_SETTINGS, node_only, 'plant_sim')
+    return rig_from_settings(section)

@@ -83,8 +83,68 @@ def test_a_rig_with_a_mode_settles_on_the_quasi_static_reading(params):
     from conftest import CONFIG
     base = {'parameters_file': str(CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml')}
     plain = rig_from_settings(base)
-    rung = rig_from_settings({**base, 'mode_frequency_hz': 2.0, 'mode_damping_ratio': 0.3})
+    rung = rig_from_settings({**base, 'beam_dynamics': 'first_mode', 'mode_frequency_hz': 2.0,
+                              'mode_damping_ratio': 0.3})
     a = [plain.advance(1.0).displacement_m for _ in range(600)]
     b = [rung.advance(1.0).displacement_m for _ in range(600)]
     assert b[-1] == pytest.approx(a[-1], rel=1e-6)   # DC gain 1: same steady state
     assert max(abs(x - y) for x, y in zip(a[:20], b[:20])) > 1e-6   # but not the transient
+
+
+def cantilever_first_frequency_fd(length_m, ei_nm2, mass_per_length, n=400):
+    """First natural frequency [Hz] of a clamped-free beam, EI y'''' = mu w^2 y, by finite
+    differences (an independent check of the closed form): y_0 = y'_0 = 0 at the clamp,
+    y'' = y''' = 0 at the free end, imposed through ghost points."""
+    h = length_m / n
+    a = np.zeros((n, n))                     # unknowns y_1..y_n
+    stencil = (1.0, -4.0, 6.0, -4.0, 1.0)
+    for i in range(1, n + 1):
+        for k, c in zip(range(i - 2, i + 3), stencil):
+            if k == -1:                      # ghost y_-1 = y_1 (zero slope at the clamp)
+                a[i - 1, 0] += c
+            elif k == 0:                     # y_0 = 0
+                continue
+            elif k <= n:
+                a[i - 1, k - 1] += c
+            elif k == n + 1:                 # y_n+1 = 2 y_n - y_n-1 (y'' = 0)
+                a[i - 1, n - 1] += 2 * c
+                a[i - 1, n - 2] -= c
+            else:                            # y_n+2 = y_n-2 - 4 y_n-1 + 4 y_n (y''' = 0 too)
+                a[i - 1, n - 3] += c
+                a[i - 1, n - 2] -= 4 * c
+                a[i - 1, n - 1] += 4 * c
+    eig = np.linalg.eigvals(a).real
+    omega2 = np.min(eig[eig > 0]) * ei_nm2 / (mass_per_length * h ** 4)
+    return math.sqrt(omega2) / (2 * math.pi)
+
+
+def test_the_medium_sets_the_first_mode_of_the_strip(params):
+    from ipmc_sim.model.dynamics import first_mode
+    from ipmc_sim.model.geometry import Geometry
+    g = Geometry(0.035, 0.005, 0.010, 0.0002)         # the chapter's IFT sample
+    ei = params.youngs_modulus_pa * g.second_moment_m4
+    air = first_mode(g, params.youngs_modulus_pa, 2000.0, 'air')
+    water = first_mode(g, params.youngs_modulus_pa, 2000.0, 'water')
+    mu_air = 2000.0 * 0.010 * 0.0002 + math.pi / 4 * 1.2 * 0.010 ** 2
+    mu_water = 2000.0 * 0.010 * 0.0002 + math.pi / 4 * 998.0 * 0.010 ** 2
+    # The finite-difference eigenvalue (400 nodes, O(h^2)) agrees with the closed form
+    # to about 1e-4; 1e-3 leaves room.
+    assert air.frequency_hz == pytest.approx(cantilever_first_frequency_fd(0.030, ei, mu_air),
+                                             rel=1e-3)
+    assert water.frequency_hz == pytest.approx(
+        cantilever_first_frequency_fd(0.030, ei, mu_water), rel=1e-3)
+    assert water.frequency_hz == pytest.approx(2.34, abs=0.01)   # config/rig_study.yaml
+    assert (air.damping_ratio, water.damping_ratio) == (0.02, 0.2)
+    assert first_mode(g, params.youngs_modulus_pa, 2000.0, 'water', 0.5).damping_ratio == 0.5
+
+
+def test_a_mode_setting_without_the_mode_is_refused():
+    from ipmc_sim.rig import rig_from_settings
+    from conftest import CONFIG
+    base = {'parameters_file': str(CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml')}
+    with pytest.raises(ConfigError, match="'mode_frequency_hz' is set but 'beam_dynamics' is "
+                       'quasi_static'):
+        rig_from_settings({**base, 'mode_frequency_hz': 2.0})
+    water = rig_from_settings({**base, 'beam_dynamics': 'first_mode'})
+    air = rig_from_settings({**base, 'beam_dynamics': 'first_mode', 'medium': 'air'})
+    assert water.path.mode.frequency_hz < 0.3 * air.path.mode.frequency_hz

@@ -91,13 +91,18 @@ def test_negative_voltage_mirrors_positive(plant):
 
 
 def test_voltage_beyond_identified_range_is_refused_or_flagged(params, plant):
-    with pytest.raises(ExtrapolationError, match=r"'voltage' must be in \[-3, 3\] V"):
+    # rho_f reaches 0 first, at 4.4083 / 1.2561 = 3.510 V (rho_s at 3.512 V); extrapolation
+    # stops 2% below: 3.439 V.
+    limit = 0.98 * 4.4083 / 1.2561
+    with pytest.raises(ExtrapolationError, match=r"'voltage' must be in \[-3, 3\] V.*"
+                       r"permits up to 3\.44 V"):
         plant.simulate(np.full(10, 3.2), 0.1)
     lenient = Plant(params.identification_geometry, params, allow_extrapolation=True)
-    r = lenient.simulate(np.array([1.0, 3.2, 1.0]), 0.1)
-    assert r.extrapolated.tolist() == [False, True, False]
-    with pytest.raises(ExtrapolationError, match='even when extrapolating'):
-        lenient.simulate(np.full(10, 3.49), 0.1)
+    r = lenient.simulate(np.array([1.0, 3.2, limit - 1e-6, 1.0]), 0.1)
+    assert r.extrapolated.tolist() == [False, True, True, False]
+    with pytest.raises(ExtrapolationError, match=r'must be in \[-3\.44, 3\.44\] V even when '
+                       'extrapolating'):
+        lenient.simulate(np.full(10, limit + 1e-6), 0.1)
 
 
 @pytest.mark.parametrize('bad', [np.nan, np.inf, -np.inf])

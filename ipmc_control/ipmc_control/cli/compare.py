@@ -19,13 +19,12 @@ from rclpy.action import ActionClient
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
+from ipmc_common.checks import check_range
+from ipmc_common.parameter_files import load_document, section
 from ipmc_interfaces.action import RunExperiment
-from ipmc_sim.model.errors import ConfigError as ModelConfigError
-from ipmc_sim.model.parameters import read_yaml_file
 
 from ..bags import read_experiment
 from ..chapter import GS_VS_PID
-from ..checks import check_range
 from ..errors import ConfigError
 from ..experiment_file import reference_from_dict, section_with_named_entries
 from ..messages import reference_to_msg
@@ -62,8 +61,8 @@ def load_compare(document, pid_from=None):
                for i, c in enumerate(cutoffs)]
     schedule = {}
     if params.get('schedule_file'):
-        doc = read_yaml_file(params['schedule_file'], 'schedule file')
-        schedule = {k: v for k, v in doc['controller']['ros__parameters'].items()
+        controller = section(load_document(params['schedule_file']), 'controller')
+        schedule = {k: v for k, v in controller.items()
                     if k.startswith('schedule_') and k != 'schedule_cutoff_m'}
     rate = check_range('sample_rate_hz', params.get('sample_rate_hz', 10.0), 1.0, 1000.0, 'Hz')
     return runs, gains, cutoffs, schedule, rate
@@ -130,8 +129,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         runs, gains, cutoffs, schedule, rate = load_compare(
-            read_yaml_file(args.config, 'compare file'), args.pid_from)
-    except (ConfigError, ModelConfigError, OSError, KeyError, ValueError) as err:
+            load_document(args.config), args.pid_from)
+    except ConfigError as err:
         print(f'compare: {args.config}: {err}', file=sys.stderr)
         return 2
     if args.check:

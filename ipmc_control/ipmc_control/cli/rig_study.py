@@ -22,11 +22,10 @@ import json
 import pathlib
 import sys
 
-from ipmc_sim.model.errors import ConfigError as ModelConfigError
-from ipmc_sim.model.parameters import read_yaml_file
-from ipmc_sim.rig import rig_from_settings
+from ipmc_common.checks import check_range
+from ipmc_common.parameter_files import load_document, section
+from ipmc_sim.rig import rig_from_plant_section
 
-from ..checks import check_range
 from ..closed_loop import loop_runner
 from ..errors import ConfigError
 from ..experiment_file import section_with_named_entries
@@ -46,23 +45,22 @@ def load_study(document):
                for i, t in enumerate(params.get('targets_m', []))]
     if not targets:
         raise ConfigError("'targets_m' must list at least one target [m]")
-    plant = dict(document['plant_sim']['ros__parameters'])
-    plant.pop('time_mode', None)
+    plant = dict(section(document, 'plant_sim'))
     variants = {}
     for name in names:
         overrides = params.get(name) or {}
         if not isinstance(overrides, dict):
             raise ConfigError(f"'{name}' must be a mapping of plant_sim settings")
         variants[name] = {**plant, **overrides}
-        rig_from_settings(variants[name])             # refuses a bad setting now
-    config = config_from_parameters(document['controller']['ros__parameters'])
+        rig_from_plant_section(variants[name])        # refuses a bad setting now
+    config = config_from_parameters(section(document, 'controller'))
     return variants, targets, config, load_tune(document).settings
 
 
 def tune_one(job):
     """One IFT session in-process: (variant, target, Table 2.3 row or the reason)."""
     variant, settings, target, config, base = job
-    rig = rig_from_settings(settings)
+    rig = rig_from_plant_section(settings)
     s = replace(base, target_m=target)
     tuner = Tuner(s, config)
     try:
@@ -121,14 +119,14 @@ def main(argv=None):
     parser.add_argument('--jobs', type=int, default=2, help='worker processes')
     args = parser.parse_args(argv)
     try:
-        document = read_yaml_file(args.config, 'study file')
+        document = load_document(args.config)
         variants, targets, config, base = load_study(document)
-    except (ConfigError, ModelConfigError, KeyError) as err:
+    except ConfigError as err:
         print(f'rig_study: {args.config}: {err}', file=sys.stderr)
         return 2
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    plant = document['plant_sim']['ros__parameters']
+    plant = section(document, 'plant_sim')
     jobs = [(name, settings, t, config, base) for name, settings in variants.items()
             for t in targets]
     results = {name: {'overrides': {k: v for k, v in s.items() if plant.get(k) != v},

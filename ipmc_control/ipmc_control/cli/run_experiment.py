@@ -14,9 +14,8 @@ import sys
 
 from rclpy.action import ActionClient
 
+from ipmc_common.parameter_files import load_document
 from ipmc_interfaces.action import RunExperiment
-from ipmc_sim.model.errors import ConfigError as ModelConfigError
-from ipmc_sim.model.parameters import read_yaml_file
 
 from ..errors import ConfigError
 from ..experiment_file import load_goal
@@ -34,8 +33,8 @@ def main(argv=None):
     parser.add_argument('--timeout', type=float, default=3600.0, help='seconds to wait')
     args = parser.parse_args(argv)
     try:
-        goal_spec = load_goal(read_yaml_file(args.config, 'experiment file'))
-    except (ConfigError, ModelConfigError) as err:
+        goal_spec = load_goal(load_document(args.config))
+    except ConfigError as err:
         print(f'run_experiment: {args.config}: {err}', file=sys.stderr)
         return 2
     if args.check:

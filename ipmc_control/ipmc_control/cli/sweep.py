@@ -20,12 +20,11 @@ import sys
 from rclpy.action import ActionClient
 import yaml
 
+from ipmc_common.checks import check_range
+from ipmc_common.parameter_files import load_document
 from ipmc_interfaces.action import Tune
-from ipmc_sim.model.errors import ConfigError as ModelConfigError
-from ipmc_sim.model.parameters import read_yaml_file
 
 from ..chapter import TABLE_2_3
-from ..checks import check_range
 from ..errors import ConfigError
 from ..experiment_file import section
 from ..messages import tune_goal_from_spec
@@ -93,12 +92,12 @@ def main(argv=None):
                         help='only validate the config (exit 0 or 2), touch nothing')
     args = parser.parse_args(argv)
     try:
-        document = read_yaml_file(args.config, 'sweep file')
+        document = load_document(args.config)
         base = load_tune(document)
         targets, cutoff = load_sweep(document)
         specs = [replace(base, settings=replace(base.settings, target_m=t),
                          label=f'{base.label or "sweep"}_{t * 1e6:.0f}um') for t in targets]
-    except (ConfigError, ModelConfigError) as err:
+    except ConfigError as err:
         print(f'sweep: {args.config}: {err}', file=sys.stderr)
         return 2
     if args.check:

@@ -17,9 +17,8 @@ import time
 
 from rclpy.action import ActionClient
 
+from ipmc_common.parameter_files import load_document
 from ipmc_interfaces.action import Tune
-from ipmc_sim.model.errors import ConfigError as ModelConfigError
-from ipmc_sim.model.parameters import read_yaml_file
 
 from ..errors import ConfigError
 from ..messages import tune_goal_from_spec
@@ -44,8 +43,8 @@ def main(argv=None):
     parser.add_argument('--timeout', type=float, default=7200.0, help='seconds to wait')
     args = parser.parse_args(argv)
     try:
-        spec = load_tune(read_yaml_file(args.config, 'tuning file'))
-    except (ConfigError, ModelConfigError) as err:
+        spec = load_tune(load_document(args.config))
+    except ConfigError as err:
         print(f'tune: {args.config}: {err}', file=sys.stderr)
         return 2
     if args.check:

@@ -5,10 +5,10 @@
 import argparse
 import sys
 
+from ipmc_common.errors import IpmcError
 import numpy as np
 
 from .. import report, studies
-from ..model.errors import ModelError
 from ..model.parameters import load_parameters
 from ..model.plant import Plant
 
@@ -110,7 +110,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         params = load_parameters(args.parameters)
-    except ModelError as err:
+    except IpmcError as err:
         print(f'model_figures: {err}', file=sys.stderr)
         return 2
     out = report.OutputFolder(args.out)
@@ -143,7 +143,7 @@ def main(argv=None) -> int:
         out.write_text('summary.md', '\n'.join(md) + '\n')
         out.write_json('summary.json', data)
         out.commit()
-    except ModelError as err:
+    except IpmcError as err:
         out.discard()
         print(f'model_figures: {err}', file=sys.stderr)
         return 2

@@ -5,9 +5,10 @@
 import argparse
 import sys
 
+from ipmc_common.errors import IpmcError
+
 from .. import report
 from ..experiment import load_experiment
-from ..model.errors import ModelError
 
 
 def main(argv=None) -> int:
@@ -20,7 +21,7 @@ def main(argv=None) -> int:
         plant = experiment.plant()
         result = plant.simulate(experiment.command(), 1.0 / experiment.output_rate_hz,
                                 blocked_force=experiment.blocked_force)
-    except ModelError as err:
+    except IpmcError as err:
         print(f'simulate: {err}', file=sys.stderr)
         return 2
     out = report.OutputFolder(args.out)

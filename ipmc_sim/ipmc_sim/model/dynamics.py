@@ -10,6 +10,9 @@ electronics average and delay. `ReadingPath` applies, per sample, in this order:
   3. a first-order low-pass of the samples, y_f,k = a y_f,k-1 + (1 - a) y_k, a = exp(-T/tau)
      (the laser's averaging); off when tau = 0.
 Noise and quantisation come after it, in LaserSensor.observe.
+
+`first_mode` gives the mode of a strip from its geometry, modulus and density and the medium
+around it, for a rig that does not state its measured frequency.
 """
 from collections import deque
 from dataclasses import dataclass
@@ -50,6 +53,32 @@ class BeamMode:
         m = expm(a * period_s)
         phi, from_u, from_slope = m[:2, :2], m[:2, 2], m[:2, 3] / period_s
         return phi, from_u - from_slope, from_slope
+
+
+# Medium around the strip: density [kg/m^3] (its added mass) and a typical damping ratio of
+# the first mode of a thin IPMC strip in it.
+MEDIA = {'water': (998.0, 0.2), 'air': (1.2, 0.02)}
+CANTILEVER_FIRST_ROOT = 1.8751   # beta_1 L of a clamped-free Euler-Bernoulli beam
+
+
+def first_mode(geometry, youngs_modulus_pa: float, density_kg_per_m3: float, medium: str,
+               damping_ratio: float = 0.0) -> BeamMode:
+    """First bending mode of the free length L_B in `medium`:
+        f1 = (beta_1 L)^2 / (2 pi L^2) sqrt(E I / mu),   mu = rho w t + (pi / 4) rho_m w^2,
+    the second term the added mass of the fluid on a thin strip of width w (inviscid limit;
+    viscosity adds a little more in water, so the true frequency is somewhat lower).
+    damping_ratio 0 takes the medium's typical value (MEDIA)."""
+    if medium not in MEDIA:
+        raise ConfigError(f"'medium' must be one of {', '.join(MEDIA)}, got {medium!r}")
+    if not (math.isfinite(density_kg_per_m3) and density_kg_per_m3 > 0):
+        raise ConfigError(f"'strip_density_kg_per_m3' must be > 0 kg/m^3, "
+                          f"got {density_kg_per_m3!r}")
+    fluid_density, typical_damping = MEDIA[medium]
+    w, t, length = geometry.width_m, geometry.thickness_m, geometry.length_beam_m
+    mass_per_length = density_kg_per_m3 * w * t + 0.25 * math.pi * fluid_density * w * w
+    omega = (CANTILEVER_FIRST_ROOT / length) ** 2 * math.sqrt(
+        youngs_modulus_pa * geometry.second_moment_m4 / mass_per_length)
+    return BeamMode(omega / (2.0 * math.pi), damping_ratio or typical_damping)
 
 
 class ReadingPath:

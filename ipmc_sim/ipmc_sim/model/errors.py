@@ -1,12 +1,15 @@
-"""Exceptions of the IPMC model. Messages name the field, the accepted range and the value."""
+"""Exceptions of the IPMC model. Messages name the field, the accepted range and the value.
+
+ConfigError is the toolkit's one (ipmc_common.errors), re-exported here for the model's
+modules; the others are the model's own.
+"""
+from ipmc_common.errors import ConfigError, IpmcError
+
+__all__ = ['ConfigError', 'ModelError', 'ExtrapolationError', 'ConvergenceError']
 
 
-class ModelError(Exception):
+class ModelError(IpmcError):
     """The model cannot produce a meaningful answer for these inputs."""
-
-
-class ConfigError(ModelError, ValueError):
-    """A geometry, parameter or experiment value is missing, misspelt, mistyped or out of range."""
 
 
 class ExtrapolationError(ModelError):

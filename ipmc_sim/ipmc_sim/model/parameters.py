@@ -13,10 +13,9 @@ are made here, and only here:
 """
 from dataclasses import dataclass, fields
 import math
-import pathlib
 
 import numpy as np
-import yaml
+from ipmc_common.parameter_files import read_yaml_file
 
 from .errors import ConfigError, ExtrapolationError
 from .geometry import Geometry
@@ -64,6 +63,11 @@ class MaterialParameters:
                 limit = min(limit, -p.intercept / p.slope)
         return limit
 
+    def extrapolation_limit_v(self) -> float:
+        """Largest |V| accepted even with allow_extrapolation: a 2% margin below the voltage
+        at which a parameter reaches zero [V]."""
+        return 0.98 * self.physical_limit_v()
+
     def check_voltage(self, voltage, allow_extrapolation: bool = False) -> np.ndarray:
         """Validate an input voltage series [V]; returns True where it lies beyond the identified
         range (only possible with allow_extrapolation)."""
@@ -79,9 +83,8 @@ class MaterialParameters:
                 f"'voltage' must be in [-{self.identified_voltage_max_v:g}, "
                 f"{self.identified_voltage_max_v:g}] V, the range Table 2.2 was identified on; "
                 f"got |V| = {vmax:g} V (allow_extrapolation permits up to "
-                f"{self.physical_limit_v():.3g} V, flagged in the result)")
-        # Keep a margin from the voltage at which a parameter reaches zero.
-        hard_limit = 0.98 * self.physical_limit_v()
+                f"{self.extrapolation_limit_v():.3g} V, flagged in the result)")
+        hard_limit = self.extrapolation_limit_v()
         if vmax > hard_limit:
             raise ExtrapolationError(
                 f"'voltage' must be in [-{hard_limit:.3g}, {hard_limit:.3g}] V even when "
@@ -165,17 +168,6 @@ def parameters_from_mapping(data, source: str = 'parameters') -> MaterialParamet
                 f"'{key}' must be > 0 over [0, {params.identified_voltage_max_v:g}] V, "
                 f"got {at_zero:g} at 0 V and {at_max:g} at the top of the range")
     return params
-
-
-def read_yaml_file(path, what: str):
-    """The parsed document of a YAML file; `what` names the file in errors ('parameter file')."""
-    path = pathlib.Path(path)
-    try:
-        return yaml.safe_load(path.read_text())
-    except OSError as err:
-        raise ConfigError(f"cannot read {what} '{path}': {err.strerror}") from err
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{what} '{path}' is not valid YAML: {err}") from err
 
 
 def load_parameters(path) -> MaterialParameters:

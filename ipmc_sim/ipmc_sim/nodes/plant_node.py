@@ -22,56 +22,17 @@ import rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from ipmc_common.ros.messages import actuator_state
+from ipmc_common.ros.node import run_node
+from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
+from ipmc_common.ros.qos import SAMPLE_QOS
 from ipmc_interfaces.msg import ActuatorState, VoltageCommand
 from ipmc_interfaces.srv import ResetPlant
 
-from ..model.errors import ConfigError
-from ..rig import RIG_DEFAULTS, rig_from_settings
-from ..ros_qos import SAMPLE_QOS
-from ..ros_messages import actuator_state
-from ..ros_node import run_node
-from ..ros_params import ParameterError, declare, reject_unknown_overrides
+from ..rig import PLANT_NODE_SETTINGS, RIG_SETTINGS, rig_from_settings
 
 NODE_NAME = 'plant_sim'
 REANNOUNCE_S = 0.05
-
-
-# Description, low, high of each rig setting (defaults in ipmc_sim.rig.RIG_DEFAULTS).
-RIG_PARAMETERS = {
-    'parameters_file': ('material parameter YAML (Table 2.2), relative to the working '
-                        'directory', None, None),
-    'length_total_m': ('total IPMC length L_T [m]', 1e-4, 0.5),
-    'length_clamped_m': ('clamped length L_C [m]', 0.0, 0.5),
-    'width_m': ('width w [m]', 1e-4, 0.2),
-    'thickness_m': ('thickness t [m]', 1e-6, 0.01),
-    'segment_length_m': ('beam segment length [m]', 1e-5, 0.05),
-    'laser_position_m': ('laser spot distance from the clamp edge along the undeformed beam '
-                         '[m], in (0, L_B]', 1e-5, 0.5),
-    'laser_resolution_m': ('laser quantisation step [m] (LG10A65PU: 3e-6)', 0.0, 1e-3),
-    'laser_noise_m': ('laser noise standard deviation [m]', 0.0, 1e-3),
-    'seed': ('seed of the laser noise', 0, 2 ** 31 - 1),
-    'medium': ('medium around the strip, water or air (recorded; the quasi-static model has '
-               'no medium-dependent term yet)', None, None),
-    'driver_limit_v': ('driver output limit [V]', 0.01, 10.0),
-    'allow_extrapolation': ('allow |V| beyond the identified 3 V (flagged)', None, None),
-    'sample_rate_hz': ('sample rate [Hz]', 1.0, 1000.0),
-    'mode_frequency_hz': ('first bending mode of the strip in its medium [Hz] (0: '
-                          'quasi-static, the chapter model)', 0.0, 1e4),
-    'mode_damping_ratio': ('damping ratio of that mode (water ~0.3, air ~0.02)', 1e-4, 10.0),
-    'sensor_delay_s': ('delay of the laser reading [s], whole sample periods', 0.0, 10.0),
-    'sensor_filter_s': ('time constant of the laser averaging [s] (0: none)', 0.0, 100.0),
-}
-
-
-def declare_rig(node):
-    """Declare the rig parameters and build the rig; returns (SimulatedRig, settings)."""
-    settings = {name: declare(node, name, RIG_DEFAULTS[name], description, low, high,
-                              choices=('water', 'air') if name == 'medium' else None)
-                for name, (description, low, high) in RIG_PARAMETERS.items()}
-    try:
-        return rig_from_settings(settings), settings
-    except ConfigError as err:
-        raise ParameterError(str(err)) from err
 
 
 class PlantSimNode(Node):
@@ -79,12 +40,11 @@ class PlantSimNode(Node):
         # No parameter services: the parameters are fixed at start-up (and copied into every
         # bag), and six fewer services in the wait set make each lockstep sample ~15% faster.
         super().__init__(NODE_NAME, start_parameter_services=False, **kwargs)
-        self.rig, self.settings = declare_rig(self)
-        self.mode = declare(self, 'time_mode', 'realtime', 'realtime (wall clock) or '
-                            'lockstep (advance on each answered command, publish /clock)',
-                            choices=('realtime', 'lockstep'))
-        self.frame_id = declare(self, 'frame_id', 'ipmc', 'frame_id of the published states')
+        self.settings = declare_settings(self, RIG_SETTINGS)
+        node_settings = declare_settings(self, PLANT_NODE_SETTINGS)
         reject_unknown_overrides(self)
+        self.rig = rig_from_settings(self.settings)
+        self.mode, self.frame_id = node_settings['time_mode'], node_settings['frame_id']
 
         self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', SAMPLE_QOS)
         self.create_subscription(VoltageCommand, 'voltage_command', self.on_command,
@@ -166,10 +126,10 @@ class PlantSimNode(Node):
         if self.mode == 'lockstep':
             stamp = rclpy.time.Time(nanoseconds=round(sample.time_s * 1e9)).to_msg()
             self.clock_pub.publish(Clock(clock=stamp))
+        # A free tip pushes on nothing: the force is not measured (NaN).
         self.state_pub.publish(actuator_state(
             stamp, self.frame_id, sample.sequence, sample.applied_voltage_v, sample.current_a,
-            sample.displacement_m, sample.tip_angle_rad,
-            0.0))                  # force: a free tip has nothing to push against
+            sample.displacement_m, sample.tip_angle_rad))
 
 
 def main(args=None):

@@ -1,6 +1,6 @@
 """The Jazzy main() of every ipmc node, once: build it, spin it, shut down cleanly.
 
-A node whose parameters are bad raises ParameterError while it is built; that is reported on
+A node whose parameters are bad raises ConfigError while it is built; that is reported on
 stderr and the process exits with 2 before anything runs. Clean-up a node needs on the way
 out (0 V, closing a bag) lives in its own destroy_node().
 """
@@ -9,7 +9,7 @@ import sys
 import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 
-from .ros_params import ParameterError
+from ..errors import ConfigError
 
 
 def run_node(node_class, name: str, args=None, threads: int = 1):
@@ -17,7 +17,7 @@ def run_node(node_class, name: str, args=None, threads: int = 1):
     rclpy.init(args=args)
     try:
         node = node_class()
-    except ParameterError as err:
+    except ConfigError as err:
         print(f'[{name}] configuration error: {err}', file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         raise SystemExit(2)

@@ -2,8 +2,8 @@
 
     device_emulator --config config/pid_stairs_1mm.yaml [--link /tmp/ipmc_rig]
 
-Speaks the line protocol of `protocol.py`. The model (the `plant_sim` section of the config:
-geometry, laser, seed) advances on the wall clock at its sample rate with the last SET
+Speaks the driver's line protocol (ipmc_driver.protocol). The model (the `plant_sim` section
+of the config and its base files: geometry, laser, seed) advances on the wall clock at its sample rate with the last SET
 voltage held; READ returns the latest sample. Prints the pty path (and makes --link a symlink
 to it) so the driver's `port` parameter can point at it. Stops on SIGINT/SIGTERM.
 """
@@ -16,12 +16,12 @@ import sys
 import time
 import tty
 
-from ipmc_sim.model.errors import ConfigError
-from ipmc_sim.model.parameters import read_yaml_file
-from ipmc_sim.rig import rig_from_settings
+from ipmc_common.errors import ConfigError
+from ipmc_common.parameter_files import load_document, section
+from ipmc_driver import protocol
+from ipmc_driver.protocol import Measurement
 
-from . import protocol
-from .protocol import Measurement
+from .rig import rig_from_plant_section
 
 IDENT = 'ID ipmc-device-emulator 1'
 
@@ -69,12 +69,9 @@ def main(argv=None):
                         help='model sample rate inside the board [Hz] (default 100)')
     args = parser.parse_args(argv)
     try:
-        doc = read_yaml_file(args.config, 'emulator config')
-        section = dict((doc.get('plant_sim') or {}).get('ros__parameters') or {})
-        for key in ('time_mode', 'frame_id'):     # node settings, not the rig's
-            section.pop(key, None)
-        section['sample_rate_hz'] = args.rate
-        board = Board(rig_from_settings(section))
+        plant = dict(section(load_document(args.config), 'plant_sim', required=False))
+        plant['sample_rate_hz'] = args.rate
+        board = Board(rig_from_plant_section(plant))
     except ConfigError as err:
         print(f'device_emulator: {args.config}: {err}', file=sys.stderr)
         return 2

@@ -1,11 +1,16 @@
 """The ActuatorState message, built in one place for the plant simulator and the driver:
-consumers must not be able to tell the two apart."""
+consumers must not be able to tell the two apart. A quantity the actuator does not measure
+goes out as NaN (the interface's "not measured"), never as 0."""
+import math
+
 from ipmc_interfaces.msg import ActuatorState
+
+NOT_MEASURED = math.nan
 
 
 def actuator_state(stamp, frame_id: str, sequence: int, applied_voltage_v: float,
-                   current_a: float, displacement_m: float, tip_angle_rad: float,
-                   force_n: float) -> ActuatorState:
+                   current_a: float, displacement_m: float, tip_angle_rad: float = NOT_MEASURED,
+                   force_n: float = NOT_MEASURED) -> ActuatorState:
     msg = ActuatorState()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id

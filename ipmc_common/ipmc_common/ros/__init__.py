@@ -1,0 +1,1 @@
+"""The ROS side that every ipmc node shares: node runner, parameters, QoS, message builders."""
