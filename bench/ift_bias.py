@@ -44,7 +44,7 @@ def main():
         return run_loop(rig, Pid(gains, CONFIG), reference)
 
     def cost(rho, reference):
-        return 0.5 * np.mean(loop(Gains(*rho), reference).error_m ** 2)
+        return loop(Gains(*rho), reference).cost_j
 
     print(f'{"case":34s} {"sat.":>5s} | error vs fd: {"standard":>9s} {"exclude":>8s} '
           f'{"perturb":>8s} | J after the GN step / J: standard, exclude, perturb')
@@ -52,7 +52,7 @@ def main():
         r = Reference('stairs', target).sample(600, 0.1)
         rho = np.array([gains.kp, gains.ki, gains.kd])
         normal = loop(gains, r)
-        e = normal.error_m
+        e = normal.error_m                               # r - y1
         fd = []
         for i in range(3):
             h = 1e-3 * rho[i]
@@ -61,8 +61,8 @@ def main():
             down[i] -= h
             fd.append((cost(up, r) - cost(down, r)) / (2 * h))
         fd = np.array(fd)
-        y2 = loop(gains, -e).measurement_m
-        y2p = (loop(gains, r - 0.1 * e).measurement_m - normal.measurement_m) / 0.1
+        y2 = loop(gains, e).measurement_m
+        y2p = (loop(gains, r + 0.1 * e).measurement_m - normal.measurement_m) / 0.1
         steps = {'standard': gauss_newton_step(gains, CONFIG, e, y2),
                  'exclude': gauss_newton_step(gains, CONFIG, e, y2, use=~normal.saturated),
                  'perturb': gauss_newton_step(gains, CONFIG, e, y2p)}

@@ -23,33 +23,35 @@ import sys
 import tempfile
 import time
 
-import yaml
-
 REPO = pathlib.Path(__file__).resolve().parents[1]
-for pkg in ('ipmc_sim', 'ipmc_control'):
+for pkg in ('ipmc_common', 'ipmc_sim', 'ipmc_control'):
     sys.path.insert(0, str(REPO / pkg))
 
+from ipmc_common.parameter_files import load_document, section  # noqa: E402
 from ipmc_control.closed_loop import loop_runner  # noqa: E402
 from ipmc_control.pid import config_from_parameters  # noqa: E402
 from ipmc_control.tuning import Tuner  # noqa: E402
 from ipmc_control.tuning_file import load_tune  # noqa: E402
-from ipmc_sim.rig import rig_from_settings  # noqa: E402
+from ipmc_sim.rig import rig_from_plant_section  # noqa: E402
+from machine import load_report, require_idle  # noqa: E402
 
 CONFIG = REPO / 'config' / 'ift_tune_1p5mm.yaml'
 CHAPTER_RIG_S = 5 * 2 * 60.0
 
 
 def in_process():
-    doc = yaml.safe_load(CONFIG.read_text())
-    settings = dict(doc['plant_sim']['ros__parameters'])
-    settings.pop('time_mode')
+    doc = load_document(CONFIG)
+    settings = dict(section(doc, 'plant_sim'))
     settings['parameters_file'] = str(REPO / settings['parameters_file'])
-    config = config_from_parameters(doc['controller']['ros__parameters'])
+    config = config_from_parameters(section(doc, 'controller'))
     spec = load_tune(doc)
     start = time.perf_counter()
     tuner = Tuner(spec.settings, config)
-    state = tuner.run(loop_runner(rig_from_settings(settings), config, spec.settings.samples))
-    return time.perf_counter() - start, state['final']['gains'], spec.settings
+    state = tuner.run(loop_runner(rig_from_plant_section(settings), config,
+                                  spec.settings.samples))
+    gains = state.final.gains
+    return time.perf_counter() - start, {'kp': gains.kp, 'ki': gains.ki, 'kd': gains.kd}, \
+        spec.settings
 
 
 def through_graph(folder):
@@ -65,6 +67,7 @@ def through_graph(folder):
 
 def main():
     subprocess.run([str(REPO / 'ros2_ws' / 'setup.sh')], check=True, capture_output=True)
+    require_idle()
     base_s, base_gains, settings = in_process()
     with tempfile.TemporaryDirectory() as tmp:
         total_s, result = through_graph(pathlib.Path(tmp))
@@ -73,12 +76,13 @@ def main():
     wall = result['wall_time_s']
     same = all(abs(result['final'][k] - base_gains[k]) <= 1e-9 * max(1.0, base_gains[k])
                for k in ('kp', 'ki', 'kd'))
-    print(f'in-process baseline: {base_s:.2f} s for the whole session (no ROS)')
+    print(f'in-process baseline: {base_s:.2f} s for the whole session (no ROS); '
+          f'{load_report()}')
     print(f'graph, lockstep: Tune action {wall:.2f} s ({experiments} experiments, '
           f'{rig_s:.0f} s of rig time); rig.sh total {total_s:.2f} s incl. start-up')
     print(f'graph / in-process: {wall / base_s:.1f}x; rig time / wall: {rig_s / wall:.1f}x; '
           f'same tuned gains as in-process: {"yes" if same else "NO"} '
-          f"(Kp {result['final']['kp']:.2f} / {base_gains['kp']:.2f})")
+          f"(Kp {result['final']['kp']:.2f} / {base_gains['kp']:.2f}); {load_report()}")
     print(f'ift_wall_s={wall:.2f} speedup_vs_rig={CHAPTER_RIG_S / wall:.1f}')
 
 

@@ -5,14 +5,19 @@
 - lockstep: ros2_ws/rig.sh (plant_sim lockstep, controller, recorder, experiment_runner) for
   the same 60 s experiment at 10 Hz and 100 Hz; real-time factor = 60 s / wall time of the
   experiment (from arming the controller to its last sample, reported by the runner);
-- real time: plant_sim on the wall clock at 100 Hz and 500 Hz for 60 s; from the recorded
-  bag, period jitter |t_k - t_k-1 - T| (p50, p99, max, from the sample stamps the plant takes
-  at each tick) and dropped samples (sequence numbers missing in the bag). Baseline: the
-  same statistics of a bare Python loop sleeping to 100 Hz deadlines for 20 s, nothing else
-  running: the machine's own timer floor.
+- real time: plant_sim on the wall clock at 100 Hz and 500 Hz for 60 s, with normal
+  scheduling and with `rig.sh --rt` (plant_sim and controller under SCHED_FIFO, where the
+  system permits it); from the recorded bag, period jitter |t_k - t_k-1 - T| (p50, p99, max,
+  from the sample stamps the plant takes at each tick) and dropped samples (sequence numbers
+  missing in the bag). Baseline: the same statistics of a bare Python loop sleeping to
+  100 Hz deadlines for 20 s, nothing else running (and under SCHED_FIFO): the machine's own
+  timer floor.
 
-Last line: lockstep_rtf_10hz=<x> rt100_p99_jitter_ms=<y> dropped=<n>
-(dropped: total over both real-time runs).
+A busy machine is refused (bench/machine.py: the 1-minute load average must be below 0.5;
+--allow-busy times anyway and says so on every line); every timing line ends with the load.
+Goal (issue 3): at 100 Hz with normal scheduling, p99 jitter <= 2 ms and 0 dropped.
+Last line (normal scheduling):
+  lockstep_rtf_10hz=<x> rt100_p99_jitter_ms=<y> rt100_dropped=<n> rt500_dropped=<m>
 
     ros2_ws/setup.sh && ros2_ws/.venv/bin/python bench/loop_speed.py [--duration 60]
 """
@@ -29,18 +34,21 @@ import numpy as np
 import yaml
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-for pkg in ('ipmc_sim', 'ipmc_control'):
+for pkg in ('ipmc_common', 'ipmc_sim', 'ipmc_control'):
     sys.path.insert(0, str(REPO / pkg))
 
+from ipmc_common.parameter_files import load_document, section  # noqa: E402
 from ipmc_control.pid import Gains, Pid, PidConfig  # noqa: E402
 from ipmc_control.reference import Reference  # noqa: E402
-from ipmc_sim.rig import rig_from_settings  # noqa: E402
+from ipmc_sim.rig import rig_from_plant_section  # noqa: E402
+from machine import load_report, require_idle  # noqa: E402
 
 CONFIG = REPO / 'config' / 'pid_stairs_1mm.yaml'
+RT_PRIORITY = 50
 
 
 def config_for(rate_hz, mode, duration_s, folder) -> pathlib.Path:
-    doc = yaml.safe_load(CONFIG.read_text())
+    doc = load_document(CONFIG)
     doc['plant_sim']['ros__parameters'].update(sample_rate_hz=rate_hz, time_mode=mode)
     doc['controller']['ros__parameters']['rate_hz'] = rate_hz
     doc['run_experiment']['ros__parameters'].update(sample_rate_hz=rate_hz,
@@ -52,11 +60,10 @@ def config_for(rate_hz, mode, duration_s, folder) -> pathlib.Path:
 
 def in_process(rate_hz, duration_s) -> float:
     """Wall time of the same loop without ROS [s]."""
-    settings = dict(yaml.safe_load(CONFIG.read_text())['plant_sim']['ros__parameters'])
-    settings.pop('time_mode')
+    settings = dict(section(load_document(CONFIG), 'plant_sim'))
     settings['sample_rate_hz'] = rate_hz
     settings['parameters_file'] = str(REPO / settings['parameters_file'])
-    rig = rig_from_settings(settings)
+    rig = rig_from_plant_section(settings)
     pid = Pid(Gains(1000.0, 500.0, 0.0), PidConfig(period_s=1.0 / rate_hz))
     reference = Reference('stairs', 1e-3, duration_s / 4)
     start = time.perf_counter()
@@ -66,13 +73,15 @@ def in_process(rate_hz, duration_s) -> float:
     return time.perf_counter() - start
 
 
-def run_rig(config, out) -> dict:
-    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(out)],
-                          capture_output=True, text=True, cwd=REPO,
-                          env=dict(os.environ, MPLBACKEND='Agg'))
+def run_rig(config, out, realtime=False) -> dict:
+    command = [str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(out)]
+    done = subprocess.run(command + (['--rt'] if realtime else []), capture_output=True,
+                          text=True, cwd=REPO, env=dict(os.environ, MPLBACKEND='Agg'))
     if done.returncode != 0:
         raise SystemExit(f'rig.sh failed for {config.name}:\n{done.stdout}\n{done.stderr}')
-    return json.loads((out / 'result.json').read_text())
+    result = json.loads((out / 'result.json').read_text())
+    result['rt_granted'] = 'SCHED_FIFO priority' in done.stdout
+    return result
 
 
 def jitter(result, rate_hz):
@@ -98,13 +107,29 @@ def bare_timer_jitter(rate_hz, seconds):
             time.sleep(delay)
         stamps.append(time.monotonic())
     dev = 1e3 * np.abs(np.diff(stamps) - period)
-    return np.percentile(dev, 50), np.percentile(dev, 99), dev.max()
+    return [float(np.percentile(dev, 50)), float(np.percentile(dev, 99)), float(dev.max())]
+
+
+def bare_timer_jitter_fifo(rate_hz, seconds):
+    """The same loop in a process under SCHED_FIFO; None where that is not permitted."""
+    done = subprocess.run(['chrt', '-f', str(RT_PRIORITY), sys.executable, __file__,
+                           '--bare-loop', str(rate_hz), str(seconds)],
+                          capture_output=True, text=True)
+    return json.loads(done.stdout) if done.returncode == 0 else None
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--duration', type=float, default=60.0, help='experiment length [s]')
+    parser.add_argument('--bare-loop', nargs=2, type=float, metavar=('RATE', 'SECONDS'),
+                        help=argparse.SUPPRESS)
+    parser.add_argument('--allow-busy', action='store_true',
+                        help='time even when the machine is busy (figures flagged)')
     args = parser.parse_args()
+    if args.bare_loop:
+        print(json.dumps(bare_timer_jitter(*args.bare_loop)))
+        return
+    require_idle()
     d = args.duration
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
@@ -116,21 +141,34 @@ def main():
             print(f'lockstep {rate:g} Hz: {result["samples_recorded"]} samples in '
                   f'{result["wall_time_s"]:.2f} s, real-time factor {rtf[rate]:.0f}; '
                   f'in-process without ROS {base:.2f} s (real-time factor {d / base:.0f}); '
-                  f'ROS graph / in-process time = {result["wall_time_s"] / base:.1f}')
-        stats, dropped = {}, 0
+                  f'ROS graph / in-process time = {result["wall_time_s"] / base:.1f}; '
+                  f'{load_report()}', flush=True)
         p50, p99, worst = bare_timer_jitter(100.0, 20.0)
         print(f'baseline: bare Python loop at 100 Hz: jitter p50 {p50:.3f} ms, p99 {p99:.3f} '
-              f'ms, max {worst:.3f} ms')
-        for rate in (100.0, 500.0):
-            result = run_rig(config_for(rate, 'realtime', d, tmp), tmp / f'realtime{rate:g}')
-            p50, p99, worst, lost = jitter(result, rate)
-            stats[rate] = p99
-            dropped += lost
-            print(f'realtime {rate:g} Hz: period jitter p50 {p50:.3f} ms, p99 {p99:.3f} ms, '
-                  f'max {worst:.3f} ms; dropped {lost} of {result["samples_recorded"]} '
-                  f'recorded; experiment success {result["success"]}')
-    print(f'lockstep_rtf_10hz={rtf[10.0]:.0f} rt100_p99_jitter_ms={stats[100.0]:.3f} '
-          f'dropped={dropped}')
+              f'ms, max {worst:.3f} ms; {load_report()}', flush=True)
+        fifo = bare_timer_jitter_fifo(100.0, 20.0)
+        print('baseline: bare loop under SCHED_FIFO: ' + (
+            f'jitter p50 {fifo[0]:.3f} ms, p99 {fifo[1]:.3f} ms, max {fifo[2]:.3f} ms'
+            if fifo else 'not permitted here') + f'; {load_report()}', flush=True)
+        figures = {}
+        for realtime in (False, True):
+            for rate in (100.0, 500.0):
+                name = f'realtime{rate:g}' + ('_rt' if realtime else '')
+                result = run_rig(config_for(rate, 'realtime', d, tmp), tmp / name, realtime)
+                p50, p99, worst, lost = jitter(result, rate)
+                figures[(realtime, rate)] = (p99, lost)
+                how = ('SCHED_FIFO' if result['rt_granted'] else 'SCHED_FIFO refused, normal'
+                       ) if realtime else 'normal scheduling'
+                print(f'realtime {rate:g} Hz, {how}: period jitter p50 {p50:.3f} ms, p99 '
+                      f'{p99:.3f} ms, max {worst:.3f} ms; dropped {lost} of '
+                      f'{result["samples_recorded"]} recorded; experiment success '
+                      f'{result["success"]}; {load_report()}', flush=True)
+    (p99_rt, lost100_rt), (_, lost500_rt) = figures[(True, 100.0)], figures[(True, 500.0)]
+    print(f'with --rt: rt100_p99_jitter_ms={p99_rt:.3f} rt100_dropped={lost100_rt} '
+          f'rt500_dropped={lost500_rt}')
+    (p99, lost100), (_, lost500) = figures[(False, 100.0)], figures[(False, 500.0)]
+    print(f'lockstep_rtf_10hz={rtf[10.0]:.0f} rt100_p99_jitter_ms={p99:.3f} '
+          f'rt100_dropped={lost100} rt500_dropped={lost500}')
 
 
 if __name__ == '__main__':

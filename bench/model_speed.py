@@ -5,8 +5,9 @@ on the chapter's identification sample. The reference integrates the same circui
 coupling equations, written out again here from the chapter (not imported from the model),
 with solve_ivp (LSODA, rtol 1e-8) under the same held input, and maps stress to tip
 displacement with the same beam. Both sides are timed as medians of repeated runs (the
-reference is repeated only while that costs under ~3 s). Prints per case: wall times, their ratio, the real-time
-factor, and the NRMSE of the tip displacement and current against the reference.
+reference is repeated only while that costs under ~3 s). Prints per case: wall times, their
+ratio, the real-time factor, the NRMSE of the tip displacement and current against the
+reference, and the load average (a busy machine is refused: bench/machine.py).
 
 Last line: speedup_vs_solve_ivp=<x> realtime_factor=<y> nrmse=<z> (worst case of the two).
 
@@ -22,10 +23,12 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / 'ipmc_sim'))
+for pkg in ('ipmc_common', 'ipmc_sim'):
+    sys.path.insert(0, str(REPO / pkg))
 
 from ipmc_sim.model.parameters import load_parameters  # noqa: E402
 from ipmc_sim.model.plant import Plant  # noqa: E402
+from machine import load_report, require_idle  # noqa: E402
 
 RATE_HZ, DURATION_S = 1000.0, 60.0
 METHOD = 'LSODA'   # Radau needs minutes here: it restarts its Newton iteration at every input step
@@ -101,6 +104,7 @@ def nrmse(value, ref):
 
 
 def main():
+    require_idle()
     params = load_parameters(REPO / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml')
     plant = Plant(params.identification_geometry, params, segment_length_m=1e-3)
     h = 1.0 / RATE_HZ
@@ -126,7 +130,8 @@ def main():
         speedup, rtf = ref_time / ours, DURATION_S / ours
         print(f'{name}: project {1e3 * ours:.1f} ms (median of 7), solve_ivp {ref_time:.2f} s '
               f'(median of {len(ref_times)}), '
-              f'speedup {speedup:.0f}x, real-time factor {rtf:.0f}, nrmse {err:.2e}')
+              f'speedup {speedup:.0f}x, real-time factor {rtf:.0f}, nrmse {err:.2e}; '
+              f'{load_report()}')
         worst = {'speedup': min(worst['speedup'], speedup), 'rtf': min(worst['rtf'], rtf),
                  'nrmse': max(worst['nrmse'], err)}
     print(f"speedup_vs_solve_ivp={worst['speedup']:.0f} realtime_factor={worst['rtf']:.0f} "

@@ -8,6 +8,8 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ActuatorState.msg"
   "msg/ControllerState.msg"
+  "msg/ExperimentSamples.msg"
+  "msg/RecorderStatus.msg"
   "msg/ReferenceSpec.msg"
   "msg/VoltageCommand.msg"
   "srv/ResetPlant.srv"

@@ -2,23 +2,29 @@
 # Start the rig's node graph from one experiment YAML, run the experiment, stop everything.
 #
 #   ros2_ws/rig.sh CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--params FILE]...
-#                  [--job JOB] [-- JOB_ARGS...]
+#                  [--rt] [--job JOB] [-- JOB_ARGS...]
 #
 # Starts plant_sim (or, with --hardware, the lifecycle driver of ipmc_driver, configured and
-# activated; --emulate is --hardware against the device emulator on a pseudo-terminal),
+# activated; --emulate is --hardware against ipmc_sim's device emulator on a pseudo-terminal),
 # controller, recorder and experiment_runner (and ift_supervisor for tune, sweep), each with
-# --params-file CONFIG.yaml (every node reads its own section), waits until all are in the
+# --params-file for every file of CONFIG's chain (the base files its `rig: base_files`
+# names, then CONFIG; every node reads its own section), waits until all are in the
 # graph, then runs the job JOB --config CONFIG.yaml --out OUT_DIR JOB_ARGS: run_experiment
 # (default: result.json, experiment.png), tune (tuning.json, tuning.png), sweep
 # (table_2_3.md, schedule.yaml, schedule.png) or compare (report.md, plots). The node logs
 # and the bags (under OUT_DIR/bags) stay in OUT_DIR (default out/<config name>). On exit,
 # error or Ctrl-C every node is stopped; none is left behind. --params FILE gives every node
-# one more parameter file after CONFIG (e.g. a fitted schedule.yaml for the controller). Each run gets its own ROS_DOMAIN_ID (unless set) and localhost discovery.
+# one more parameter file after CONFIG (e.g. a fitted schedule.yaml for the controller).
+# --rt runs the sampling side (plant_sim or driver, and the controller) under SCHED_FIFO
+# (chrt -f, priority IPMC_RT_PRIORITY, default 50), as a rig PC would, where the system
+# permits it; where not, it says so and runs them normally. Each run gets its own
+# ROS_DOMAIN_ID (unless set) and localhost discovery.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(cd "$WS/.." && pwd)"
 hardware=0
 emulate=0
+realtime=0
 job=run_experiment
 job_args=()
 extra_params=()
@@ -27,6 +33,7 @@ while [ $# -gt 0 ]; do
     case "$1" in
         --hardware) hardware=1 ;;
         --emulate) hardware=1; emulate=1 ;;
+        --rt) realtime=1 ;;
         --job) job="${2:-}"; shift ;;
         --params)
             [ -f "${2:-}" ] || { echo "[rig] --params: no file '${2:-}'" >&2; exit 2; }
@@ -37,7 +44,7 @@ while [ $# -gt 0 ]; do
     esac
     shift
 done
-usage="usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--params FILE]... [--job JOB] [-- JOB_ARGS...]"
+usage="usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--params FILE]... [--rt] [--job JOB] [-- JOB_ARGS...]"
 case "$job" in
     run_experiment|tune|sweep|compare) ;;
     *) echo "[rig] unknown job '$job'; $usage" >&2; exit 2 ;;
@@ -54,6 +61,13 @@ out="$(cd "$out" && pwd)"
 "$WS/setup.sh" >/dev/null
 # The job's own section is checked before any node starts: a bad value stops here (exit 2).
 "$WS/run.sh" ipmc_control "$job" --config "$config" --out "$out" --check "${job_args[@]}" || exit 2
+# The files the nodes get, lowest first: CONFIG's base files, then CONFIG.
+chain=()
+while IFS= read -r file; do chain+=("$file"); done \
+    < <("$WS/run.sh" ipmc_common config_files "$config" || echo "FAILED")
+if [ ${#chain[@]} -eq 0 ] || [ "${chain[-1]}" = FAILED ]; then exit 2; fi
+params=()
+for file in "${chain[@]}"; do params+=(--params-file "$file"); done
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 # A domain of its own: the first of 1..99 (from a random start) whose lock no other rig.sh
 # run holds; the lock lives as long as this script (fd 9), so two runs never share one.
@@ -85,12 +99,27 @@ cleanup() {
 trap cleanup EXIT
 trap 'exit 130' INT TERM
 
+# Real-time scheduling for the sampling side, where the system allows it.
+rt_prefix=()
+if [ $realtime -eq 1 ]; then
+    priority="${IPMC_RT_PRIORITY:-50}"
+    if chrt -f "$priority" true 2>/dev/null; then
+        rt_prefix=(chrt -f "$priority")
+        echo "[rig] --rt: plant/driver and controller under SCHED_FIFO priority $priority"
+    else
+        echo "[rig] --rt: SCHED_FIFO is not permitted here (needs CAP_SYS_NICE or an" \
+             "rtprio limit); running with normal scheduling" >&2
+    fi
+fi
+
 # Nodes run in their own sessions: Ctrl-C reaches run_experiment (which cancels the
 # experiment: 0 V, bag closed) and this script, whose cleanup then stops the nodes (SIGTERM,
 # which rclpy turns into a clean shutdown).
-start() {   # start <package> <executable> [extra ros args...]
+start() {   # start [--rt] <package> <executable> [extra ros args...]
+    local prefix=()
+    if [ "$1" = --rt ]; then prefix=("${rt_prefix[@]}"); shift; fi
     local pkg="$1" exe="$2"; shift 2
-    setsid "$WS/run.sh" "$pkg" "$exe" --ros-args --params-file "$config" \
+    setsid "${prefix[@]}" "$WS/run.sh" "$pkg" "$exe" --ros-args "${params[@]}" \
         "${extra_params[@]}" "$@" \
         >"$out/logs/$exe.log" 2>&1 &
     pids+=($!)
@@ -102,16 +131,16 @@ if [ $emulate -eq 1 ]; then
     for _ in $(seq 100); do [ -e "$out/rig.pty" ] && break; sleep 0.1; done
 fi
 if [ $hardware -eq 1 ]; then
-    if [ $emulate -eq 1 ]; then start ipmc_driver driver -p "port:=$out/rig.pty"
-    else start ipmc_driver driver; fi
+    if [ $emulate -eq 1 ]; then start --rt ipmc_driver driver -p "port:=$out/rig.pty"
+    else start --rt ipmc_driver driver; fi
     nodes=(driver controller recorder experiment_runner)
 else
-    start ipmc_sim plant_sim
+    start --rt ipmc_sim plant_sim
     nodes=(plant_sim controller recorder experiment_runner)
 fi
-start ipmc_control controller
+start --rt ipmc_control controller
 start ipmc_control recorder
-runner_args=(-p "bag_root:=$out/bags" -p "config_files:=[$config]")
+runner_args=(-p "bag_root:=$out/bags" -p "config_files:=[$(IFS=,; echo "${chain[*]}")]")
 # A real rig cannot be reset: the runner waits until the laser reading is still instead.
 [ $hardware -eq 1 ] && runner_args+=(-p "plant_reset_service:=''")
 start ipmc_control experiment_runner "${runner_args[@]}"

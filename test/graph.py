@@ -15,8 +15,10 @@ NODES = {'plant_sim': 'ipmc_sim', 'controller': 'ipmc_control', 'recorder': 'ipm
 
 def experiment_config(tmp_path, name='experiment.yaml', base='pid_stairs_1mm.yaml',
                       **changes) -> pathlib.Path:
-    """config/<base> with `changes` = {node: {key: value}} applied."""
-    doc = yaml.safe_load((REPO / 'config' / base).read_text())
+    """config/<base> merged with its base files into one file, `changes` = {node: {key:
+    value}} applied (relative paths in it stay relative to the repo, the nodes' cwd)."""
+    from ipmc_common.parameter_files import load_document
+    doc = load_document(REPO / 'config' / base)
     for node, values in changes.items():
         doc.setdefault(node, {'ros__parameters': {}})['ros__parameters'].update(values)
     path = tmp_path / name
@@ -24,25 +26,46 @@ def experiment_config(tmp_path, name='experiment.yaml', base='pid_stairs_1mm.yam
     return path
 
 
+def without_folder(folder: pathlib.Path, command):
+    """`command` in a mount namespace of its own where `folder` is an empty tmpfs: the
+    process cannot see what others write there (a lab PC far from the rig PC's disk)."""
+    return ['unshare', '--mount', '--propagation', 'private', 'sh', '-c',
+            'mount -t tmpfs none "$0" && exec "$@"', str(folder), *command]
+
+
+def can_hide_folders() -> bool:
+    probe = subprocess.run(without_folder(pathlib.Path('/tmp'), ['true']), capture_output=True)
+    return probe.returncode == 0
+
+
 class Graph:
     """The four nodes of the simulated rig (and the ift_supervisor with `supervisor=True`),
-    each a process, on the test's ROS domain."""
+    each a process, on the test's ROS domain. Nodes named in `blind` run without sight of
+    the bag folder (without_folder)."""
 
-    def __init__(self, config: pathlib.Path, workdir: pathlib.Path, supervisor=False):
+    def __init__(self, config: pathlib.Path, workdir: pathlib.Path, supervisor=False,
+                 blind=()):
         self.config, self.workdir = config, workdir
         self.logs = workdir / 'logs'
         self.logs.mkdir(parents=True, exist_ok=True)
+        self.bags = workdir / 'bags'
         self.nodes = dict(NODES, **({'ift_supervisor': 'ipmc_control'} if supervisor else {}))
+        self.blind = set(blind)
         self.procs = {}
 
     def start(self, exe: str):
-        extra = {'experiment_runner': ['-p', f'bag_root:={self.workdir / "bags"}',
-                                       '-p', f'config_files:=[{self.config}]'],
+        from ipmc_common.parameter_files import file_chain
+        chain = [str(f) for f in file_chain(self.config)]    # as rig.sh passes them
+        extra = {'experiment_runner': ['-p', f'bag_root:={self.bags}',
+                                       '-p', f'config_files:=[{",".join(chain)}]'],
                  'ift_supervisor': ['-p', f'state_dir:={self.workdir / "ift_state"}']}
+        command = [RUN, self.nodes[exe], exe, '--ros-args',
+                   *[arg for f in chain for arg in ('--params-file', f)], *extra.get(exe, [])]
+        if exe in self.blind:
+            self.bags.mkdir(parents=True, exist_ok=True)
+            command = without_folder(self.bags, command)
         self.procs[exe] = subprocess.Popen(
-            [RUN, self.nodes[exe], exe, '--ros-args', '--params-file', str(self.config),
-             *extra.get(exe, [])],
-            stdout=open(self.logs / f'{exe}.log', 'a'), stderr=subprocess.STDOUT,
+            command, stdout=open(self.logs / f'{exe}.log', 'a'), stderr=subprocess.STDOUT,
             cwd=REPO, start_new_session=True)
 
     def wait_for(self, *nodes):
@@ -61,11 +84,15 @@ class Graph:
             raise
         return self
 
-    def client(self, exe: str, *args, timeout=300):
-        """Run one of the rig's CLIs (run_experiment, tune) with this graph's config."""
-        return subprocess.run([RUN, 'ipmc_control', exe, '--config', str(self.config), *args],
-                              capture_output=True, text=True, cwd=REPO, timeout=timeout,
-                              env=dict(os.environ, MPLBACKEND='Agg'))
+    def client(self, exe: str, *args, timeout=300, blind=False):
+        """Run one of the rig's CLIs (run_experiment, tune) with this graph's config;
+        `blind`: without sight of the bag folder."""
+        command = [RUN, 'ipmc_control', exe, '--config', str(self.config), *args]
+        if blind:
+            self.bags.mkdir(parents=True, exist_ok=True)
+            command = without_folder(self.bags, command)
+        return subprocess.run(command, capture_output=True, text=True, cwd=REPO,
+                              timeout=timeout, env=dict(os.environ, MPLBACKEND='Agg'))
 
     def run_experiment(self, out: pathlib.Path, timeout=120):
         return self.client('run_experiment', '--out', str(out), timeout=timeout)

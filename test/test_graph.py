@@ -273,7 +273,7 @@ def test_gain_change_at_run_time_is_bumpless(tmp_path):
     ctrl = read_experiment(bag).topics['/controller_state']
     k = int(np.flatnonzero(ctrl['kp'] == 3000.0)[0])
     assert 150 < k < 1500 and np.all(ctrl['kp'][k:] == 3000.0) and not ctrl['saturated'][k]
-    e = -ctrl['error']                               # control error r - y
+    e = ctrl['error']                                # control error r - y
     u = ctrl['output']
     # Integrator re-based at the switch: u_k = u_k-1 + Kp_new (e_k - e_k-1) + Ki T e_k-1,
     # where a bump would add (Kp_new - Kp_old) e_k (here about 1 V).
@@ -330,3 +330,99 @@ def test_rig_script_loads_a_fitted_schedule_for_the_controller(tmp_path):
                                 for k in ('kp', 'ki', 'kd')}, cutoff_m=p['schedule_cutoff_m'])
     assert ctrl['kp'][0] == pytest.approx(fitted.gains(1e-3).kp, rel=1e-12)
     assert ctrl['kp'][0] != pytest.approx(LogGainSchedule().gains(1e-3).kp, rel=1e-3)
+
+
+def test_plant_sim_reports_force_as_not_measured(stairs_run):
+    _, data = stairs_run
+    force = data.topics['/actuator_state']['force']
+    assert force.size == 600 and np.all(np.isnan(force))      # NaN: not measured, never 0
+
+
+def test_the_result_carries_the_samples_the_bag_holds(tmp_path):
+    """One road for results: the runner's action result holds every recorded sample, its
+    feedback follows the recorder's status topic, and both agree with the bag."""
+    import rclpy
+    from ipmc_common.ros.qos import STATUS_QOS
+    from ipmc_control.messages import record_from_msg
+    from ipmc_interfaces.msg import RecorderStatus
+
+    config = experiment_config(tmp_path)
+    with Graph(config, tmp_path):
+        rclpy.init()
+        node = rclpy.create_node('results_road_test')
+        try:
+            statuses, feedback = [], []
+            node.create_subscription(RecorderStatus, 'recorder/status', statuses.append,
+                                     STATUS_QOS)
+            handle = send_stairs_goal(node, 20.0, 5.0, 'road',
+                                      lambda f: feedback.append(f.feedback.samples_done))
+            done = handle.get_result_async()
+            rclpy.spin_until_future_complete(node, done, timeout_sec=60)
+            end = time.monotonic() + 0.5
+            while time.monotonic() < end:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            result = done.result().result
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+    assert result.success and result.samples_recorded == 200
+    record = record_from_msg(result.samples, result.bag_path)
+    ctrl = read_experiment(result.bag_path).topics['/controller_state']
+    np.testing.assert_array_equal(record.reference_m, ctrl['reference'])
+    np.testing.assert_array_equal(record.measurement_m, ctrl['measurement'])
+    np.testing.assert_array_equal(record.output_v, ctrl['output'])
+    np.testing.assert_array_equal(record.saturated, ctrl['saturated'].astype(bool))
+    np.testing.assert_allclose(record.time_s, np.arange(200) * 0.1, atol=1e-9)   # lockstep
+    assert result.cost_j == pytest.approx(record.cost_j, rel=1e-12)
+    assert feedback == sorted(feedback) and feedback[-1] == 200
+    ours = [s for s in statuses if s.bag_path == result.bag_path]
+    assert ours and ours[-1].closed and ours[-1].complete and ours[-1].controller_states == 200
+    assert ours[-1].cost_j == pytest.approx(result.cost_j, rel=1e-12)
+
+
+def test_an_experiment_file_over_the_base_runs_the_rig_the_files_describe(tmp_path):
+    """rig.sh gives the nodes the base file and the experiment file (rcl merges them); the
+    tools merge the same chain themselves. A noise-free overlay makes the graph's run
+    comparable sample by sample with the same loop in-process on the merged settings."""
+    import yaml
+    from ipmc_common.parameter_files import load_document, section
+    from ipmc_control.closed_loop import run_loop
+    from ipmc_control.pid import Gains, Pid, config_from_parameters
+    from ipmc_control.reference import Reference
+    from ipmc_sim.rig import rig_from_plant_section
+
+    overlay = tmp_path / 'noise_free.yaml'
+    overlay.write_text(yaml.safe_dump({
+        'rig': {'ros__parameters': {'base_files': [str(REPO / 'config' / 'simulated_rig.yaml')]}},
+        'plant_sim': {'ros__parameters': {'laser_noise_m': 0.0, 'laser_resolution_m': 0.0}},
+        'controller': {'ros__parameters': {'kp': 1500.0}},
+        'run_experiment': {'ros__parameters': {
+            'reference': {'kind': 'stairs', 'amplitude_m': 1e-3, 'hold_s': 2.5},
+            'duration_s': 10.0, 'kp': 1500.0, 'ki': 500.0, 'kd': 0.0}}}))
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(overlay), str(tmp_path / 'out')],
+                          capture_output=True, text=True, cwd=REPO, timeout=180)
+    assert done.returncode == 0, done.stdout + done.stderr
+    bag = json.loads((tmp_path / 'out' / 'result.json').read_text())['bag_path']
+    data = read_experiment(bag)
+    # Both files are in the bag's metadata, base first.
+    meta = yaml.safe_load(data.metadata)['config_files']
+    assert list(meta) == [str(REPO / 'config' / 'simulated_rig.yaml'), str(overlay)]
+    doc = load_document(overlay)
+    rig = rig_from_plant_section(section(doc, 'plant_sim'))
+    pid = Pid(Gains(1500.0, 500.0, 0.0), config_from_parameters(section(doc, 'controller')))
+    expected = run_loop(rig, pid, Reference('stairs', 1e-3, 2.5).sample(100, 0.1))
+    ctrl = data.topics['/controller_state']
+    np.testing.assert_allclose(ctrl['measurement'], expected.measurement_m, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(ctrl['output'], expected.output_v, rtol=0, atol=1e-12)
+
+
+def test_a_broken_base_file_stops_rig_sh_before_any_node_starts(tmp_path):
+    overlay = tmp_path / 'broken.yaml'
+    overlay.write_text('rig:\n  ros__parameters:\n    base_files: [no_such_base.yaml]\n'
+                       'run_experiment:\n  ros__parameters:\n'
+                       '    reference: {kind: step, amplitude_m: 1.0e-3}\n')
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(overlay), str(tmp_path / 'out')],
+                          capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert done.returncode == 2
+    assert "cannot read parameter file" in done.stderr and 'no_such_base.yaml' in done.stderr
+    assert list((tmp_path / 'out' / 'logs').iterdir()) == []

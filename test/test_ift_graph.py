@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from graph import REPO, RUN, Graph, experiment_config
+from graph import REPO, RUN, Graph, can_hide_folders, experiment_config, without_folder
 from ipmc_control.bags import read_experiment
 from ipmc_control.ift import gauss_newton_step
 from ipmc_control.pid import Gains, PidConfig
@@ -54,7 +54,9 @@ def test_the_supervisor_step_is_ift_on_the_recorded_samples(session):
     normal = read_experiment(first['bags'][0]).topics['/controller_state']
     gradient = read_experiment(first['bags'][1]).topics['/controller_state']
     # The gradient experiment's reference is the normal experiment's r - y, sample by sample.
-    np.testing.assert_allclose(gradient['reference'], -normal['error'], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(gradient['reference'], normal['error'], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(normal['error'], normal['reference'] - normal['measurement'],
+                               rtol=0, atol=1e-15)
     # Re-doing the step from the two bags with the controller's own settings (10 Hz, D on the
     # error through a 0.1 s filter) gives the gains the supervisor used next.
     controller = yaml.safe_load(config.read_text())['controller']['ros__parameters']
@@ -67,6 +69,31 @@ def test_the_supervisor_step_is_ift_on_the_recorded_samples(session):
     # ... and the normal bag of iteration 1 ran with those gains.
     second = read_experiment(state['history'][1]['bags'][0]).topics['/controller_state']
     assert second['kp'][0] == pytest.approx(step.gains.kp, rel=1e-12)
+
+
+@pytest.mark.skipif(not can_hide_folders(), reason='no mount namespaces here (unshare)')
+def test_a_supervisor_that_cannot_see_the_bags_still_tunes(tmp_path):
+    """Results travel over ROS: the supervisor and the tune CLI run where the recorder's
+    folder is an empty tmpfs (a lab PC apart from the rig PC), and the session is the one
+    the bags record."""
+    config = short_config(tmp_path, iterations=1)
+    with Graph(config, tmp_path, supervisor=True, blind=['ift_supervisor']) as graph:
+        done = graph.client('tune', '--out', str(tmp_path / 'out'), blind=True)
+        logs = graph.log_tails()
+    assert done.returncode == 0, done.stdout + done.stderr + logs
+    result = json.loads((tmp_path / 'out' / 'tuning.json').read_text())
+    assert (tmp_path / 'out' / 'tuning.png').stat().st_size > 10_000
+    # What the supervisor computed on is what the recorder wrote (read here, outside).
+    first, final = (read_experiment(result['bag_paths'][i]).topics['/controller_state']
+                    for i in (0, -1))
+    assert result['cost_j'][0] == pytest.approx(np.mean(first['error'] ** 2) / 2, rel=1e-12)
+    assert result['final']['cost_j'] == pytest.approx(np.mean(final['error'] ** 2) / 2,
+                                                      rel=1e-12)
+    assert final['kp'][0] == pytest.approx(result['final']['kp'], rel=1e-12)
+    # ... and from where they ran the bags were not there to read.
+    seen = subprocess.run(without_folder(tmp_path / 'bags', ['ls', str(tmp_path / 'bags')]),
+                          capture_output=True, text=True)
+    assert seen.returncode == 0 and seen.stdout == '' and any((tmp_path / 'bags').iterdir())
 
 
 def test_a_measurement_derivative_controller_is_refused(tmp_path):

@@ -21,6 +21,8 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
+from .loop_record import LoopRecord
+
 METADATA_TOPIC = '/experiment/metadata'
 _NO_TIME = QosTime(sec=0, nsec=0)
 
@@ -30,7 +32,7 @@ class BagError(Exception):
 
 
 def sample_qos() -> Qos:
-    """What the rig's publishers offer (ipmc_sim.ros_qos): reliable, keep all."""
+    """What the rig's publishers offer (ipmc_common.ros.qos.SAMPLE_QOS): reliable, keep all."""
     return Qos(QosHistory.KEEP_ALL, 0, QosReliability.RELIABLE, QosDurability.VOLATILE,
                _NO_TIME, _NO_TIME, QosLiveliness.AUTOMATIC, _NO_TIME, False)
 
@@ -63,11 +65,9 @@ class ExperimentBagWriter:
                                                offered_qos_profiles=[sample_qos()])
             for topic, msgtype in {**topics, METADATA_TOPIC: 'std_msgs/msg/String'}.items()}
         self._typestore = typestore
-        self.counts = {topic: 0 for topic in self._connections}
 
     def write(self, topic: str, timestamp_ns: int, cdr: bytes):
         self._writer.write(self._connections[topic], timestamp_ns, cdr)
-        self.counts[topic] += 1
 
     def write_metadata(self, timestamp_ns: int, text: str):
         """The experiment description as one std_msgs/String message in the bag itself, and as
@@ -131,6 +131,19 @@ def read_experiment(path, topics=None) -> ExperimentData:
                     row.setdefault(name, []).append(value)
     return ExperimentData({t: {k: np.asarray(v) for k, v in f.items()}
                            for t, f in columns.items()}, metadata)
+
+
+def read_loop_record(path) -> LoopRecord:
+    """The controller's samples of an experiment bag, in experiment order."""
+    topic = '/controller_state'
+    ctrl = read_experiment(path, [topic]).topics.get(topic)
+    if not ctrl:
+        raise BagError(f"'{path}' holds no controller states")
+    order = np.argsort(ctrl['experiment_sample'], kind='stable')
+    stamps = ctrl['stamp_s'][order]
+    return LoopRecord(stamps - stamps[0], ctrl['reference'][order],
+                      ctrl['measurement'][order], ctrl['output'][order],
+                      ctrl['saturated'][order].astype(bool), str(path))
 
 
 def recover(damaged, output) -> Dict[str, int]:

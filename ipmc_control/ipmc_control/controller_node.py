@@ -167,7 +167,7 @@ class ControllerNode(Node):
         state.experiment_sample = self.sample
         state.reference = r
         state.measurement = msg.displacement
-        state.error = msg.displacement - r
+        state.error = r - msg.displacement          # e = r - y, the sign used everywhere
         state.output = out.output_v
         state.kp, state.ki, state.kd = self.pid.gains.kp, self.pid.gains.ki, self.pid.gains.kd
         state.mode = self.mode

@@ -5,9 +5,12 @@
    the last `rest_window_s` differ by at most `rest_tolerance_m` (means, so that sensor
    noise does not count as motion);
 2. arm the recorder (new bag under `bag_root`) and the controller for the same first sample;
-3. play: the recorder's progress (samples, J so far, latest error) is the feedback, ~10 Hz;
-4. the recorder closes the bag once every sample is in; result: id, bag, J (eq. 2.15) over
-   the recorded samples, counts, wall time.
+3. play: the recorder's status topic (samples, J so far, latest error) is the feedback,
+   ~10 Hz;
+4. the recorder closes the bag once every sample is in; its stop service then gives the
+   samples it wrote. Result: id, bag, J (eq. 2.15) over the recorded samples, counts, wall
+   time, and the samples themselves (ExperimentSamples), so a client far from the
+   recorder's disk has everything the bag has of the loop.
 Cancel, or no new sample for `sample_timeout_s`: the controller is stopped (0 V) and the
 bag closed, so what was recorded stays readable.
 
@@ -26,11 +29,11 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 import yaml
 
-from ipmc_common.ros.qos import SAMPLE_QOS
+from ipmc_common.ros.qos import SAMPLE_QOS, STATUS_QOS
 from ipmc_common.ros.node import run_node
 from ipmc_common.ros.params import declare, reject_unknown_overrides
 from ipmc_interfaces.action import RunExperiment
-from ipmc_interfaces.msg import ActuatorState
+from ipmc_interfaces.msg import ActuatorState, RecorderStatus
 from ipmc_interfaces.srv import ResetPlant, StartExperiment, StartRecording, StopRecording
 
 from .errors import ConfigError
@@ -39,8 +42,7 @@ from .rest import at_rest
 from .ros_calls import CallFailed, call_service
 
 NODE_NAME = 'experiment_runner'
-POLL_S = 0.1      # progress polls of the recorder while an experiment runs [s]
-END_POLL_S = 0.01  # ... and over its last samples, so that the end is seen at once [s]
+WAKE_S = 0.05     # longest wait between looks at cancel and the sample timeout [s]
 
 
 class ExperimentFailed(Exception):
@@ -90,6 +92,9 @@ class ExperimentRunnerNode(Node):
                                             callback_group=group)
         self.rec_stop = self.create_client(StopRecording, 'recorder/stop', callback_group=group)
         self.group = group
+        self.status, self.status_changed = None, threading.Event()
+        self.create_subscription(RecorderStatus, 'recorder/status', self.on_status, STATUS_QOS,
+                                 callback_group=group)
         self.readings = []               # (monotonic time, displacement), for rest detection
         self.latest_sequence = None
         self.rest_subscription = None    # only when rest must be detected (a real rig)
@@ -121,6 +126,10 @@ class ExperimentRunnerNode(Node):
                     raise ConfigError(f"parameter 'config_files': cannot read {path}: "
                                          f"{err}") from err
         return texts
+
+    def on_status(self, msg):
+        self.status = msg
+        self.status_changed.set()
 
     def watch_rest(self):
         if self.rest_subscription is None:
@@ -177,7 +186,7 @@ class ExperimentRunnerNode(Node):
                 first_sequence=first, samples=samples), 'recorder')
             if not rec.accepted:
                 raise ExperimentFailed(f'recorder refused: {rec.message}')
-            recording = True
+            recording = rec.message             # the bag's path, as the recorder names it
             start = StartExperiment.Request(samples=samples, sample_rate_hz=goal.sample_rate_hz,
                                             first_sequence=first, mode=goal.mode,
                                             kp=goal.kp, ki=goal.ki, kd=goal.kd)
@@ -186,26 +195,31 @@ class ExperimentRunnerNode(Node):
             if not armed.accepted:
                 raise ExperimentFailed(f'controller refused: {armed.message}')
             controller_armed = True
-            outcome, status = self.follow(goal_handle, samples)
+            outcome = self.follow(goal_handle, samples, recording)
         except (ConfigError, ExperimentFailed) as err:
-            outcome, status = str(err), None
-        if outcome != 'done':
-            # 0 V and a closed bag whatever went wrong (best effort: report, do not raise).
-            for needed, client, request, what in (
-                    (controller_armed, self.stop_client, Trigger.Request(), 'controller'),
-                    (recording, self.rec_stop, StopRecording.Request(force=True), 'recorder')):
-                if needed:
-                    try:
-                        reply = self.call(client, request, what)
-                        status = reply if what == 'recorder' else status
-                    except ExperimentFailed as err:
-                        self.get_logger().error(str(err))
+            outcome = str(err)
+        if outcome != 'done' and controller_armed:
+            # 0 V whatever went wrong (best effort: report, do not raise).
+            try:
+                self.call(self.stop_client, Trigger.Request(), 'controller')
+            except ExperimentFailed as err:
+                self.get_logger().error(str(err))
+        status = None
+        if recording:
+            # The bag closed by itself when done; otherwise it is closed now. Either way the
+            # reply holds what was written, samples included.
+            try:
+                status = self.call(self.rec_stop, StopRecording.Request(force=outcome != 'done'),
+                                   'recorder')
+            except ExperimentFailed as err:
+                self.get_logger().error(str(err))
         if status is not None:
             result.bag_path = status.bag_path
             result.cost_j = status.cost_j
             result.samples_recorded = status.controller_states
             result.saturated_fraction = status.saturated_fraction
             result.wall_time_s = status.wall_time_s
+            result.samples = status.samples
         result.success = outcome == 'done' and status is not None and status.complete
         result.message = outcome if status is None else (
             f'{outcome}: {status.controller_states} samples, recorder: {status.message}')
@@ -219,27 +233,26 @@ class ExperimentRunnerNode(Node):
                                f'J = {result.cost_j:.4g} m^2')
         return result
 
-    def follow(self, goal_handle, samples: int):
-        """Poll the recorder until the bag is closed; ('done' | 'canceled' | why, status)."""
+    def follow(self, goal_handle, samples: int, bag_path: str) -> str:
+        """Follow the recorder's status until the bag is closed: 'done', 'canceled' or why
+        the experiment stopped."""
         last_count, last_change = -1, time.monotonic()
         while True:
-            status = self.call(self.rec_stop, StopRecording.Request(force=False), 'recorder')
-            if status.controller_states != last_count:
-                last_count, last_change = status.controller_states, time.monotonic()
-                feedback = RunExperiment.Feedback(samples_done=status.controller_states,
-                                                  samples_total=samples,
-                                                  error_m=status.last_error_m,
-                                                  cost_j=status.cost_j)
-                goal_handle.publish_feedback(feedback)
-            if status.closed:
-                return 'done', status
+            self.status_changed.wait(WAKE_S)
+            self.status_changed.clear()
+            status = self.status
+            if status is not None and status.bag_path == bag_path:
+                if status.controller_states != last_count:
+                    last_count, last_change = status.controller_states, time.monotonic()
+                    goal_handle.publish_feedback(RunExperiment.Feedback(
+                        samples_done=status.controller_states, samples_total=samples,
+                        error_m=status.last_error_m, cost_j=status.cost_j))
+                if status.closed:
+                    return 'done'
             if goal_handle.is_cancel_requested:
-                return 'canceled', status
+                return 'canceled'
             if time.monotonic() - last_change > self.sample_timeout_s:
-                return f'no sample for {self.sample_timeout_s:g} s', status
-            # Polls cost the loop CPU; poll fast only when the last samples are due.
-            near_end = samples - status.controller_states <= max(2, samples // 50)
-            time.sleep(END_POLL_S if near_end else POLL_S)
+                return f'no sample for {self.sample_timeout_s:g} s'
 
     def rest(self, rate_hz: float) -> int:
         """Bring the plant to rest; returns the sequence of the experiment's first sample."""

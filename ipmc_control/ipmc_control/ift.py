@@ -1,10 +1,11 @@
 """Iterative Feedback Tuning of the discrete PID (chapter section 2.4.3.2), pure maths.
 
 One iteration uses two experiments with the same controller C(rho):
-  1. normal:   reference r,          output y1,  error  e~ = y1 - r;
-  2. gradient: reference r - y1,     output y2 = T (r - y1)     (T = CG / (1 + CG)).
-Then dy/drho_i = (1/C) (dC/drho_i) y2 (eq. 2.20), the gradient of J (eq. 2.16), the
-Gauss-Newton matrix R (eq. 2.18) and the step rho - gamma R^-1 dJ/drho (eq. 2.17).
+  1. normal:   reference r,          output y1,  control error e = r - y1;
+  2. gradient: reference e = r - y1, output y2 = T e      (T = CG / (1 + CG)).
+Then dy/drho_i = (1/C) (dC/drho_i) y2 (eq. 2.20), the gradient of J (eq. 2.16, written with
+the chapter's y~ = y1 - r = -e), the Gauss-Newton matrix R (eq. 2.18) and the step
+rho - gamma R^-1 dJ/drho (eq. 2.17).
 
 The controller is the one `pid.Pid` runs with derivative_on='error' (the 1-DOF loop that
 eq. 2.20 assumes), written in the delay operator q^-1 with F = (tau + T) - tau q^-1:
@@ -20,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import lfilter
 
+from .cost import tracking_cost
 from .errors import ConfigError
 from .pid import Gains, PidConfig
 
@@ -100,7 +102,7 @@ class IftStep:
 def gauss_newton_step(gains: Gains, config: PidConfig, error_normal: np.ndarray,
                       y_gradient: np.ndarray, step_sizes: StepSizes = StepSizes(),
                       max_change: float = 1.0, use: np.ndarray = None) -> IftStep:
-    """rho_{i+1} from the normal experiment's error e~ = y1 - r [m] and the gradient
+    """rho_{i+1} from the normal experiment's control error e = r - y1 [m] and the gradient
     experiment's output y2 [m] (same length, same sample period as `config`).
 
     `use` (bool per sample, default all) selects the samples that enter J's gradient and R;
@@ -123,8 +125,8 @@ def gauss_newton_step(gains: Gains, config: PidConfig, error_normal: np.ndarray,
     n = int(mask.sum())
     if n < 3:
         raise IftError(f'only {n} samples are usable for the gradient')
-    cost = 0.5 * float(np.mean(e ** 2))
-    gradient = dy[:, mask] @ e[mask] / n
+    cost = tracking_cost(e)
+    gradient = dy[:, mask] @ -e[mask] / n          # eq. 2.16: mean of y~ dy/drho, y~ = -e
     hessian = dy[:, mask] @ dy[:, mask].T / n
     try:
         direction = np.linalg.solve(hessian, gradient)

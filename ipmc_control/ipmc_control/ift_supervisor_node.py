@@ -2,9 +2,10 @@
 
 A thin adapter around tuning.Tuner: every experiment the tuner asks for goes to the
 experiment runner's `run_experiment` action (normal and gradient experiments alike, each
-in its own bag); the samples come back from that bag's /controller_state. Before the first
-experiment the controller's own parameters (rate, output limits, derivative form and filter)
-are read, so the IFT filters are those of the controller actually in the loop.
+in its own bag); the samples come back in the action's result (ExperimentSamples), so the
+supervisor needs no access to the disk the bags are on. Before the first experiment the
+controller's own parameters (rate, output limits, derivative form and filter) are read, so
+the IFT filters are those of the controller actually in the loop.
 
 The session state is saved after every iteration (`state_dir`/<label>.json, or the goal's
 state_file); a goal matching a saved state resumes there. Cancel: the running experiment is
@@ -26,14 +27,16 @@ from rclpy.node import Node
 from ipmc_common.ros.node import run_node
 from ipmc_common.ros.params import declare, reject_unknown_overrides
 from ipmc_interfaces.action import RunExperiment, Tune
+from ipmc_interfaces.msg import ExperimentSamples
 
-from .bags import read_experiment
 from .errors import ConfigError
-from .messages import reference_to_msg, tune_spec_from_goal
+from .loop_record import LoopRecord
+from .messages import record_from_msg, record_to_msg, reference_to_msg, tune_spec_from_goal
+from .online import run_online
 from .pid import PidConfig, config_from_parameters
 from .ros_calls import CallFailed, call_service
-from .online import run_online
-from .tuning import Outcome, Tuner, TuningStopped, load_state, save_state
+from .tuning import Tuner, TuningStopped
+from .tuning_state import load_state, save_state
 
 NODE_NAME = 'ift_supervisor'
 CONTROLLER_PARAMETERS = ('rate_hz', 'output_min_v', 'output_max_v', 'anti_windup',
@@ -120,9 +123,10 @@ class IftSupervisorNode(Node):
             state = load_state(path)
             tuner = Tuner(spec.settings, config, state)
             if state is not None:
-                self.get_logger().info(f'resuming {path} at iteration {state["iteration"]}')
+                self.get_logger().info(f'resuming {path} at iteration {state.iteration}')
             state = tuner.run(run, save=lambda s: save_state(path, s),
-                              report=lambda event: self._feedback(goal_handle, event, bags))
+                              report=lambda event: self._feedback(goal_handle, event,
+                                                                  tuner.state.bags))
         except (ConfigError, TuningStopped, CallFailed) as err:
             result.message = str(err)
             goal_handle.abort()
@@ -133,16 +137,17 @@ class IftSupervisorNode(Node):
             result.bag_paths = bags
             goal_handle.canceled()
             return
-        history = state['history']
+        runs = state.history + [state.final]
         for k in ('kp', 'ki', 'kd'):
-            setattr(result, k, [h['gains'][k] for h in history] + [state['final']['gains'][k]])
-            setattr(result, f'final_{k}', state['final']['gains'][k])
-        result.cost_j = [h['cost_j'] for h in history] + [state['final']['cost_j']]
-        result.final_cost_j = state['final']['cost_j']
+            setattr(result, k, [getattr(run.gains, k) for run in runs])
+            setattr(result, f'final_{k}', getattr(state.final.gains, k))
+        result.cost_j = [run.cost_j for run in runs]
+        result.final_cost_j = state.final.cost_j
+        result.iterations = [record_to_msg(run.normal, ExperimentSamples()) for run in runs]
         result.improvement_percent = tuner.table_row()['improvement_percent']
-        result.bag_paths = bags
+        result.bag_paths = state.bags          # those before a resume too
         result.success = True
-        result.message = (f'{len(history)} iterations: J {result.cost_j[0]:.4g} -> '
+        result.message = (f'{len(state.history)} iterations: J {result.cost_j[0]:.4g} -> '
                           f'{result.final_cost_j:.4g} m^2 ({result.improvement_percent:.1f}%)')
         goal_handle.succeed()
 
@@ -176,7 +181,7 @@ class IftSupervisorNode(Node):
                           'of the normal periods alone')
         goal_handle.succeed()
 
-    def _experiment(self, goal_handle, spec, request, bags) -> Outcome:
+    def _experiment(self, goal_handle, spec, request, bags) -> LoopRecord:
         s = spec.settings
         goal = RunExperiment.Goal(duration_s=s.duration_s, sample_rate_hz=s.sample_rate_hz,
                                   mode='pid', kp=request.gains.kp, ki=request.gains.ki,
@@ -217,10 +222,7 @@ class IftSupervisorNode(Node):
             bags.append(outcome.bag_path)
         if not outcome.success:
             raise TuningStopped(f'experiment {request.label} failed: {outcome.message}')
-        topic = '/controller_state'
-        ctrl = read_experiment(outcome.bag_path, [topic]).topics[topic]
-        return Outcome(ctrl['reference'], ctrl['measurement'],
-                       ctrl['saturated'].astype(bool), outcome.bag_path)
+        return record_from_msg(outcome.samples, outcome.bag_path)
 
     def spin_until(self, future, timeout_s: float) -> bool:
         """Serve the runner client (from the tuning thread only) until `future` is done."""

@@ -1,4 +1,6 @@
-"""Conversions between ipmc_interfaces messages and the pure control types (ROS-facing)."""
+"""Conversions between ipmc_interfaces messages and the pure control types. Messages come
+in and go out as arguments (duck-typed), so this module imports no ROS itself."""
+from .loop_record import LoopRecord
 from .reference import Reference
 from .tuning_file import TuneSpec, settings_from_dict
 
@@ -49,3 +51,19 @@ def tune_spec_from_goal(goal):
         params['reference'] = reference_from_msg(goal.reference).as_dict()
     return TuneSpec(settings_from_dict(params), goal.state_file, goal.label,
                     int(goal.online_every), int(goal.online_periods))
+
+
+def record_to_msg(record: LoopRecord, msg):
+    """Fill an ExperimentSamples message from a LoopRecord."""
+    msg.time_s = record.time_s.tolist()
+    msg.reference_m = record.reference_m.tolist()
+    msg.measurement_m = record.measurement_m.tolist()
+    msg.output_v = record.output_v.tolist()
+    msg.saturated = record.saturated.tolist()
+    return msg
+
+
+def record_from_msg(msg, bag_path: str = '') -> LoopRecord:
+    """ExperimentSamples -> LoopRecord (bag_path: where the experiment is kept)."""
+    return LoopRecord(list(msg.time_s), list(msg.reference_m), list(msg.measurement_m),
+                      list(msg.output_v), list(msg.saturated), bag_path)

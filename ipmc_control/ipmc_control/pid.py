@@ -83,7 +83,7 @@ class PidOutput:
     output_v: float        # after saturation [V]
     unsaturated_v: float   # P + I + D before saturation [V]
     saturated: bool
-    error_m: float         # r - y [m]
+    error_m: float         # control error e = r - y [m]
 
 
 class Pid:

@@ -1,4 +1,6 @@
-"""Plots of recorded experiments (pure: reads the bag, draws with matplotlib's Agg backend)."""
+"""Plots of closed-loop experiments (pure: LoopRecords in, PNG out, matplotlib's Agg backend).
+Where the records come from (an action result, a bag, the in-process loop) is the caller's
+business."""
 import pathlib
 
 import matplotlib
@@ -6,7 +8,7 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .bags import read_experiment  # noqa: E402
+from .loop_record import LoopRecord  # noqa: E402
 
 
 def _save(fig, png_path) -> pathlib.Path:
@@ -17,21 +19,19 @@ def _save(fig, png_path) -> pathlib.Path:
     return png_path
 
 
-def plot_experiment(bag_path, png_path) -> pathlib.Path:
+def plot_experiment(record: LoopRecord, png_path, title: str = '') -> pathlib.Path:
     """Reference, measurement and voltage against time, J in the title."""
-    data = read_experiment(bag_path)
-    ctrl = data.topics.get('/controller_state')
-    if not ctrl:
-        raise ValueError(f"'{bag_path}' holds no controller states")
-    t = ctrl['stamp_s'] - ctrl['stamp_s'][0]
-    cost = float(np.sum(ctrl['error'] ** 2) / (2 * ctrl['error'].size))
+    if not len(record):
+        raise ValueError('the experiment has no samples to plot')
+    t = record.time_s
     fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5))
-    ax1.plot(t, 1e3 * ctrl['reference'], 'k--', label='reference')
-    ax1.plot(t, 1e3 * ctrl['measurement'], label='laser')
+    ax1.plot(t, 1e3 * record.reference_m, 'k--', label='reference')
+    ax1.plot(t, 1e3 * record.measurement_m, label='laser')
     ax1.set_ylabel('displacement [mm]')
     ax1.legend(loc='best')
-    ax1.set_title(f'{pathlib.Path(bag_path).name}: J = {cost:.3e} m$^2$')
-    ax2.plot(t, ctrl['output'])
+    name = title or pathlib.Path(record.bag_path).name
+    ax1.set_title(f'{name}: J = {record.cost_j:.3e} m$^2$')
+    ax2.plot(t, record.output_v)
     ax2.set_ylabel('voltage [V]')
     ax2.set_xlabel('time [s]')
     for ax in (ax1, ax2):
@@ -39,18 +39,17 @@ def plot_experiment(bag_path, png_path) -> pathlib.Path:
     return _save(fig, png_path)
 
 
-def plot_tuning(normal_bags, costs, gains, png_path) -> pathlib.Path:
+def plot_tuning(normal_runs, costs, gains, png_path) -> pathlib.Path:
     """An IFT session as in Fig. 2.21: the normal experiment of every iteration (initial to
-    final), J per iteration, and the gains. `gains`: dict kp/ki/kd -> list per iteration."""
+    final, LoopRecords), J per iteration, and the gains. `gains`: dict kp/ki/kd -> list per
+    iteration."""
     fig = plt.figure(figsize=(10, 6.5))
     top = fig.add_subplot(2, 1, 1)
-    for i, bag in enumerate(normal_bags):
-        ctrl = read_experiment(bag).topics['/controller_state']
-        t = ctrl['stamp_s'] - ctrl['stamp_s'][0]
+    for i, run in enumerate(normal_runs):
         if i == 0:
-            top.plot(t, 1e3 * ctrl['reference'], 'k--', lw=1, label='reference')
-        last = i == len(normal_bags) - 1
-        top.plot(t, 1e3 * ctrl['measurement'], lw=1.6 if last or i == 0 else 0.8,
+            top.plot(run.time_s, 1e3 * run.reference_m, 'k--', lw=1, label='reference')
+        last = i == len(normal_runs) - 1
+        top.plot(run.time_s, 1e3 * run.measurement_m, lw=1.6 if last or i == 0 else 0.8,
                  alpha=1.0 if last or i == 0 else 0.5,
                  label='initial' if i == 0 else ('final' if last else None))
     top.set_xlabel('time [s]')
@@ -91,16 +90,15 @@ def plot_schedule(targets_m, gains, fit, png_path, chapter=None) -> pathlib.Path
     return _save(fig, png_path)
 
 
-def plot_comparison(title, bags, png_path) -> pathlib.Path:
-    """Several runs of one reference (`bags`: label -> bag), overlaid, J in the legend."""
+def plot_comparison(title, runs, png_path) -> pathlib.Path:
+    """Several runs of one reference (`runs`: label -> LoopRecord), overlaid, J in the
+    legend."""
     fig, ax = plt.subplots(figsize=(9, 3.8))
-    for i, (label, bag) in enumerate(bags.items()):
-        ctrl = read_experiment(bag).topics['/controller_state']
-        t = ctrl['stamp_s'] - ctrl['stamp_s'][0]
+    for i, (label, run) in enumerate(runs.items()):
         if i == 0:
-            ax.plot(t, 1e3 * ctrl['reference'], 'k--', lw=1, label='reference')
-        cost = float(np.mean(ctrl['error'] ** 2) / 2)
-        ax.plot(t, 1e3 * ctrl['measurement'], lw=1, label=f'{label}: J = {cost:.3g} m$^2$')
+            ax.plot(run.time_s, 1e3 * run.reference_m, 'k--', lw=1, label='reference')
+        ax.plot(run.time_s, 1e3 * run.measurement_m, lw=1,
+                label=f'{label}: J = {run.cost_j:.3g} m$^2$')
     ax.set_xlabel('time [s]')
     ax.set_ylabel('displacement [mm]')
     ax.set_title(title)

@@ -3,9 +3,13 @@
 Service `~/start` (StartRecording) opens a new bag and records `actuator_state`,
 `voltage_command` and `controller_state` of the experiment's `samples` controller samples
 from sequence `first_sequence` on (one message per topic and sample; repeats, as the
-lockstep plant re-announces a waiting sample, are written once).
-The bag closes by itself once every sample is in. Service `~/stop` (StopRecording) reports
-progress (counts, J so far) and whether the bag is closed; with `force` it closes it now.
+lockstep plant re-announces a waiting sample, are written once). The bag closes by itself
+once every sample is in.
+Topic `~/status` (RecorderStatus): progress (counts, J so far, closed, complete) every
+`status_period_s` while recording and at once when the bag closes. Service `~/stop`
+(StopRecording): the same status and the controller samples written so far; with `force`
+it closes the bag now. The runner builds its action result from that reply, so the samples
+reach clients over ROS and the bag stays the record.
 Messages are written as received (raw CDR), stamped with their header time. The bag is
 flushed every `flush_period_s`, so a recorder killed with SIGKILL loses at most that much;
 `bag_recover` rebuilds the rest (see README).
@@ -16,13 +20,16 @@ from ament_index_python.packages import get_package_share_directory
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
-from ipmc_common.ros.qos import SAMPLE_QOS as QOS
 from ipmc_common.ros.node import run_node
 from ipmc_common.ros.params import declare, reject_unknown_overrides
-from ipmc_interfaces.msg import ActuatorState, ControllerState, VoltageCommand
+from ipmc_common.ros.qos import SAMPLE_QOS as QOS, STATUS_QOS
+from ipmc_interfaces.msg import ActuatorState, ControllerState, RecorderStatus, VoltageCommand
 from ipmc_interfaces.srv import StartRecording, StopRecording
 
 from .bags import BagError, ExperimentBagWriter, typestore_with
+from .cost import RunningCost
+from .loop_record import LoopRecord
+from .messages import record_to_msg
 
 NODE_NAME = 'recorder'
 TOPICS = {'actuator_state': (ActuatorState, 'ipmc_interfaces/msg/ActuatorState'),
@@ -48,9 +55,10 @@ class Recording:
         self.members = set()                           # sequences in the experiment
         self.written = {topic: set() for topic in TOPICS}
         self.pending = {topic: {} for topic in TOPICS}  # sequence -> (stamp, raw)
-        self.sum_sq = 0.0                              # of the controller states' errors
+        self.cost = RunningCost()                      # of the controller states written
         self.saturated = 0
         self.last_error = float('nan')
+        self.controller = []      # (experiment_sample, stamp [ns], r, y, u, saturated)
         self.first_write_s = self.last_write_s = None  # steady clock [s]
 
     @property
@@ -66,9 +74,11 @@ class Recording:
             if state.experiment_sample >= self.samples:
                 return
             self.members.add(sequence)
-            self.sum_sq += state.error ** 2
+            self.cost.add(state.error)
             self.saturated += int(state.saturated)
             self.last_error = state.error
+            self.controller.append((state.experiment_sample, stamp, state.reference,
+                                    state.measurement, state.output, state.saturated))
             self._write(topic, sequence, stamp, raw)
             for other in ('actuator_state', 'voltage_command'):
                 if sequence in self.pending[other]:
@@ -88,6 +98,14 @@ class Recording:
         if self.first_write_s is None:
             self.first_write_s = self.last_write_s
 
+    def loop_record(self) -> LoopRecord:
+        """The controller samples written so far, in experiment order."""
+        rows = sorted(self.controller)
+        t0 = rows[0][1] if rows else 0
+        return LoopRecord([1e-9 * (row[1] - t0) for row in rows], [row[2] for row in rows],
+                          [row[3] for row in rows], [row[4] for row in rows],
+                          [row[5] for row in rows], str(self.writer.path))
+
 
 class RecorderNode(Node):
     def __init__(self, **kwargs):
@@ -96,6 +114,8 @@ class RecorderNode(Node):
         super().__init__(NODE_NAME, start_parameter_services=False, **kwargs)
         self.flush_period_s = declare(self, 'flush_period_s', 1.0, 'period of bag flushes '
                                       '[s] (the most a killed recorder loses)', 0.05, 60.0)
+        status_period_s = declare(self, 'status_period_s', 0.1, 'period of the status '
+                                  'messages while recording [s]', 0.01, 10.0)
         reject_unknown_overrides(self)
         self.typestore = typestore_with([get_package_share_directory('ipmc_interfaces')])
         self.recording = None
@@ -103,10 +123,12 @@ class RecorderNode(Node):
             self.create_subscription(msg_type, topic,
                                      lambda raw, t=topic, m=msg_type: self.on_message(t, m, raw),
                                      QOS, raw=True)
+        self.status_pub = self.create_publisher(RecorderStatus, '~/status', STATUS_QOS)
         self.create_service(StartRecording, '~/start', self.on_start)
         self.create_service(StopRecording, '~/stop', self.on_stop)
         self.finished = None             # the last recording, once closed
         self.create_timer(self.flush_period_s, self.flush)
+        self.create_timer(status_period_s, self.on_status_timer)
 
     def on_start(self, request, response):
         if self.recording is not None:
@@ -129,6 +151,7 @@ class RecorderNode(Node):
         self.get_logger().info(f'recording {request.bag_path} from sequence '
                                f'{request.first_sequence}, {request.samples} samples')
         response.accepted, response.message = True, str(writer.path)
+        self.publish_status()
         return response
 
     def on_message(self, topic, msg_type, raw):
@@ -148,28 +171,46 @@ class RecorderNode(Node):
         self.finished = rec
         self.get_logger().info(f'closed {rec.writer.path} ({how}): '
                                f'{len(rec.members)}/{rec.samples} samples')
+        self.publish_status()
+
+    def fill_status(self, status):
+        """Fill a RecorderStatus or a StopRecording response; False when nothing recorded."""
+        rec = self.recording or self.finished
+        if rec is None:
+            status.message = 'no recording'
+            return False
+        n = len(rec.written['controller_state'])
+        status.closed = rec is self.finished
+        status.complete = rec.complete
+        status.bag_path = str(rec.writer.path)
+        status.actuator_states = len(rec.written['actuator_state'])
+        status.controller_states = n
+        status.cost_j = rec.cost.value
+        status.saturated_fraction = rec.saturated / n if n else 0.0
+        status.last_error_m = rec.last_error
+        status.wall_time_s = ((rec.last_write_s - rec.first_write_s)
+                              if rec.first_write_s is not None else 0.0)
+        status.message = ('complete' if rec.complete else
+                          'closed before every sample was in' if status.closed else
+                          'recording')
+        return True
+
+    def on_status_timer(self):
+        if self.recording is not None:
+            self.publish_status()
+
+    def publish_status(self):
+        status = RecorderStatus()
+        status.header.stamp = self.get_clock().now().to_msg()
+        self.fill_status(status)
+        status.samples = (self.recording or self.finished).samples
+        self.status_pub.publish(status)
 
     def on_stop(self, request, response):
         if self.recording is not None and request.force:
             self.close('forced')
-        rec = self.recording or self.finished
-        if rec is None:
-            response.message = 'no recording'
-            return response
-        n = len(rec.written['controller_state'])
-        response.closed = rec is self.finished
-        response.complete = rec.complete
-        response.bag_path = str(rec.writer.path)
-        response.actuator_states = len(rec.written['actuator_state'])
-        response.controller_states = n
-        response.cost_j = rec.sum_sq / (2 * n) if n else float('nan')
-        response.saturated_fraction = rec.saturated / n if n else 0.0
-        response.last_error_m = rec.last_error
-        response.wall_time_s = ((rec.last_write_s - rec.first_write_s)
-                                if rec.first_write_s is not None else 0.0)
-        response.message = ('complete' if rec.complete else
-                            'closed before every sample was in' if response.closed else
-                            'recording')
+        if self.fill_status(response):
+            record_to_msg((self.recording or self.finished).loop_record(), response.samples)
         return response
 
     def destroy_node(self):

@@ -17,13 +17,15 @@ def experiments(rig, gains, reference):
     rig.reset()
     normal = run_loop(rig, Pid(gains, CONFIG), reference)
     rig.reset()
-    gradient = run_loop(rig, Pid(gains, CONFIG), -normal.error_m)   # reference r - y1
+    gradient = run_loop(rig, Pid(gains, CONFIG), normal.error_m)    # reference e = r - y1
     return normal, gradient
 
 
 def cost(rig, rho, reference):
     rig.reset()
-    return 0.5 * np.mean(run_loop(rig, Pid(Gains(*rho), CONFIG), reference).error_m ** 2)
+    # J = 1/(2N) sum (r - y)^2 written out, not through the code under test.
+    record = run_loop(rig, Pid(Gains(*rho), CONFIG), reference)
+    return 0.5 * np.mean((record.reference_m - record.measurement_m) ** 2)
 
 
 def finite_difference_gradient(rig, gains, reference, relative=1e-3):

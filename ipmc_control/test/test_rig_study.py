@@ -1,11 +1,14 @@
 """The rig study's trend checks and its config validation (pure)."""
+import pathlib
 import pytest
-import yaml
+
+from ipmc_common.parameter_files import load_document
 
 from ipmc_control.chapter import TABLE_2_3
-from ipmc_control.cli.rig_study import load_study, trends
+from ipmc_control.studies.rig_study import load_study, trends
 from ipmc_control.errors import ConfigError
-from conftest import REPO
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
 
 
 def rows_from(table):
@@ -31,20 +34,22 @@ def test_each_trend_can_fail():
 
 
 def test_a_bad_variant_setting_stops_before_any_tuning():
-    doc = yaml.safe_load((REPO / 'config' / 'rig_study.yaml').read_text())
+    doc = load_document(REPO / 'config' / 'rig_study.yaml')
     doc['plant_sim']['ros__parameters']['parameters_file'] = str(
         REPO / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml')
-    variants, targets, config, settings = load_study(doc)
-    assert 'mode_water' in variants and len(targets) == 9
-    assert variants['mode_water']['beam_dynamics'] == 'first_mode'
-    assert config.derivative_on == 'error' and settings.iterations == 5
+    plan = load_study(doc)
+    assert 'mode_water' in plan.variants and len(plan.targets_m) == 9
+    assert plan.variants['mode_water']['beam_dynamics'] == 'first_mode'
+    assert plan.overrides['mode_water'] == {'beam_dynamics': 'first_mode'}
+    assert plan.controller.derivative_on == 'error' and plan.tuning.iterations == 5
     doc['rig_study']['ros__parameters']['mode_water']['sensor_delay_s'] = 0.05
-    with pytest.raises(ConfigError, match="'sensor_delay_s' must be a whole"):
+    with pytest.raises(ConfigError, match="variant 'mode_water': 'sensor_delay_s' must be a "
+                       'whole'):
         load_study(doc)
 
 
 def test_a_missing_variant_list_is_named():
-    doc = yaml.safe_load((REPO / 'config' / 'rig_study.yaml').read_text())
+    doc = load_document(REPO / 'config' / 'rig_study.yaml')
     del doc['rig_study']['ros__parameters']['variants']
     with pytest.raises(ConfigError, match="'rig_study.variants' must be a non-empty list"):
         load_study(doc)

@@ -87,8 +87,16 @@ def test_other_references():
 
 
 def test_cost_is_eq_2_15():
+    from ipmc_control.cost import RunningCost
     y, r = np.array([1.0, 2.0, 4.0]), np.array([1.0, 1.0, 1.0])
-    assert tracking_cost(y, r) == pytest.approx((0 + 1 + 9) / 6)
+    assert tracking_cost(r - y) == pytest.approx((0 + 1 + 9) / 6)
+    running = RunningCost()
+    assert np.isnan(running.value)
+    for e in r - y:
+        running.add(e)
+    assert running.value == pytest.approx((0 + 1 + 9) / 6, rel=1e-15)
+    with pytest.raises(ValueError, match='non-empty'):
+        tracking_cost([])
 
 
 def test_experiment_file_is_checked():

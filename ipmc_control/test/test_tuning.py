@@ -1,4 +1,5 @@
 """The IFT session: iterations, safety, persistence and resume (pure, in-process loop)."""
+from dataclasses import replace
 import json
 
 import numpy as np
@@ -7,8 +8,8 @@ import pytest
 from ipmc_control.closed_loop import loop_runner
 from ipmc_control.errors import ConfigError
 from ipmc_control.pid import PidConfig
-from ipmc_control.tuning import (Outcome, Tuner, TuningSettings, TuningStopped, load_state,
-                                 save_state)
+from ipmc_control.tuning import Tuner, TuningSettings, TuningStopped
+from ipmc_control.tuning_state import TuningState, load_state, save_state
 from linear_rig import LinearRig
 
 CONFIG = PidConfig(period_s=0.1, derivative_on='error', derivative_filter_s=0.05,
@@ -23,14 +24,18 @@ def runner():
 def test_a_session_lowers_j_and_keeps_the_100_percent_rule():
     saved, events = [], []
     tuner = Tuner(SETTINGS, CONFIG)
-    state = tuner.run(runner(), save=lambda s: saved.append(json.dumps(s)), report=events.append)
-    costs = [h['cost_j'] for h in state['history']] + [state['final']['cost_j']]
+    state = tuner.run(runner(), save=lambda s: saved.append(json.dumps(s.to_json())),
+                      report=events.append)
+    costs = [h.cost_j for h in state.history] + [state.final.cost_j]
     assert len(costs) == 5 and all(b < a for a, b in zip(costs, costs[1:]))
     assert len(saved) == 5                      # after each of 4 iterations, and at the end
-    for h in state['history']:
-        rho = np.array([h['gains'][k] for k in ('kp', 'ki', 'kd')])
+    for h in state.history:
+        rho = np.array([h.gains.kp, h.gains.ki, h.gains.kd])
         scale = np.maximum(rho, [0.0, 0.0, rho[0] * 0.1])
-        assert np.all(np.abs(h['step']) <= scale * (1 + 1e-12))
+        assert np.all(np.abs(h.step) <= scale * (1 + 1e-12))
+        assert h.cost_j == pytest.approx(0.5 * np.mean((h.normal.reference_m
+                                                        - h.normal.measurement_m) ** 2))
+    assert len(state.bags) == 9                 # normal + gradient per iteration, final
     row = tuner.table_row()
     assert row['improvement_percent'] == pytest.approx(100 * (1 - costs[-1] / costs[0]))
     assert [e.phase for e in events][-1] == 'final'
@@ -47,8 +52,8 @@ def test_the_gradient_experiment_plays_the_normal_error():
     normal, gradient = seen[0], seen[1]
     out = run(normal)
     assert gradient.kind == 'gradient' and gradient.reference.hold_s == pytest.approx(0.1)
-    assert np.array(gradient.reference.levels_m) == pytest.approx(
-        out.reference_m - out.measurement_m, abs=1e-15)
+    assert np.array(gradient.reference.levels_m) == pytest.approx(out.error_m, abs=1e-15)
+    assert out.error_m == pytest.approx(out.reference_m - out.measurement_m)   # e = r - y
 
 
 def test_a_killed_session_resumes_at_the_last_completed_iteration(tmp_path):
@@ -64,7 +69,9 @@ def test_a_killed_session_resumes_at_the_last_completed_iteration(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         Tuner(SETTINGS, CONFIG).run(dies_in_iteration_2, save=lambda s: save_state(path, s))
     state = load_state(path)
-    assert state['iteration'] == 2 and len(state['history']) == 2
+    assert isinstance(state, TuningState)
+    assert state.iteration == 2 and len(state.history) == 2
+    assert len(state.bags) == 4                 # the bags before the kill stay listed
     resumed_calls = []
 
     def counting(request):
@@ -72,8 +79,8 @@ def test_a_killed_session_resumes_at_the_last_completed_iteration(tmp_path):
         return run(request)
     resumed = Tuner(SETTINGS, CONFIG, state).run(counting)
     assert resumed_calls[0].iteration == 2 and resumed_calls[0].kind == 'normal'
-    assert resumed['final'] == whole['final']   # the plant is deterministic
-    assert resumed['history'] == whole['history']
+    # The plant is deterministic, and the saved state round-trips through its JSON form.
+    assert resumed.to_json() == whole.to_json()
 
 
 def test_a_state_file_of_other_settings_is_refused(tmp_path):
@@ -83,6 +90,9 @@ def test_a_state_file_of_other_settings_is_refused(tmp_path):
     (tmp_path / 'bad.json').write_text('{"version": 99}')
     with pytest.raises(ConfigError, match='version'):
         load_state(tmp_path / 'bad.json')
+    (tmp_path / 'cut.json').write_text('{"version": 2, "settings": {}}')
+    with pytest.raises(ConfigError, match='incomplete'):
+        load_state(tmp_path / 'cut.json')
 
 
 def test_an_unstable_iteration_restores_the_last_good_gains_with_half_the_step():
@@ -92,18 +102,18 @@ def test_an_unstable_iteration_restores_the_last_good_gains_with_half_the_step()
         out = run(request)
         if request.kind == 'normal' and request.iteration == 1 and not spoiled:
             spoiled.append(request)             # once: a 5 mm excursion
-            return Outcome(out.reference_m, out.measurement_m + 5e-3, out.saturated)
+            return replace(out, measurement_m=out.measurement_m + 5e-3)
         return out
     reports = []
     state = Tuner(SETTINGS, CONFIG).run(unstable_in_iteration_1, report=reports.append)
     rejected = [e for e in reports if e.phase == 'rejected']
     assert len(rejected) == 1 and 'bound' in rejected[0].message
-    first = state['history'][0]
-    rho0 = np.array([first['gains'][k] for k in ('kp', 'ki', 'kd')])
-    retried = state['history'][1]['gains']
-    assert [retried[k] for k in ('kp', 'ki', 'kd')] == pytest.approx(
-        rho0 + 0.5 * np.array(first['step']), rel=1e-12)
-    assert state['step_sizes'] == pytest.approx({'kp': 0.5, 'ki': 0.5, 'kd': 0.25})
+    first, retried = state.history[0], state.history[1].gains
+    rho0 = np.array([first.gains.kp, first.gains.ki, first.gains.kd])
+    assert [retried.kp, retried.ki, retried.kd] == pytest.approx(
+        rho0 + 0.5 * np.array(first.step), rel=1e-12)
+    sizes = state.step_sizes
+    assert (sizes.kp, sizes.ki, sizes.kd) == pytest.approx((0.5, 0.5, 0.25))
 
 
 def test_unstable_initial_gains_stop_the_session():
@@ -111,7 +121,7 @@ def test_unstable_initial_gains_stop_the_session():
 
     def saturated(request):
         out = run(request)
-        return Outcome(out.reference_m, out.measurement_m, np.ones_like(out.saturated))
+        return replace(out, saturated=np.ones_like(out.saturated))
     with pytest.raises(TuningStopped, match='initial gains are unstable: output saturated'):
         Tuner(SETTINGS, CONFIG).run(saturated)
 

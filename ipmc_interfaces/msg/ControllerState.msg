@@ -14,7 +14,8 @@ float64 reference
 # Measured displacement [m].
 float64 measurement
 
-# Tracking error measurement - reference [m] (the sign of eq. 2.15's y~).
+# Control error reference - measurement, e = r - y [m]: what the PID acts on. Everywhere in
+# this toolkit the error has this sign (eq. 2.15 squares it; IFT's y~ = y - r is -e).
 float64 error
 
 # Output voltage after saturation [V].

@@ -1,4 +1,5 @@
 """The reading path (beam mode, delay, laser filter) against independent solutions."""
+import pathlib
 import math
 
 import numpy as np
@@ -7,6 +8,8 @@ from scipy.integrate import solve_ivp
 
 from ipmc_sim.model.dynamics import BeamMode, ReadingPath
 from ipmc_sim.model.errors import ConfigError
+
+CONFIG = pathlib.Path(__file__).resolve().parents[2] / 'config'
 
 T = 0.1
 
@@ -80,7 +83,6 @@ def test_bad_settings_name_the_field():
 
 def test_a_rig_with_a_mode_settles_on_the_quasi_static_reading(params):
     from ipmc_sim.rig import rig_from_settings
-    from conftest import CONFIG
     base = {'parameters_file': str(CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml')}
     plain = rig_from_settings(base)
     rung = rig_from_settings({**base, 'beam_dynamics': 'first_mode', 'mode_frequency_hz': 2.0,
@@ -140,7 +142,6 @@ def test_the_medium_sets_the_first_mode_of_the_strip(params):
 
 def test_a_mode_setting_without_the_mode_is_refused():
     from ipmc_sim.rig import rig_from_settings
-    from conftest import CONFIG
     base = {'parameters_file': str(CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml')}
     with pytest.raises(ConfigError, match="'mode_frequency_hz' is set but 'beam_dynamics' is "
                        'quasi_static'):

@@ -1,5 +1,6 @@
 """Parameter file against the chapter's transcription, and every error message."""
 
+import pathlib
 import numpy as np
 import pytest
 import yaml
@@ -8,7 +9,8 @@ from ipmc_sim.model.errors import ConfigError
 from ipmc_sim.model.geometry import Geometry
 from ipmc_sim.model.parameters import load_parameters, parameters_from_mapping
 
-from conftest import CONFIG
+CONFIG = pathlib.Path(__file__).resolve().parents[2] / 'config'
+
 
 PARAMETER_FILE = CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml'
 

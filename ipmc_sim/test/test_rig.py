@@ -1,4 +1,5 @@
 """SimulatedRig, stepped sample by sample, against the batch simulation of the same input."""
+import pathlib
 import numpy as np
 import pytest
 
@@ -9,7 +10,8 @@ from ipmc_sim.model.sensor import LaserSensor
 from ipmc_sim.rig import SimulatedRig, rig_from_settings
 from ipmc_sim.model.errors import ConfigError
 
-from conftest import CONFIG
+CONFIG = pathlib.Path(__file__).resolve().parents[2] / 'config'
+
 
 
 def test_rig_readings_equal_the_batch_simulation(params):

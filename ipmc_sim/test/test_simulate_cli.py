@@ -1,4 +1,5 @@
 """The simulate CLI: experiment validation, outputs, and nothing written on bad input."""
+import pathlib
 import csv
 import re
 import json
@@ -12,7 +13,8 @@ from ipmc_sim.cli import simulate
 from ipmc_sim.experiment import load_experiment
 from ipmc_sim.model.errors import ConfigError
 
-from conftest import CONFIG
+CONFIG = pathlib.Path(__file__).resolve().parents[2] / 'config'
+
 
 
 @pytest.fixture

@@ -14,12 +14,12 @@ import sys
 
 from rclpy.action import ActionClient
 
+from ipmc_common.errors import ConfigError
 from ipmc_common.parameter_files import load_document
 from ipmc_interfaces.action import RunExperiment
 
-from ..errors import ConfigError
 from ..experiment_file import load_goal
-from ..messages import reference_to_msg
+from ..messages import record_from_msg, reference_to_msg
 from ..plots import plot_experiment
 from .actions import client_node, run_goal
 
@@ -65,8 +65,9 @@ def main(argv=None):
     (out / 'result.json').write_text(json.dumps(summary, indent=2) + '\n')
     print(f'{result.experiment_id}: {result.message}; J = {result.cost_j:.4e} m^2, '
           f'{result.samples_recorded} samples, bag {result.bag_path}')
-    if result.bag_path and result.samples_recorded:
-        plot_experiment(result.bag_path, out / 'experiment.png')
+    if result.samples_recorded:
+        plot_experiment(record_from_msg(result.samples, result.bag_path),
+                        out / 'experiment.png')
         print(f'plot: {out / "experiment.png"}')
     return 0 if result.success else 1
 

@@ -17,11 +17,11 @@ import time
 
 from rclpy.action import ActionClient
 
+from ipmc_common.errors import ConfigError
 from ipmc_common.parameter_files import load_document
 from ipmc_interfaces.action import Tune
 
-from ..errors import ConfigError
-from ..messages import tune_goal_from_spec
+from ..messages import record_from_msg, tune_goal_from_spec
 from ..plots import plot_tuning
 from ..tuning_file import load_tune
 from .actions import client_node, run_goal
@@ -79,10 +79,10 @@ def main(argv=None):
     (out / 'tuning.json').write_text(json.dumps(summary, indent=2) + '\n')
     print(f'tune: {result.message}')
     if result.success and not spec.online_every:
-        # One normal experiment per iteration, then the final one (rejected tries left out).
-        state = json.loads(pathlib.Path(result.state_file).read_text())
-        plot_tuning([h['bags'][0] for h in state['history']] + [state['final']['bag_path']],
-                    list(result.cost_j), {k: list(getattr(result, k)) for k in ('kp', 'ki', 'kd')},
+        # The normal experiment of every iteration, then the final one, as the result holds
+        # them (rejected tries left out): no file of the supervisor's is read.
+        plot_tuning([record_from_msg(run) for run in result.iterations], list(result.cost_j),
+                    {k: list(getattr(result, k)) for k in ('kp', 'ki', 'kd')},
                     out / 'tuning.png')
         print(f'plot: {out / "tuning.png"}')
     if result.success:

@@ -1,0 +1,48 @@
+# The simulated rig: the base file that every experiment file of this folder is laid over
+# (`rig: base_files: [simulated_rig.yaml]`). The chapter's IFT sample (35 x 10 x 0.2 mm,
+# 5 mm clamped) in water, the laser as on the rig, the 1-DOF PID of Fig. 2.20 at 10 Hz,
+# lockstep. An experiment file sets only what differs, and its job's section.
+plant_sim:
+  ros__parameters:
+    parameters_file: config/materials/nafion_pt_table_2_2.yaml
+    length_total_m: 0.035
+    length_clamped_m: 0.005
+    width_m: 0.010
+    thickness_m: 0.0002
+    laser_position_m: 0.028      # m from the clamp edge
+    laser_resolution_m: 3.0e-6   # Banner LG10A65PU
+    laser_noise_m: 2.0e-6        # standard deviation
+    seed: 1
+    medium: water
+    driver_limit_v: 3.0
+    sample_rate_hz: 10.0
+    time_mode: lockstep
+driver:                          # used instead of plant_sim with rig.sh --hardware/--emulate
+  ros__parameters:
+    port: /dev/ttyUSB0           # the rig board (rig.sh --emulate points it at the emulator)
+    rate_hz: 10.0
+    hard_limit_v: 3.0
+    clamp_v: 3.0
+    slew_rate_v_per_s: 100.0
+    watchdog_periods: 3
+controller:
+  ros__parameters:
+    rate_hz: 10.0
+    kp: 1000.0                   # V/m (the chapter's initial gains)
+    ki: 500.0                    # V/(m s)
+    kd: 0.0                      # V s/m
+    output_min_v: -3.0
+    output_max_v: 3.0
+    anti_windup: clamping
+    derivative_on: error         # the 1-DOF PID of Fig. 2.20 that IFT (eq. 2.20) tunes
+    derivative_filter_s: 0.1     # s; tames the derivative kick of a set-point step
+recorder:
+  ros__parameters:
+    flush_period_s: 1.0
+experiment_runner:
+  ros__parameters:
+    bag_root: bags
+    plant_reset_service: plant_sim/reset
+ift_supervisor:
+  ros__parameters:
+    experiment_timeout_s: 600.0

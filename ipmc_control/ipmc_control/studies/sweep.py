@@ -1,0 +1,70 @@
+"""IFT at every target of a list (chapter section 2.4.5): the `sweep:` section, the tuning
+goal per target, and our Table 2.3 beside the chapter's with the schedule fit (pure)."""
+from dataclasses import replace
+from typing import List, Tuple
+
+from ipmc_common.checks import check_range
+from ipmc_common.parameter_files import section
+
+from ..chapter import TABLE_2_3
+from ..errors import ConfigError
+from ..schedule import CHAPTER_COEFFICIENTS
+from ..tuning_file import TuneSpec
+
+SECTION = 'sweep'
+KEYS = {'targets_m', 'schedule_cutoff_m'}
+CHAPTER_TARGETS_M = (1e-4, 2e-4, 3e-4, 5e-4, 1e-3, 1.5e-3, 2e-3, 2.5e-3, 3e-3)
+
+
+def load_sweep(document) -> Tuple[List[float], float]:
+    """(targets [m], schedule cut-off [m]) of the `sweep:` section."""
+    params = section(document, SECTION, KEYS)
+    targets = params.get('targets_m', list(CHAPTER_TARGETS_M))
+    if not isinstance(targets, list) or not targets:
+        raise ConfigError("'targets_m' must be a non-empty list of displacements [m]")
+    targets = [check_range(f'targets_m[{i}]', t, 0.0, 0.05, 'm', low_open=True)
+               for i, t in enumerate(targets)]
+    cutoff = check_range('schedule_cutoff_m', params.get('schedule_cutoff_m', 3e-4),
+                         0.0, 0.05, 'm', low_open=True)
+    return targets, cutoff
+
+
+def specs_per_target(base: TuneSpec, targets) -> List[TuneSpec]:
+    """The tuning goal of `base` at each target, each with a label (and state file) of its
+    own."""
+    return [replace(base, settings=replace(base.settings, target_m=t),
+                    label=f'{base.label or "sweep"}_{t * 1e6:.0f}um') for t in targets]
+
+
+def chapter_row(target_m):
+    """Table 2.3's row for this target, or None."""
+    near = min(TABLE_2_3, key=lambda r: abs(r - target_m))
+    return TABLE_2_3[near] if abs(near - target_m) < 1e-9 else None
+
+
+def table_markdown(rows, fit) -> str:
+    """rows: per target {'target_m', 'kp', 'ki', 'kd', 'cost_j_initial', 'cost_j_final',
+    'improvement_percent'}; fit: schedule.fit_log_schedule's result."""
+    lines = ['| target [mm] | Kp [V/m] | Ki [V/(m s)] | Kd [V s/m] | J initial [1e-9 m^2] | '
+             'J final [1e-9 m^2] | improvement [%] | chapter Kp / Ki / Kd | chapter J '
+             'initial / final [1e-9] | chapter improvement [%] |',
+             '|' + '---|' * 10]
+    for row in rows:
+        ch = chapter_row(row['target_m'])
+        theirs = (f"{ch[0]:.0f} / {ch[1]:.0f} / {ch[2]:.0f} | {ch[3] * 1e9:.4g} / "
+                  f"{ch[4] * 1e9:.4g} | {ch[5]:.1f}" if ch else '- | - | -')
+        lines.append(f"| {row['target_m'] * 1e3:g} | {row['kp']:.1f} | {row['ki']:.1f} | "
+                     f"{row['kd']:.1f} | {row['cost_j_initial'] * 1e9:.4g} | "
+                     f"{row['cost_j_final'] * 1e9:.4g} | {row['improvement_percent']:.1f} | "
+                     f"{theirs} |")
+    used = ', '.join(f'{t * 1e3:g}' for t in fit.targets_m)
+    lines += ['', f'Fit K = a ln(r) + b over the targets {used} mm (r in m; gains held below '
+              f'{fit.schedule.cutoff_m * 1e3:g} mm):', '',
+              '| gain | a | b | R^2 | rms residual | chapter a | chapter b |',
+              '|---|---|---|---|---|---|---|']
+    for name in ('kp', 'ki', 'kd'):
+        a, b = getattr(fit.schedule, name)
+        theirs = CHAPTER_COEFFICIENTS[name]
+        lines.append(f'| {name} | {a:.2f} | {b:.1f} | {fit.r_squared[name]:.3f} | '
+                     f'{fit.rms[name]:.1f} | {theirs[0]} | {theirs[1]} |')
+    return '\n'.join(lines) + '\n'
