@@ -27,13 +27,14 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 for pkg in ('ipmc_common', 'ipmc_sim', 'ipmc_control'):
     sys.path.insert(0, str(REPO / pkg))
 
+from machine import load_report, require_idle  # noqa: E402
+
 from ipmc_common.parameter_files import load_document, section  # noqa: E402
 from ipmc_control.closed_loop import loop_runner  # noqa: E402
 from ipmc_control.pid import config_from_parameters  # noqa: E402
 from ipmc_control.tuning import Tuner  # noqa: E402
 from ipmc_control.tuning_file import load_tune  # noqa: E402
 from ipmc_sim.rig import rig_from_plant_section  # noqa: E402
-from machine import load_report, require_idle  # noqa: E402
 
 CONFIG = REPO / 'config' / 'ift_tune_1p5mm.yaml'
 CHAPTER_RIG_S = 5 * 2 * 60.0

@@ -37,11 +37,12 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 for pkg in ('ipmc_common', 'ipmc_sim', 'ipmc_control'):
     sys.path.insert(0, str(REPO / pkg))
 
+from machine import load_report, require_idle  # noqa: E402
+
 from ipmc_common.parameter_files import load_document, section  # noqa: E402
 from ipmc_control.pid import Gains, Pid, PidConfig  # noqa: E402
 from ipmc_control.reference import Reference  # noqa: E402
 from ipmc_sim.rig import rig_from_plant_section  # noqa: E402
-from machine import load_report, require_idle  # noqa: E402
 
 CONFIG = REPO / 'config' / 'pid_stairs_1mm.yaml'
 RT_PRIORITY = 50

@@ -26,9 +26,10 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 for pkg in ('ipmc_common', 'ipmc_sim'):
     sys.path.insert(0, str(REPO / pkg))
 
+from machine import load_report, require_idle  # noqa: E402
+
 from ipmc_sim.model.parameters import load_parameters  # noqa: E402
 from ipmc_sim.model.plant import Plant  # noqa: E402
-from machine import load_report, require_idle  # noqa: E402
 
 RATE_HZ, DURATION_S = 1000.0, 60.0
 METHOD = 'LSODA'   # Radau needs minutes here: it restarts its Newton iteration at every input step

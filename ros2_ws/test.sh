@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Run every test: the package tests and the cross-package tests in test/, against the
-# installed workspace. Builds it first (ros2_ws/setup.sh), so it works on a fresh clone.
-# Extra arguments go to pytest. Exits non-zero on any failure.
+# Lint, then run every test: the package tests and the cross-package tests in test/,
+# against the installed workspace. Builds it first (ros2_ws/setup.sh), so it works on a
+# fresh clone. The linter is ruff with the repository's ruff.toml. Extra arguments go to
+# pytest. Exits non-zero on any lint finding or test failure.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(cd "$WS/.." && pwd)"
@@ -17,6 +18,7 @@ export MPLBACKEND=Agg
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 100 ))}"
 cd "$REPO"
+ruff check --quiet .
 tests=()
 for d in ipmc_*/test test; do
     [ -d "$d" ] && tests+=("$d")

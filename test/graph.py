@@ -119,6 +119,7 @@ def send_stairs_goal(node, duration_s: float, hold_s: float, label: str, on_feed
     a test's own rclpy node; returns the accepted goal handle."""
     import rclpy
     from rclpy.action import ActionClient
+
     from ipmc_control.messages import reference_to_msg
     from ipmc_control.reference import Reference
     from ipmc_interfaces.action import RunExperiment

@@ -6,11 +6,10 @@ import signal
 import subprocess
 import time
 
+from graph import REPO, RUN
 import pytest
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-from graph import REPO, RUN
 
 RATE_HZ = 10.0
 WATCHDOG_PERIODS = 5   # 0.5 s: generous for a loaded test machine, still well inside a test

@@ -8,12 +8,12 @@ import signal
 import subprocess
 import time
 
-import numpy as np
-import pytest
+from graph import REPO, RUN, Graph, experiment_config, send_stairs_goal
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+import numpy as np
+import pytest
 
-from graph import REPO, RUN, Graph, experiment_config, send_stairs_goal
 from ipmc_control.bags import read_experiment, recover
 
 TOPICS = ('/actuator_state', '/voltage_command', '/controller_state')
@@ -77,7 +77,8 @@ def test_bag_holds_every_sample_in_both_readers(stairs_run):
     assert {t: schemas[t].encoding for t in TOPICS} == {t: 'ros2msg' for t in TOPICS}
     states = [m for t, m in decoded if t == '/actuator_state']
     assert len(states) == 600
-    assert np.allclose([m.displacement for m in states], data.topics['/actuator_state']['displacement'])
+    assert np.allclose([m.displacement for m in states],
+                       data.topics['/actuator_state']['displacement'])
 
 
 def test_same_seed_gives_identical_data(tmp_path):
@@ -149,8 +150,9 @@ def test_bad_parameter_stops_node_at_startup(tmp_path, node, package, key, value
 
 def test_cancel_stops_the_experiment_at_zero_volts(tmp_path):
     import rclpy
-    from ipmc_interfaces.msg import VoltageCommand
+
     from ipmc_common.ros.qos import SAMPLE_QOS
+    from ipmc_interfaces.msg import VoltageCommand
 
     config = experiment_config(tmp_path, run_experiment={'duration_s': 600.0})
     with Graph(config, tmp_path):
@@ -287,6 +289,7 @@ def test_gain_change_at_run_time_is_bumpless(tmp_path):
 def test_a_second_experiment_is_refused_while_one_runs(tmp_path):
     import rclpy
     from rclpy.action import ActionClient
+
     from ipmc_interfaces.action import RunExperiment
 
     config = experiment_config(tmp_path)
@@ -313,6 +316,7 @@ def test_a_second_experiment_is_refused_while_one_runs(tmp_path):
 
 def test_rig_script_loads_a_fitted_schedule_for_the_controller(tmp_path):
     import yaml
+
     from ipmc_control.schedule import LogGainSchedule
 
     schedule_file = REPO / 'config' / 'schedule_simulated_rig.yaml'
@@ -342,6 +346,7 @@ def test_the_result_carries_the_samples_the_bag_holds(tmp_path):
     """One road for results: the runner's action result holds every recorded sample, its
     feedback follows the recorder's status topic, and both agree with the bag."""
     import rclpy
+
     from ipmc_common.ros.qos import STATUS_QOS
     from ipmc_control.messages import record_from_msg
     from ipmc_interfaces.msg import RecorderStatus
@@ -385,6 +390,7 @@ def test_an_experiment_file_over_the_base_runs_the_rig_the_files_describe(tmp_pa
     tools merge the same chain themselves. A noise-free overlay makes the graph's run
     comparable sample by sample with the same loop in-process on the merged settings."""
     import yaml
+
     from ipmc_common.parameter_files import load_document, section
     from ipmc_control.closed_loop import run_loop
     from ipmc_control.pid import Gains, Pid, config_from_parameters

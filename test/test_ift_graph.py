@@ -7,11 +7,11 @@ import signal
 import subprocess
 import time
 
+from graph import REPO, RUN, Graph, can_hide_folders, experiment_config, without_folder
 import numpy as np
 import pytest
 import yaml
 
-from graph import REPO, RUN, Graph, can_hide_folders, experiment_config, without_folder
 from ipmc_control.bags import read_experiment
 from ipmc_control.ift import gauss_newton_step
 from ipmc_control.pid import Gains, PidConfig
@@ -110,8 +110,9 @@ def test_cancel_leaves_zero_volts_and_the_saved_state(tmp_path):
     import threading
 
     import rclpy
-    from ipmc_interfaces.msg import VoltageCommand
+
     from ipmc_common.ros.qos import SAMPLE_QOS
+    from ipmc_interfaces.msg import VoltageCommand
 
     config = short_config(tmp_path, iterations=5)
     with Graph(config, tmp_path, supervisor=True):

@@ -14,9 +14,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
-from ipmc_common.ros.qos import SAMPLE_QOS as QOS
 from ipmc_common.ros.node import run_node
 from ipmc_common.ros.params import declare, reject_unknown_overrides
+from ipmc_common.ros.qos import SAMPLE_QOS as QOS
 from ipmc_interfaces.msg import ActuatorState, ControllerState, VoltageCommand
 from ipmc_interfaces.srv import StartExperiment
 

@@ -29,9 +29,9 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 import yaml
 
-from ipmc_common.ros.qos import SAMPLE_QOS, STATUS_QOS
 from ipmc_common.ros.node import run_node
 from ipmc_common.ros.params import declare, reject_unknown_overrides
+from ipmc_common.ros.qos import SAMPLE_QOS, STATUS_QOS
 from ipmc_interfaces.action import RunExperiment
 from ipmc_interfaces.msg import ActuatorState, RecorderStatus
 from ipmc_interfaces.srv import ResetPlant, StartExperiment, StartRecording, StopRecording

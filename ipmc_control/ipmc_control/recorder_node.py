@@ -22,7 +22,8 @@ from rclpy.serialization import deserialize_message
 
 from ipmc_common.ros.node import run_node
 from ipmc_common.ros.params import declare, reject_unknown_overrides
-from ipmc_common.ros.qos import SAMPLE_QOS as QOS, STATUS_QOS
+from ipmc_common.ros.qos import SAMPLE_QOS as QOS
+from ipmc_common.ros.qos import STATUS_QOS
 from ipmc_interfaces.msg import ActuatorState, ControllerState, RecorderStatus, VoltageCommand
 from ipmc_interfaces.srv import StartRecording, StopRecording
 

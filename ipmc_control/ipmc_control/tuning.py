@@ -199,7 +199,10 @@ class Tuner:
     def _gradient(self, run, i, gains, normal: LoopRecord):
         """Run the gradient experiment; returns y2 (eq. 2.20's T (r - y1))."""
         s, e = self.settings, normal.error_m
-        levels = e if s.gradient_experiment == 'standard' else normal.reference_m + s.perturbation * e
+        if s.gradient_experiment == 'standard':
+            levels = e
+        else:
+            levels = normal.reference_m + s.perturbation * e
         reference = Reference('levels', hold_s=1.0 / s.sample_rate_hz, levels_m=tuple(levels))
         out = self._run(run, Request('gradient', i, reference, gains, f'ift_i{i}_gradient'))
         if s.gradient_experiment == 'perturbation':

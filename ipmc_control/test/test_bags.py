@@ -5,7 +5,13 @@ import shutil
 import numpy as np
 import pytest
 
-from ipmc_control.bags import BagError, ExperimentBagWriter, read_experiment, recover, typestore_with
+from ipmc_control.bags import (
+    BagError,
+    ExperimentBagWriter,
+    read_experiment,
+    recover,
+    typestore_with,
+)
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 SHARE = REPO / 'ros2_ws' / 'install' / 'ipmc_interfaces' / 'share' / 'ipmc_interfaces'

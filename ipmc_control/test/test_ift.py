@@ -1,5 +1,6 @@
 """IFT maths: the two-experiment gradient against finite differences of J, the
 Gauss-Newton step and the 100% rule (chapter section 2.4.3.2)."""
+from linear_rig import LinearRig
 import numpy as np
 import pytest
 
@@ -7,7 +8,6 @@ from ipmc_control.closed_loop import run_loop
 from ipmc_control.ift import IftError, StepSizes, gauss_newton_step, output_sensitivity
 from ipmc_control.pid import Gains, Pid, PidConfig
 from ipmc_control.reference import Reference
-from linear_rig import LinearRig
 
 CONFIG = PidConfig(period_s=0.1, derivative_on='error', derivative_filter_s=0.05,
                    output_min_v=-10.0, output_max_v=10.0)

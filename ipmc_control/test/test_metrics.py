@@ -16,8 +16,8 @@ def test_second_order_step_overshoot_and_settling():
     y = 1 - np.exp(-z * w * t) * (np.cos(wd * t) + z / math.sqrt(1 - z * z) * np.sin(wd * t))
     r = np.ones_like(t)
     (fig,) = step_figures(t, 1e-3 * r, 1e-3 * y, band_min_m=0.0)
-    assert fig.overshoot_percent == pytest.approx(100 * math.exp(-math.pi * z / math.sqrt(1 - z * z)),
-                                                  rel=1e-4)
+    overshoot = 100 * math.exp(-math.pi * z / math.sqrt(1 - z * z))
+    assert fig.overshoot_percent == pytest.approx(overshoot, rel=1e-4)
     last_out = t[np.flatnonzero(np.abs(y - 1) > 0.05)[-1] + 1]
     assert fig.settling_s == pytest.approx(last_out, abs=1e-9)
     assert fig.from_m == 0.0 and fig.to_m == 1e-3

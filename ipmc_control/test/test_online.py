@@ -1,4 +1,5 @@
 """Online IFT on the linear test loop: the schedule of periods, the deviation it costs."""
+from linear_rig import LinearRig
 import numpy as np
 import pytest
 
@@ -7,7 +8,6 @@ from ipmc_control.errors import ConfigError
 from ipmc_control.online import run_online
 from ipmc_control.pid import PidConfig
 from ipmc_control.tuning import TuningSettings
-from linear_rig import LinearRig
 
 CONFIG = PidConfig(period_s=0.1, derivative_on='error', derivative_filter_s=0.05,
                    output_min_v=-10.0, output_max_v=10.0)

@@ -1,12 +1,12 @@
 """The rig study's trend checks and its config validation (pure)."""
 import pathlib
+
 import pytest
 
 from ipmc_common.parameter_files import load_document
-
 from ipmc_control.chapter import TABLE_2_3
-from ipmc_control.studies.rig_study import load_study, trends
 from ipmc_control.errors import ConfigError
+from ipmc_control.studies.rig_study import load_study, trends
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 

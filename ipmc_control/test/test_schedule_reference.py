@@ -8,10 +8,14 @@ from ipmc_control.chapter import GS_VS_PID, TABLE_2_3
 from ipmc_control.cost import tracking_cost
 from ipmc_control.errors import ConfigError
 from ipmc_control.experiment_file import load_goal
-from ipmc_control.reference import Reference
 from ipmc_control.pid import Gains
-from ipmc_control.schedule import (CHAPTER_COEFFICIENTS, LogGainSchedule, fit_log_schedule,
-                                   schedule_parameters)
+from ipmc_control.reference import Reference
+from ipmc_control.schedule import (
+    CHAPTER_COEFFICIENTS,
+    LogGainSchedule,
+    fit_log_schedule,
+    schedule_parameters,
+)
 
 
 def test_schedule_coefficients_are_the_chapters(chapter):

@@ -2,6 +2,7 @@
 from dataclasses import replace
 import json
 
+from linear_rig import LinearRig
 import numpy as np
 import pytest
 
@@ -10,7 +11,6 @@ from ipmc_control.errors import ConfigError
 from ipmc_control.pid import PidConfig
 from ipmc_control.tuning import Tuner, TuningSettings, TuningStopped
 from ipmc_control.tuning_state import TuningState, load_state, save_state
-from linear_rig import LinearRig
 
 CONFIG = PidConfig(period_s=0.1, derivative_on='error', derivative_filter_s=0.05,
                    output_min_v=-10.0, output_max_v=10.0)

@@ -7,9 +7,9 @@ Each transition is requested in turn on <node>/change_state; exit 1 at the first
 import argparse
 import sys
 
-import rclpy
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
+import rclpy
 
 TRANSITIONS = {'configure': Transition.TRANSITION_CONFIGURE,
                'activate': Transition.TRANSITION_ACTIVATE,

@@ -10,8 +10,8 @@
 Numbers are decimal floats (repr), lines end with "\\n". A board that speaks this protocol
 works with the serial backend unchanged.
 """
-import math
 from dataclasses import dataclass
+import math
 
 from .errors import TransportError
 

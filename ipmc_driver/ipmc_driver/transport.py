@@ -17,7 +17,7 @@ class SerialTransport:
 
     def open(self):
         """Connect and check the board's ID; TransportError when it is not there."""
-        import serial   # pyserial; imported here so the pure modules do not need it
+        import serial  # pyserial; imported here so the pure modules do not need it
         try:
             self._serial = serial.Serial(self.port, self.baud_rate, timeout=self.timeout_s)
         except (serial.SerialException, OSError) as err:

@@ -29,7 +29,8 @@ def test_clamp_and_slew():
 
 def test_clamp_can_never_exceed_the_hard_limit():
     s = layer()
-    with pytest.raises(ConfigError, match=r"'clamp_v' must be in \(0, 3\] V \(hard limit\), got 3.5"):
+    with pytest.raises(ConfigError,
+                       match=r"'clamp_v' must be in \(0, 3\] V \(hard limit\), got 3.5"):
         s.set_clamp(3.5)
     with pytest.raises(ConfigError, match="'clamp_v'"):
         layer(clamp_v=4.0)

@@ -3,9 +3,10 @@
     device_emulator --config config/pid_stairs_1mm.yaml [--link /tmp/ipmc_rig]
 
 Speaks the driver's line protocol (ipmc_driver.protocol). The model (the `plant_sim` section
-of the config and its base files: geometry, laser, seed) advances on the wall clock at its sample rate with the last SET
-voltage held; READ returns the latest sample. Prints the pty path (and makes --link a symlink
-to it) so the driver's `port` parameter can point at it. Stops on SIGINT/SIGTERM.
+of the config and its base files: geometry, laser, seed) advances on the wall clock at its
+sample rate with the last SET voltage held; READ returns the latest sample. Prints the pty
+path (and makes --link a symlink to it) so the driver's `port` parameter can point at it.
+Stops on SIGINT/SIGTERM.
 """
 import argparse
 import os

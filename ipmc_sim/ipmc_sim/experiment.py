@@ -22,9 +22,9 @@ from typing import Optional
 from ipmc_common.parameter_files import read_yaml_file
 
 from . import inputs
+from .model.driver import VoltageDriver
 from .model.errors import ConfigError
 from .model.geometry import Geometry
-from .model.driver import VoltageDriver
 from .model.parameters import MaterialParameters, geometry_from_mapping, load_parameters
 from .model.plant import Plant
 from .model.sensor import LaserSensor

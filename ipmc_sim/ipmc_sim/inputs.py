@@ -3,8 +3,8 @@
 Each signal is a frozen description with `sample(duration_s, rate_hz)`, returning the voltage
 [V] held over each sample [t_k, t_k + 1/rate), t_k = k / rate.
 """
-from dataclasses import dataclass
 import csv
+from dataclasses import dataclass
 import math
 import pathlib
 from typing import Tuple
@@ -90,7 +90,8 @@ class Recorded:
         try:
             with path.open(newline='') as f:
                 reader = csv.DictReader(f)
-                if reader.fieldnames is None or not {'time_s', 'voltage_v'} <= set(reader.fieldnames):
+                columns = set(reader.fieldnames or ())
+                if not {'time_s', 'voltage_v'} <= columns:
                     raise ConfigError(f"recorded input '{path}' must have columns time_s, "
                                       f"voltage_v; got {reader.fieldnames}")
                 rows = [(float(r['time_s']), float(r['voltage_v'])) for r in reader]

@@ -19,8 +19,8 @@ from .model.dynamics import MEDIA, BeamMode, ReadingPath, first_mode
 from .model.geometry import Geometry
 from .model.parameters import load_parameters
 from .model.plant import Plant, PlantState
-from .model.stepper import step
 from .model.sensor import LaserSensor
+from .model.stepper import step
 
 BEAM_DYNAMICS = ('quasi_static', 'first_mode')
 
@@ -150,8 +150,9 @@ def rig_from_settings(settings: dict) -> SimulatedRig:
                               s['laser_noise_m'], s['seed']),
                   s['allow_extrapolation'])
     period = 1.0 / s['sample_rate_hz']
-    return SimulatedRig(plant, period, ReadingPath(beam_mode(s, geometry, params), s['sensor_delay_s'],
-                                                   s['sensor_filter_s'], period))
+    path = ReadingPath(beam_mode(s, geometry, params), s['sensor_delay_s'], s['sensor_filter_s'],
+                       period)
+    return SimulatedRig(plant, period, path)
 
 
 def beam_mode(s: dict, geometry: Geometry, params) -> BeamMode:

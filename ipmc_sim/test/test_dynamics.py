@@ -1,6 +1,6 @@
 """The reading path (beam mode, delay, laser filter) against independent solutions."""
-import pathlib
 import math
+import pathlib
 
 import numpy as np
 import pytest

@@ -1,6 +1,7 @@
 """Parameter file against the chapter's transcription, and every error message."""
 
 import pathlib
+
 import numpy as np
 import pytest
 import yaml
@@ -19,7 +20,8 @@ def test_parameter_file_matches_chapter_table(params, chapter):
     table = chapter['table_2_2']
     assert params.sheet_resistance_ohm_per_square == table['R_S_ohm_per_square']
     assert params.steady_current_coefficient_a_per_v3 == table['a']
-    assert params.youngs_modulus_pa == pytest.approx(float(table['E_Pa']), rel=1e-12)  # YAML 1.1 reads '0.1757e9' as text
+    # YAML 1.1 reads '0.1757e9' as text, hence the float().
+    assert params.youngs_modulus_pa == pytest.approx(float(table['E_Pa']), rel=1e-12)
     pairs = {'rho_s': params.rho_s_ohm_m, 'rho_f': params.rho_f_ohm_m,
              'eps_s': params.eps_s_f_per_m, 'eps_f': params.eps_f_f_per_m,
              'K': params.coupling_gain_k, 'Z': params.coupling_zero_z_per_s,

@@ -79,7 +79,8 @@ def test_hysteresis_shape_changes_with_frequency(plant):
         spans.append(np.ptp(y[last]))
     # Slower sinusoids move the tip further (Fig. 2.10), and the loops differ by > 20 %.
     assert spans[0] < spans[1] < spans[2]
-    assert min(abs(a - b) / max(a, b) for a, b in ((areas[0], areas[1]), (areas[1], areas[2]))) > 0.2
+    pairs = ((areas[0], areas[1]), (areas[1], areas[2]))
+    assert min(abs(a - b) / max(a, b) for a, b in pairs) > 0.2
 
 
 def test_negative_voltage_mirrors_positive(plant):

@@ -1,14 +1,15 @@
 """SimulatedRig, stepped sample by sample, against the batch simulation of the same input."""
 import pathlib
+
 import numpy as np
 import pytest
 
 from ipmc_sim import inputs
+from ipmc_sim.model.errors import ConfigError
 from ipmc_sim.model.geometry import Geometry
 from ipmc_sim.model.plant import Plant
 from ipmc_sim.model.sensor import LaserSensor
 from ipmc_sim.rig import SimulatedRig, rig_from_settings
-from ipmc_sim.model.errors import ConfigError
 
 CONFIG = pathlib.Path(__file__).resolve().parents[2] / 'config'
 

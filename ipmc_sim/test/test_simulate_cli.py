@@ -1,8 +1,8 @@
 """The simulate CLI: experiment validation, outputs, and nothing written on bad input."""
-import pathlib
 import csv
-import re
 import json
+import pathlib
+import re
 import shutil
 
 import numpy as np

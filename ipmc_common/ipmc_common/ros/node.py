@@ -20,7 +20,7 @@ def run_node(node_class, name: str, args=None, threads: int = 1):
     except ConfigError as err:
         print(f'[{name}] configuration error: {err}', file=sys.stderr, flush=True)
         rclpy.try_shutdown()
-        raise SystemExit(2)
+        raise SystemExit(2) from None
     executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else None
     try:
         if executor is None:

@@ -5,8 +5,9 @@
 import argparse
 import sys
 
-from ipmc_common.errors import IpmcError
 import numpy as np
+
+from ipmc_common.errors import IpmcError
 
 from .. import report, studies
 from ..model.parameters import load_parameters

@@ -15,6 +15,7 @@ from dataclasses import dataclass, fields
 import math
 
 import numpy as np
+
 from ipmc_common.parameter_files import read_yaml_file
 
 from .errors import ConfigError, ExtrapolationError
@@ -74,7 +75,8 @@ class MaterialParameters:
         voltage = np.asarray(voltage, dtype=float)
         if not np.all(np.isfinite(voltage)):
             bad = int(np.flatnonzero(~np.isfinite(voltage))[0])
-            raise ConfigError(f"'voltage' must be finite, got {float(voltage[bad])!r} at sample {bad}")
+            raise ConfigError(f"'voltage' must be finite, got {float(voltage[bad])!r} at sample "
+                              f'{bad}')
         magnitude = np.abs(voltage)
         beyond = magnitude > self.identified_voltage_max_v
         vmax = float(magnitude.max(initial=0.0))
