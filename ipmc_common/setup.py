@@ -19,5 +19,6 @@ setup(
     license='Apache-2.0',
     entry_points={'console_scripts': [
         'config_files = ipmc_common.cli.config_files:main',
+        'graph_diagram = ipmc_common.cli.graph_diagram:main',
     ]},
 )

@@ -432,3 +432,20 @@ def test_a_broken_base_file_stops_rig_sh_before_any_node_starts(tmp_path):
     assert done.returncode == 2
     assert "cannot read parameter file" in done.stderr and 'no_such_base.yaml' in done.stderr
     assert list((tmp_path / 'out' / 'logs').iterdir()) == []
+
+
+def test_the_readme_pictures_the_graph_the_nodes_declare(tmp_path):
+    """The README's graph is drawn from the live graph (graph_diagram), not by hand."""
+    from ipmc_common.graph_diagram import replace_block
+
+    config = experiment_config(tmp_path, base='ift_tune_1p5mm.yaml')
+    readme = (REPO / 'README.md').read_text()
+    copy = tmp_path / 'README.md'
+    copy.write_text(replace_block(readme, '', '<!-- graph:begin -->', '<!-- graph:end -->'))
+    with Graph(config, tmp_path, supervisor=True) as graph:
+        done = subprocess.run([RUN, 'ipmc_common', 'graph_diagram', *graph.nodes,
+                               '--update', str(copy)], capture_output=True, text=True,
+                              cwd=REPO, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert copy.read_text() == readme, ('the graph changed: redraw the README\'s picture with '
+                                        'graph_diagram ... --update README.md')

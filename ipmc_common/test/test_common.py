@@ -135,3 +135,26 @@ def test_rcl_merges_a_file_chain_as_load_document_does(tmp_path):
         return out
     expected = flat(section(load_document(experiment), 'probe'))
     assert {k: list(v) if not isinstance(v, float) else v for k, v in seen.items()} == expected
+
+
+def test_the_graph_diagram_draws_what_the_nodes_declare():
+    from ipmc_common.graph_diagram import NodeView, mermaid, replace_block
+    view = {'plant': NodeView(publishes={'/state'}, subscribes={'/command'},
+                              serves={'/plant/reset'}),
+            'controller': NodeView(publishes={'/command'}, subscribes={'/state'}),
+            'runner': NodeView(calls={'/plant/reset', '/nowhere/x'},
+                               action_servers={'/run'}),
+            'runner_client': NodeView(action_clients={'/elsewhere'})}
+    text = mermaid(view)
+    assert text.startswith('flowchart LR\n')
+    assert '    node_plant --> topic_state\n' in text
+    assert '    topic_state --> node_controller\n' in text
+    assert 'node_runner -. "/plant/reset (service)" .-> node_plant' in text
+    assert '/nowhere/x' not in text                 # a call no node in the view serves
+    assert 'node_runner_client' not in text         # a helper is drawn as its owner
+    assert 'node_job_CLIs == "/run (action)" ==> node_runner' in text
+    doc = 'a\n<!-- b -->\nold\n<!-- e -->\nz\n'
+    assert replace_block(doc, 'new\n', '<!-- b -->', '<!-- e -->') == (
+        'a\n<!-- b -->\nnew\n<!-- e -->\nz\n')
+    with pytest.raises(ValueError, match='markers'):
+        replace_block('no markers', 'x', '<!-- b -->', '<!-- e -->')
