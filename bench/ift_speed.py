@@ -27,7 +27,7 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 for pkg in ('ipmc_common', 'ipmc_sim', 'ipmc_control'):
     sys.path.insert(0, str(REPO / pkg))
 
-from machine import load_report, require_idle  # noqa: E402
+from machine import Phase, require_idle  # noqa: E402
 
 from ipmc_common.parameter_files import load_document, section  # noqa: E402
 from ipmc_control.closed_loop import loop_runner  # noqa: E402
@@ -69,8 +69,9 @@ def through_graph(folder):
 def main():
     subprocess.run([str(REPO / 'ros2_ws' / 'setup.sh')], check=True, capture_output=True)
     require_idle()
-    base_s, base_gains, settings = in_process()
-    with tempfile.TemporaryDirectory() as tmp:
+    with Phase() as alone:
+        base_s, base_gains, settings = in_process()
+    with tempfile.TemporaryDirectory() as tmp, Phase() as graph:
         total_s, result = through_graph(pathlib.Path(tmp))
     experiments = len(result['bag_paths'])
     rig_s = experiments * settings.duration_s
@@ -78,12 +79,12 @@ def main():
     same = all(abs(result['final'][k] - base_gains[k]) <= 1e-9 * max(1.0, base_gains[k])
                for k in ('kp', 'ki', 'kd'))
     print(f'in-process baseline: {base_s:.2f} s for the whole session (no ROS); '
-          f'{load_report()}')
+          f'{alone.report()}')
     print(f'graph, lockstep: Tune action {wall:.2f} s ({experiments} experiments, '
           f'{rig_s:.0f} s of rig time); rig.sh total {total_s:.2f} s incl. start-up')
     print(f'graph / in-process: {wall / base_s:.1f}x; rig time / wall: {rig_s / wall:.1f}x; '
           f'same tuned gains as in-process: {"yes" if same else "NO"} '
-          f"(Kp {result['final']['kp']:.2f} / {base_gains['kp']:.2f}); {load_report()}")
+          f"(Kp {result['final']['kp']:.2f} / {base_gains['kp']:.2f}); {graph.report()}")
     print(f'ift_wall_s={wall:.2f} speedup_vs_rig={CHAPTER_RIG_S / wall:.1f}')
 
 

@@ -14,7 +14,8 @@
   timer floor.
 
 A busy machine is refused (bench/machine.py: the 1-minute load average must be below 0.5;
---allow-busy times anyway and says so on every line); every timing line ends with the load.
+--allow-busy times anyway); every timing line ends with the load average and the CPU that
+other processes took during that phase (BUSY when more than 0.2 cores).
 Goal (issue 3): at 100 Hz with normal scheduling, p99 jitter <= 2 ms and 0 dropped.
 Last line (normal scheduling):
   lockstep_rtf_10hz=<x> rt100_p99_jitter_ms=<y> rt100_dropped=<n> rt500_dropped=<m>
@@ -37,7 +38,7 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 for pkg in ('ipmc_common', 'ipmc_sim', 'ipmc_control'):
     sys.path.insert(0, str(REPO / pkg))
 
-from machine import load_report, require_idle  # noqa: E402
+from machine import Phase, require_idle  # noqa: E402
 
 from ipmc_common.parameter_files import load_document, section  # noqa: E402
 from ipmc_control.pid import Gains, Pid, PidConfig  # noqa: E402
@@ -136,26 +137,32 @@ def main():
         tmp = pathlib.Path(tmp)
         rtf = {}
         for rate in (10.0, 100.0):
-            base = in_process(rate, d)
-            result = run_rig(config_for(rate, 'lockstep', d, tmp), tmp / f'lockstep{rate:g}')
+            with Phase() as phase:
+                base = in_process(rate, d)
+                result = run_rig(config_for(rate, 'lockstep', d, tmp),
+                                 tmp / f'lockstep{rate:g}')
             rtf[rate] = d / result['wall_time_s']
             print(f'lockstep {rate:g} Hz: {result["samples_recorded"]} samples in '
                   f'{result["wall_time_s"]:.2f} s, real-time factor {rtf[rate]:.0f}; '
                   f'in-process without ROS {base:.2f} s (real-time factor {d / base:.0f}); '
                   f'ROS graph / in-process time = {result["wall_time_s"] / base:.1f}; '
-                  f'{load_report()}', flush=True)
-        p50, p99, worst = bare_timer_jitter(100.0, 20.0)
+                  f'{phase.report()}', flush=True)
+        with Phase() as phase:
+            p50, p99, worst = bare_timer_jitter(100.0, 20.0)
         print(f'baseline: bare Python loop at 100 Hz: jitter p50 {p50:.3f} ms, p99 {p99:.3f} '
-              f'ms, max {worst:.3f} ms; {load_report()}', flush=True)
-        fifo = bare_timer_jitter_fifo(100.0, 20.0)
+              f'ms, max {worst:.3f} ms; {phase.report()}', flush=True)
+        with Phase() as phase:
+            fifo = bare_timer_jitter_fifo(100.0, 20.0)
         print('baseline: bare loop under SCHED_FIFO: ' + (
             f'jitter p50 {fifo[0]:.3f} ms, p99 {fifo[1]:.3f} ms, max {fifo[2]:.3f} ms'
-            if fifo else 'not permitted here') + f'; {load_report()}', flush=True)
+            if fifo else 'not permitted here') + f'; {phase.report()}', flush=True)
         figures = {}
         for realtime in (False, True):
             for rate in (100.0, 500.0):
                 name = f'realtime{rate:g}' + ('_rt' if realtime else '')
-                result = run_rig(config_for(rate, 'realtime', d, tmp), tmp / name, realtime)
+                with Phase() as phase:
+                    result = run_rig(config_for(rate, 'realtime', d, tmp), tmp / name,
+                                     realtime)
                 p50, p99, worst, lost = jitter(result, rate)
                 figures[(realtime, rate)] = (p99, lost)
                 how = ('SCHED_FIFO' if result['rt_granted'] else 'SCHED_FIFO refused, normal'
@@ -163,7 +170,7 @@ def main():
                 print(f'realtime {rate:g} Hz, {how}: period jitter p50 {p50:.3f} ms, p99 '
                       f'{p99:.3f} ms, max {worst:.3f} ms; dropped {lost} of '
                       f'{result["samples_recorded"]} recorded; experiment success '
-                      f'{result["success"]}; {load_report()}', flush=True)
+                      f'{result["success"]}; {phase.report()}', flush=True)
     (p99_rt, lost100_rt), (_, lost500_rt) = figures[(True, 100.0)], figures[(True, 500.0)]
     print(f'with --rt: rt100_p99_jitter_ms={p99_rt:.3f} rt100_dropped={lost100_rt} '
           f'rt500_dropped={lost500_rt}')

@@ -26,7 +26,7 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 for pkg in ('ipmc_common', 'ipmc_sim'):
     sys.path.insert(0, str(REPO / pkg))
 
-from machine import load_report, require_idle  # noqa: E402
+from machine import Phase, require_idle  # noqa: E402
 
 from ipmc_sim.model.parameters import load_parameters  # noqa: E402
 from ipmc_sim.model.plant import Plant  # noqa: E402
@@ -114,25 +114,26 @@ def main():
              'sine_3V_0.1Hz': 3.0 * np.sin(2 * np.pi * 0.1 * t)}
     worst = {'speedup': np.inf, 'rtf': np.inf, 'nrmse': 0.0}
     for name, v in cases.items():
-        times = []
-        for _ in range(7):
-            start = time.perf_counter()
-            r = plant.simulate(v, h)
-            times.append(time.perf_counter() - start)
-        ours = statistics.median(times)
-        # The reference is timed like the project (median of repeats) while a repeat is cheap.
-        ref_times = []
-        while not ref_times or (len(ref_times) < 5 and sum(ref_times) < 3.0):
-            start = time.perf_counter()
-            ref_current, ref_tip = reference(plant, v, h)
-            ref_times.append(time.perf_counter() - start)
-        ref_time = statistics.median(ref_times)
+        with Phase() as phase:
+            times = []
+            for _ in range(7):
+                start = time.perf_counter()
+                r = plant.simulate(v, h)
+                times.append(time.perf_counter() - start)
+            ours = statistics.median(times)
+            # The reference is timed like the project (median of repeats) while a repeat is cheap.
+            ref_times = []
+            while not ref_times or (len(ref_times) < 5 and sum(ref_times) < 3.0):
+                start = time.perf_counter()
+                ref_current, ref_tip = reference(plant, v, h)
+                ref_times.append(time.perf_counter() - start)
+            ref_time = statistics.median(ref_times)
         err = max(nrmse(r.tip_displacement_m, ref_tip), nrmse(r.current_a, ref_current))
         speedup, rtf = ref_time / ours, DURATION_S / ours
         print(f'{name}: project {1e3 * ours:.1f} ms (median of 7), solve_ivp {ref_time:.2f} s '
               f'(median of {len(ref_times)}), '
               f'speedup {speedup:.0f}x, real-time factor {rtf:.0f}, nrmse {err:.2e}; '
-              f'{load_report()}')
+              f'{phase.report()}')
         worst = {'speedup': min(worst['speedup'], speedup), 'rtf': min(worst['rtf'], rtf),
                  'nrmse': max(worst['nrmse'], err)}
     print(f"speedup_vs_solve_ivp={worst['speedup']:.0f} realtime_factor={worst['rtf']:.0f} "

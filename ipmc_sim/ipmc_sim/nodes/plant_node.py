@@ -15,6 +15,7 @@ Time modes
 Service `reset` (ipmc_interfaces/srv/ResetPlant): back to rest at 0 V.
 """
 import math
+import sys
 import threading
 import time
 
@@ -61,6 +62,9 @@ class PlantSimNode(Node):
             self.create_timer(REANNOUNCE_S, self.reannounce)
         else:
             self.period_s = self.rig.sample_period_s
+            # The sampling thread must get the GIL soon after its deadline: Python hands it
+            # over only every switch interval (5 ms by default), longer than a 500 Hz period.
+            sys.setswitchinterval(min(sys.getswitchinterval(), self.period_s / 20))
             self.stopping = threading.Event()
             self.sampler = threading.Thread(target=self.sample_forever, daemon=True)
             self.sampler.start()
