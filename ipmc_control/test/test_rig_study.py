@@ -53,3 +53,33 @@ def test_a_missing_variant_list_is_named():
     del doc['rig_study']['ros__parameters']['variants']
     with pytest.raises(ConfigError, match="'rig_study.variants' must be a non-empty list"):
         load_study(doc)
+
+
+def test_a_missing_section_is_named_not_a_key_error():
+    doc = load_document(REPO / 'config' / 'rig_study.yaml')
+    del doc['plant_sim']
+    with pytest.raises(ConfigError, match="needs a 'plant_sim: ros__parameters:' section"):
+        load_study(doc)
+
+
+def test_the_comparison_plan_names_what_is_missing(tmp_path):
+    import json
+
+    from ipmc_control.studies.comparison import load_compare
+    doc = load_document(REPO / 'config' / 'gs_vs_pid.yaml')
+    doc['compare']['ros__parameters']['schedule_file'] = str(
+        REPO / 'config' / 'schedule_simulated_rig.yaml')
+    plan = load_compare(doc)
+    assert [name for name, _, _ in plan.runs][0] == 'random_stair_step'
+    assert [label for label, _ in plan.controllers()] == ['PID', 'GS 300 um', 'GS 500 um']
+    assert set(plan.schedule) == {f'schedule_{g}_{c}' for g in ('kp', 'ki', 'kd')
+                                  for c in 'ab'}
+    bad = tmp_path / 'tuning.json'
+    bad.write_text(json.dumps({'success': True}))
+    with pytest.raises(ConfigError, match="is not a tuning.json with final kp, ki, kd"):
+        load_compare(doc, pid_from=bad)
+    with pytest.raises(ConfigError, match="cannot read tuning result"):
+        load_compare(doc, pid_from=tmp_path / 'none.json')
+    doc['compare']['ros__parameters']['schedule_file'] = str(tmp_path / 'no_schedule.yaml')
+    with pytest.raises(ConfigError, match="cannot read parameter file"):
+        load_compare(doc)
