@@ -45,3 +45,31 @@ def test_online_settings_are_checked():
         online(1, 10)
     with pytest.raises(ConfigError, match="'online_periods' must be"):
         online(5, 3)
+
+
+def test_online_ift_takes_back_a_step_by_the_offline_rule():
+    """The same acceptance rule as offline (acceptance.py): unusable initial gains stop the
+    run; a step whose normal period is unusable is tried again at half, then dropped."""
+    from dataclasses import replace
+
+    from ipmc_control.tuning import TuningStopped
+    run = loop_runner(LinearRig(), CONFIG, SETTINGS.samples)
+
+    def saturated(request):
+        return replace(run(request), saturated=np.ones(SETTINGS.samples, bool))
+    with pytest.raises(TuningStopped, match='initial gains are unstable: output saturated'):
+        run_online(SETTINGS, CONFIG, saturated, 6, 3)
+    calls = []
+
+    def spoil_after_first_step(request):
+        out = run(request)
+        calls.append(request)
+        if request.kind == 'normal' and request.iteration >= 3:    # every period after a step
+            return replace(out, measurement_m=out.measurement_m + 5e-3)
+        return out
+    report = run_online(replace(SETTINGS, max_retries=2), CONFIG, spoil_after_first_step, 8, 3)
+    notes = [p.note for p in report.periods if p.kind == 'normal' and p.note]
+    assert notes[0].endswith('0.5 of the step') and notes[1].endswith('0.25 of the step')
+    assert notes[2].endswith('step dropped')
+    # ... and then the last good gains, the initial ones, run on.
+    assert report.periods[-1].gains == SETTINGS.initial
