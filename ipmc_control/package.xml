@@ -11,6 +11,7 @@
   <exec_depend>ipmc_interfaces</exec_depend>
   <exec_depend>ipmc_common</exec_depend>
   <exec_depend>ipmc_sim</exec_depend>
+  <exec_depend>ipmc_driver</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>

@@ -28,5 +28,6 @@ setup(
         'sweep = ipmc_control.cli.sweep:main',
         'compare = ipmc_control.cli.compare:main',
         'rig_study = ipmc_control.cli.rig_study:main',
+        'check_config = ipmc_control.cli.check_config:main',
     ]},
 )

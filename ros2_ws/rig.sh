@@ -28,6 +28,7 @@ realtime=0
 job=run_experiment
 job_args=()
 extra_params=()
+extra_files=()
 args=()
 while [ $# -gt 0 ]; do
     case "$1" in
@@ -37,7 +38,8 @@ while [ $# -gt 0 ]; do
         --job) job="${2:-}"; shift ;;
         --params)
             [ -f "${2:-}" ] || { echo "[rig] --params: no file '${2:-}'" >&2; exit 2; }
-            extra_params+=(--params-file "$(cd "$(dirname "$2")" && pwd)/$(basename "$2")")
+            extra_files+=("$(cd "$(dirname "$2")" && pwd)/$(basename "$2")")
+            extra_params+=(--params-file "${extra_files[-1]}")
             shift ;;
         --) shift; job_args=("$@"); break ;;
         *) args+=("$1") ;;
@@ -59,7 +61,11 @@ mkdir -p "$out/logs"
 out="$(cd "$out" && pwd)"
 
 "$WS/setup.sh" >/dev/null
-# The job's own section is checked before any node starts: a bad value stops here (exit 2).
+# Every section and key of the run's files (with --params over them), and the job's own
+# arguments, are checked before any node starts: a typo or a bad value stops here (exit 2).
+check_args=(--config "$config" --job "$job")
+for file in "${extra_files[@]}"; do check_args+=(--params "$file"); done
+(cd "$REPO" && "$WS/run.sh" ipmc_control check_config "${check_args[@]}") || exit 2
 "$WS/run.sh" ipmc_control "$job" --config "$config" --out "$out" --check "${job_args[@]}" || exit 2
 # The files the nodes get, lowest first: CONFIG's base files, then CONFIG.
 chain=()

@@ -449,3 +449,19 @@ def test_the_readme_pictures_the_graph_the_nodes_declare(tmp_path):
     assert done.returncode == 0, done.stderr
     assert copy.read_text() == readme, ('the graph changed: redraw the README\'s picture with '
                                         'graph_diagram ... --update README.md')
+
+
+@pytest.mark.parametrize('section, values, named', [
+    ('drivr', {'hard_limit_v': 0.5}, "section 'drivr' belongs to no node"),
+    ('controler', {'kp': 100.0}, "did you mean 'controller'"),
+])
+def test_a_misspelt_section_stops_rig_sh_before_any_node_starts(tmp_path, section, values,
+                                                                named):
+    """rcl ignores a section no node is named after: the driver would run on its defaults
+    (1.1 V reached the strip against an intended 0.5 V limit). rig.sh refuses the file."""
+    config = experiment_config(tmp_path, **{section: values})
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out'),
+                           '--emulate'], capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert done.returncode == 2
+    assert named in done.stderr
+    assert list((tmp_path / 'out' / 'logs').iterdir()) == []     # no node, no emulator

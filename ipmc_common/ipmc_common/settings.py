@@ -4,7 +4,7 @@ One table describes a set of settings once: a node declares one ROS parameter pe
 (`ipmc_common.ros.params.declare_settings`), and offline tools check a plain mapping against
 the same table (`check_settings`), so the two cannot disagree on a name, a range or a
 default. The type of a setting is the type of its default (1.0: float, 1: int, 'a': str,
-True: bool), as for ROS 2 parameters.
+True: bool, ['a']: a list of strings), as for ROS 2 parameters.
 """
 from dataclasses import dataclass
 from typing import Dict, Mapping, Optional, Tuple
@@ -24,6 +24,11 @@ class Setting:
     def check(self, name: str, value):
         """The value, of the setting's type, or ConfigError naming `name` and the range."""
         kind = type(self.default)
+        if kind is list:
+            if not (isinstance(value, list) and all(isinstance(v, str) for v in value)):
+                raise ConfigError(f"'{name}' must be a list of strings ({self.description}), "
+                                  f'got {value!r}')
+            return list(value)
         if kind is bool:
             if not isinstance(value, bool):
                 raise ConfigError(f"'{name}' must be true or false ({self.description}), "

@@ -15,50 +15,34 @@ from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
 from ipmc_common.ros.node import run_node
-from ipmc_common.ros.params import declare, reject_unknown_overrides
+from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
 from ipmc_common.ros.qos import SAMPLE_QOS as QOS
 from ipmc_interfaces.msg import ActuatorState, ControllerState, VoltageCommand
 from ipmc_interfaces.srv import StartExperiment
 
 from .errors import ConfigError
 from .messages import reference_from_msg
-from .pid import ANTI_WINDUP, DERIVATIVE_ON, GAIN_LIMIT, Gains, Pid, PidConfig
-from .schedule import CHAPTER_COEFFICIENTS, LogGainSchedule
+from .node_settings import CONTROLLER_SETTINGS
+from .pid import Gains, Pid, PidConfig
+from .schedule import LogGainSchedule
 
 NODE_NAME = 'controller'
-GAIN_UNITS = {'kp': 'V/m', 'ki': 'V/(m s)', 'kd': 'V s/m'}
 
 
 class ControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
-        self.rate_hz = d('rate_hz', 10.0, 'PID sample rate [Hz]; the actuator must sample '
-                         'at this rate', 1.0, 1000.0)
-        gains = {name: d(name, default, f'{name} [{GAIN_UNITS[name]}]', 0.0, GAIN_LIMIT)
-                 for name, default in (('kp', 1000.0), ('ki', 500.0), ('kd', 0.0))}
+        p = declare_settings(self, CONTROLLER_SETTINGS)
+        self.rate_hz = p['rate_hz']
+        gains = {name: p[name] for name in ('kp', 'ki', 'kd')}
         self.config = PidConfig(
-            period_s=1.0 / self.rate_hz,
-            output_min_v=d('output_min_v', -3.0, 'lower output limit [V]', -10.0, 10.0),
-            output_max_v=d('output_max_v', 3.0, 'upper output limit [V]', -10.0, 10.0),
-            anti_windup=d('anti_windup', 'clamping', 'anti-windup scheme',
-                          choices=ANTI_WINDUP),
-            tracking_time_s=d('tracking_time_s', 1.0, 'back-calculation tracking time '
-                              'constant [s]', 1e-3, 1e3),
-            derivative_filter_s=d('derivative_filter_s', 0.0, 'time constant of the '
-                                  'derivative filter [s] (0: none)', 0.0, 1e3),
-            derivative_on=d('derivative_on', 'measurement', 'what the D term '
-                            'differentiates', choices=DERIVATIVE_ON))
+            period_s=1.0 / self.rate_hz, output_min_v=p['output_min_v'],
+            output_max_v=p['output_max_v'], anti_windup=p['anti_windup'],
+            tracking_time_s=p['tracking_time_s'], derivative_filter_s=p['derivative_filter_s'],
+            derivative_on=p['derivative_on'])
         self.schedule = LogGainSchedule(
-            **{name: (d(f'schedule_{name}_a', CHAPTER_COEFFICIENTS[name][0],
-                        f'gain schedule slope a of {name} = a ln(r) + b '
-                        f'[{GAIN_UNITS[name]}]', -1e6, 1e6),
-                      d(f'schedule_{name}_b', CHAPTER_COEFFICIENTS[name][1],
-                        f'gain schedule offset b of {name} [{GAIN_UNITS[name]}]',
-                        -1e7, 1e7))
-               for name in ('kp', 'ki', 'kd')},
-            cutoff_m=d('schedule_cutoff_m', 3e-4, 'schedule cut-off: gains held below '
-                       'this |reference| [m]', 1e-6, 0.1))
+            **{name: (p[f'schedule_{name}_a'], p[f'schedule_{name}_b'])
+               for name in ('kp', 'ki', 'kd')}, cutoff_m=p['schedule_cutoff_m'])
         reject_unknown_overrides(self)
 
         self.pid = Pid(Gains(**gains), self.config)

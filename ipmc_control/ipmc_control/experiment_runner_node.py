@@ -30,7 +30,7 @@ from std_srvs.srv import Trigger
 import yaml
 
 from ipmc_common.ros.node import run_node
-from ipmc_common.ros.params import declare, reject_unknown_overrides
+from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
 from ipmc_common.ros.qos import SAMPLE_QOS, STATUS_QOS
 from ipmc_interfaces.action import RunExperiment
 from ipmc_interfaces.msg import ActuatorState, RecorderStatus
@@ -38,6 +38,7 @@ from ipmc_interfaces.srv import ResetPlant, StartExperiment, StartRecording, Sto
 
 from .errors import ConfigError
 from .messages import reference_from_msg
+from .node_settings import RUNNER_SETTINGS
 from .rest import at_rest
 from .ros_calls import CallFailed, call_service
 
@@ -63,21 +64,11 @@ def git_revision() -> str:
 class ExperimentRunnerNode(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
-        self.bag_root = d('bag_root', 'bags', 'directory the experiment bags go under')
-        self.reset_name = d('plant_reset_service', 'plant_sim/reset', 'reset service of a '
-                            'simulated plant; empty: wait for the rig to be at rest')
-        self.rest_window_s = d('rest_window_s', 5.0, 'rest detection window [s]', 0.1, 600.0)
-        self.rest_tolerance_m = d('rest_tolerance_m', 5e-6, 'largest drift of the mean '
-                                  'reading across the window at rest [m]', 0.0, 1e-3)
-        self.rest_timeout_s = d('rest_timeout_s', 120.0, 'longest wait for rest [s]',
-                                1.0, 3600.0)
-        self.start_margin_s = d('start_margin_s', 0.5, 'real-time mode: delay from arming '
-                                'to the first sample [s]', 0.05, 10.0)
-        self.sample_timeout_s = d('sample_timeout_s', 10.0, 'abort when no sample arrives '
-                                  'for this long [s]', 0.1, 600.0)
-        self.config_files = d('config_files', [''], 'parameter YAML files of this graph, '
-                              'copied into every bag')
+        p = declare_settings(self, RUNNER_SETTINGS)
+        self.bag_root, self.reset_name = p['bag_root'], p['plant_reset_service']
+        self.rest_window_s, self.rest_tolerance_m = p['rest_window_s'], p['rest_tolerance_m']
+        self.rest_timeout_s, self.start_margin_s = p['rest_timeout_s'], p['start_margin_s']
+        self.sample_timeout_s, self.config_files = p['sample_timeout_s'], p['config_files']
         reject_unknown_overrides(self)
         self.config_text = self._read_configs()
         self.revision = git_revision()

@@ -25,13 +25,14 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from ipmc_common.ros.node import run_node
-from ipmc_common.ros.params import declare, reject_unknown_overrides
+from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
 from ipmc_interfaces.action import RunExperiment, Tune
 from ipmc_interfaces.msg import ExperimentSamples
 
 from .errors import ConfigError
 from .loop_record import LoopRecord
 from .messages import record_from_msg, record_to_msg, reference_to_msg, tune_spec_from_goal
+from .node_settings import SUPERVISOR_SETTINGS
 from .online import run_online
 from .pid import PidConfig, config_from_parameters
 from .ros_calls import CallFailed, call_service
@@ -50,13 +51,9 @@ class Cancelled(Exception):
 class IftSupervisorNode(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
-        self.state_dir = pathlib.Path(d('state_dir', 'ift_state', 'directory of the session '
-                                        'state files (resume after a kill)'))
-        self.controller = d('controller_node', 'controller', 'name of the controller node '
-                            'whose parameters define the PID being tuned')
-        self.timeout_s = d('experiment_timeout_s', 600.0, 'longest wait for one experiment '
-                           '[s]', 1.0, 86400.0)
+        p = declare_settings(self, SUPERVISOR_SETTINGS)
+        self.state_dir = pathlib.Path(p['state_dir'])
+        self.controller, self.timeout_s = p['controller_node'], p['experiment_timeout_s']
         reject_unknown_overrides(self)
         group = ReentrantCallbackGroup()
         # The experiment runner's client lives on a node of its own, spun only by the

@@ -21,7 +21,7 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from ipmc_common.ros.node import run_node
-from ipmc_common.ros.params import declare, reject_unknown_overrides
+from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
 from ipmc_common.ros.qos import SAMPLE_QOS as QOS
 from ipmc_common.ros.qos import STATUS_QOS
 from ipmc_interfaces.msg import ActuatorState, ControllerState, RecorderStatus, VoltageCommand
@@ -31,6 +31,7 @@ from .bags import BagError, ExperimentBagWriter, typestore_with
 from .cost import RunningCost
 from .loop_record import LoopRecord
 from .messages import record_to_msg
+from .node_settings import RECORDER_SETTINGS
 
 NODE_NAME = 'recorder'
 TOPICS = {'actuator_state': (ActuatorState, 'ipmc_interfaces/msg/ActuatorState'),
@@ -113,10 +114,8 @@ class RecorderNode(Node):
         # No parameter services: the parameters are fixed at start-up (and copied into every
         # bag), and six fewer services in the wait set make each lockstep sample ~15% faster.
         super().__init__(NODE_NAME, start_parameter_services=False, **kwargs)
-        self.flush_period_s = declare(self, 'flush_period_s', 1.0, 'period of bag flushes '
-                                      '[s] (the most a killed recorder loses)', 0.05, 60.0)
-        status_period_s = declare(self, 'status_period_s', 0.1, 'period of the status '
-                                  'messages while recording [s]', 0.01, 10.0)
+        p = declare_settings(self, RECORDER_SETTINGS)
+        self.flush_period_s, status_period_s = p['flush_period_s'], p['status_period_s']
         reject_unknown_overrides(self)
         self.typestore = typestore_with([get_package_share_directory('ipmc_interfaces')])
         self.recording = None

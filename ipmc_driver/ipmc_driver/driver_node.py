@@ -15,12 +15,13 @@ from rclpy.lifecycle import TransitionCallbackReturn
 
 from ipmc_common.ros.messages import actuator_state
 from ipmc_common.ros.node import run_node
-from ipmc_common.ros.params import declare, reject_unknown_overrides
+from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
 from ipmc_common.ros.qos import SAMPLE_QOS as QOS
 from ipmc_interfaces.msg import ActuatorState, VoltageCommand
 
 from .errors import ConfigError, TransportError
 from .safety import SafetyLayer
+from .settings import DRIVER_SETTINGS
 from .transport import SerialTransport
 
 NODE_NAME = 'driver'
@@ -29,21 +30,12 @@ NODE_NAME = 'driver'
 class DriverNode(LifecycleNode):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
-        self.port = d('port', '/dev/ttyUSB0', 'serial port of the rig board')
-        self.baud_rate = d('baud_rate', 115200, 'serial baud rate [1/s]', 1200, 4000000)
-        self.timeout_s = d('timeout_s', 0.25, 'answer timeout of the board [s]', 0.001, 5.0)
-        self.rate_hz = d('rate_hz', 10.0, 'sample rate [Hz]', 1.0, 1000.0)
-        self.frame_id = d('frame_id', 'ipmc', 'frame_id of the published states')
-        self.safety = SafetyLayer(
-            hard_limit_v=d('hard_limit_v', 3.0, 'hard output limit, fixed at start-up [V]',
-                           0.01, 10.0),
-            clamp_v=d('clamp_v', 3.0, 'output clamp, changeable at run time, never above '
-                      'hard_limit_v [V]', 0.01, 10.0),
-            slew_rate_v_per_s=d('slew_rate_v_per_s', 100.0, 'largest output change per '
-                                'second [V/s]', 0.01, 1e6),
-            watchdog_s=d('watchdog_periods', 3, 'periods without a fresh command before the '
-                         'output goes to 0 V', 1, 1000) / self.rate_hz)
+        p = declare_settings(self, DRIVER_SETTINGS)
+        self.port, self.baud_rate, self.timeout_s = p['port'], p['baud_rate'], p['timeout_s']
+        self.rate_hz, self.frame_id = p['rate_hz'], p['frame_id']
+        self.safety = SafetyLayer(hard_limit_v=p['hard_limit_v'], clamp_v=p['clamp_v'],
+                                  slew_rate_v_per_s=p['slew_rate_v_per_s'],
+                                  watchdog_s=p['watchdog_periods'] / self.rate_hz)
         reject_unknown_overrides(self)
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.transport = None

@@ -1,0 +1,84 @@
+"""Check a whole run's parameter files before any node starts (pure).
+
+A section whose name is no node or job of the toolkit (a typo such as `drivr:` for
+`driver:`) would be ignored by rcl, and the node would run on its defaults: refused here,
+with the closest name. Every node section is checked against that node's settings table
+(unknown keys, types, ranges, choices), whether the run starts the node or not; every job
+section present is loaded by its job's own reader, and the run's job must have its section.
+"""
+import difflib
+
+from ipmc_common.errors import ConfigError
+from ipmc_common.parameter_files import BASE_SECTION, section
+from ipmc_common.settings import check_settings
+from ipmc_driver.settings import DRIVER_SETTINGS
+from ipmc_sim.rig import PLANT_NODE_SETTINGS, RIG_SETTINGS
+
+from .experiment_file import load_goal
+from .node_settings import (
+    CONTROLLER_SETTINGS,
+    RECORDER_SETTINGS,
+    RUNNER_SETTINGS,
+    SUPERVISOR_SETTINGS,
+)
+from .studies.comparison import load_compare
+from .studies.rig_study import load_study
+from .studies.sweep import load_sweep
+from .tuning_file import load_tune
+
+NODE_SETTINGS = {
+    'plant_sim': {**RIG_SETTINGS, **PLANT_NODE_SETTINGS},
+    'driver': DRIVER_SETTINGS,
+    'controller': CONTROLLER_SETTINGS,
+    'recorder': RECORDER_SETTINGS,
+    'experiment_runner': RUNNER_SETTINGS,
+    'ift_supervisor': SUPERVISOR_SETTINGS,
+}
+JOB_READERS = {
+    'run_experiment': load_goal,
+    'tune': load_tune,
+    'sweep': load_sweep,
+    'compare': load_compare,
+    'rig_study': load_study,
+}
+# Keys rclpy itself reads on any node.
+_ROS_KEYS = ('use_sim_time', 'start_type_description_service')
+
+
+def _flat(mapping, prefix=''):
+    """Nested parameter mappings as rcl sees them: dotted names."""
+    out = {}
+    for key, value in mapping.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f'{prefix}{key}.'))
+        else:
+            out[f'{prefix}{key}'] = value
+    return out
+
+
+def check_run(document, job: str = None):
+    """Raise ConfigError naming the first section or key that no node or job would take.
+    `job`: the job the run starts (its section must be there)."""
+    known = set(NODE_SETTINGS) | set(JOB_READERS) | {BASE_SECTION}
+    for name in document:
+        if name not in known:
+            near = difflib.get_close_matches(name, sorted(known), n=1)
+            hint = f"; did you mean '{near[0]}'?" if near else ''
+            raise ConfigError(f"section '{name}' belongs to no node or job of this toolkit "
+                              f"(nodes: {', '.join(NODE_SETTINGS)}; jobs: "
+                              f"{', '.join(JOB_READERS)}){hint}")
+    for name, table in NODE_SETTINGS.items():
+        if name not in document:
+            continue
+        params = {k: v for k, v in _flat(section(document, name)).items()
+                  if k not in _ROS_KEYS and not k.startswith('qos_overrides.')}
+        try:
+            check_settings(table, params, name)
+        except ConfigError as err:
+            raise ConfigError(f"section '{name}': {err}") from err
+    for name, read in JOB_READERS.items():
+        if name in document or name == job:
+            try:
+                read(document)
+            except ConfigError as err:
+                raise ConfigError(f"section '{name}': {err}") from err

@@ -1,0 +1,52 @@
+"""The run check: every section and key of a run's files belongs to a node or job."""
+import pathlib
+
+import pytest
+
+from ipmc_common.errors import ConfigError
+from ipmc_common.parameter_files import load_document
+from ipmc_control.run_check import check_run
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+RIG_FILES = ['pid_stairs_1mm.yaml', 'ift_tune_1p5mm.yaml', 'ift_sweep.yaml', 'gs_vs_pid.yaml',
+             'rig_study.yaml', 'simulated_rig.yaml', 'schedule_simulated_rig.yaml']
+
+
+@pytest.mark.parametrize('name', RIG_FILES)
+def test_the_shipped_rig_files_pass(name, monkeypatch):
+    monkeypatch.chdir(REPO)               # relative paths in them are the repo's
+    check_run(load_document(REPO / 'config' / name))
+
+
+def pid_stairs():
+    return load_document(REPO / 'config' / 'pid_stairs_1mm.yaml')
+
+
+@pytest.mark.parametrize('change, message', [
+    (lambda d: d.update(drivr={'ros__parameters': {'hard_limit_v': 0.5}}),
+     r"section 'drivr' belongs to no node or job.*did you mean 'driver'\?"),
+    (lambda d: d.update(controler={'ros__parameters': {'kp': 1.0}}),
+     r"section 'controler'.*did you mean 'controller'\?"),
+    (lambda d: d['driver']['ros__parameters'].update(hard_limt_v=0.5),
+     r"section 'driver': unknown driver setting\(s\): hard_limt_v"),
+    (lambda d: d['driver']['ros__parameters'].update(hard_limit_v=50.0),
+     r"section 'driver': 'hard_limit_v' must be in \[0.01, 10\] V, got 50.0"),
+    (lambda d: d['controller']['ros__parameters'].update(anti_windup='none'),
+     r"section 'controller': 'anti_windup' must be one of clamping, back_calculation"),
+    (lambda d: d['plant_sim']['ros__parameters'].update(time_mode='fast'),
+     r"section 'plant_sim': 'time_mode' must be one of realtime, lockstep"),
+    (lambda d: d['experiment_runner']['ros__parameters'].update(config_files='a.yaml'),
+     r"'config_files' must be a list of strings"),
+    (lambda d: d['run_experiment']['ros__parameters'].update(durration_s=1.0),
+     r"section 'run_experiment': unknown key\(s\) in 'run_experiment': durration_s"),
+])
+def test_a_stray_section_or_key_is_named(change, message):
+    doc = pid_stairs()
+    change(doc)
+    with pytest.raises(ConfigError, match=message):
+        check_run(doc, 'run_experiment')
+
+
+def test_the_runs_job_needs_its_section():
+    with pytest.raises(ConfigError, match="section 'tune': needs a 'tune: ros__parameters:'"):
+        check_run(pid_stairs(), 'tune')
