@@ -126,3 +126,76 @@ def test_deactivate_sets_zero_on_the_device(rig):
         port.write(b'READ\n')
         answer = port.readline().decode().split()
     assert answer[0] == 'MEAS' and float(answer[3]) == 0.0
+
+
+def start_emulator(tmp, *args):
+    pty = tmp / 'board.pty'
+    emulator = subprocess.Popen([RUN, 'ipmc_sim', 'device_emulator', '--config',
+                                 str(REPO / 'config' / 'pid_stairs_1mm.yaml'), '--link', str(pty),
+                                 *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True, cwd=REPO, start_new_session=True)
+    assert emulator.stdout.readline().startswith('/dev/'), 'emulator did not start'
+    return emulator, pty
+
+
+def stop(*procs):
+    for proc in procs:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def test_a_board_without_a_watchdog_is_refused(tmp_path):
+    emulator, pty = start_emulator(tmp_path, '--no-watchdog')
+    log = tmp_path / 'driver.log'
+    driver = subprocess.Popen([RUN, 'ipmc_driver', 'driver', '--ros-args', '-p', f'port:={pty}'],
+                              stdout=open(log, 'w'), stderr=subprocess.STDOUT, cwd=REPO,
+                              start_new_session=True)
+    try:
+        done = subprocess.run([RUN, 'ipmc_driver', 'driver_lifecycle', 'configure'],
+                              capture_output=True, text=True, cwd=REPO, timeout=60)
+    finally:
+        stop(driver, emulator)
+    assert done.returncode == 1 and 'configure refused' in done.stderr
+    assert 'does not confirm a watchdog' in log.read_text()
+
+
+def test_a_killed_driver_leaves_zero_volts_on_the_board(tmp_path):
+    """The board's own watchdog: SIGKILL of the driver while it applies 2 V; the board goes
+    to 0 V board_watchdog_s (0.25 s) after the last SET, to its 10 ms sample grid."""
+    from ipmc_interfaces.msg import VoltageCommand
+    trace = tmp_path / 'board.trace'
+    emulator, pty = start_emulator(tmp_path, '--trace', str(trace))
+    driver = subprocess.Popen([RUN, 'ipmc_driver', 'driver', '--ros-args', '-p', f'port:={pty}',
+                               '-p', 'board_watchdog_s:=0.25'],
+                              stdout=open(tmp_path / 'driver.log', 'w'),
+                              stderr=subprocess.STDOUT, cwd=REPO, start_new_session=True)
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('killed_driver_test', context=context)
+    try:
+        done = subprocess.run([RUN, 'ipmc_driver', 'driver_lifecycle', 'configure', 'activate'],
+                              capture_output=True, text=True, cwd=REPO, timeout=60)
+        assert done.returncode == 0, done.stderr
+        pub = node.create_publisher(VoltageCommand, 'voltage_command',
+                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            pub.publish(VoltageCommand(voltage=2.0))
+            time.sleep(0.02)
+            if trace.exists() and ' 2.0' in trace.read_text():
+                break
+        time.sleep(0.3)
+        killed_at = time.monotonic()
+        os.killpg(driver.pid, signal.SIGKILL)
+        driver.wait()
+        time.sleep(1.0)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+        stop(driver, emulator)
+    changes = [tuple(map(float, line.split())) for line in trace.read_text().splitlines()]
+    off = [t for t, v in changes if v == 0.0 and t > killed_at - 0.2]
+    assert changes[-1][1] == 0.0 and off
+    # The last SET came at most one 10 Hz period before the kill: 0 V within 0.25 s of it.
+    assert off[0] - killed_at < 0.25 + 0.01 + 1e-3

@@ -465,3 +465,40 @@ def test_a_misspelt_section_stops_rig_sh_before_any_node_starts(tmp_path, sectio
     assert done.returncode == 2
     assert named in done.stderr
     assert list((tmp_path / 'out' / 'logs').iterdir()) == []     # no node, no emulator
+
+
+def test_plant_sim_in_real_time_goes_to_zero_volts_when_commands_stop(tmp_path):
+    """As a board's own watchdog: the controller is SIGKILLed mid-experiment while the
+    plant holds a voltage; within command_timeout_s (0.25 s) plus a period it applies 0 V."""
+    import rclpy
+
+    from ipmc_common.ros.qos import SAMPLE_QOS
+    from ipmc_interfaces.msg import ActuatorState
+
+    config = experiment_config(tmp_path, plant_sim={'time_mode': 'realtime'},
+                               run_experiment={'duration_s': 60.0})
+    with Graph(config, tmp_path) as graph:
+        rclpy.init()
+        node = rclpy.create_node('command_timeout_test')
+        try:
+            seen = []
+            node.create_subscription(ActuatorState, 'actuator_state',
+                                     lambda m: seen.append((time.monotonic(),
+                                                            m.applied_voltage)), SAMPLE_QOS)
+            send_stairs_goal(node, 60.0, 15.0, 'timeout', lambda f: None)
+            end = time.monotonic() + 3.0
+            while time.monotonic() < end:
+                rclpy.spin_once(node, timeout_sec=0.02)
+            assert seen and seen[-1][1] != 0.0          # driving the strip
+            killed_at = time.monotonic()
+            os.killpg(graph.procs['controller'].pid, signal.SIGKILL)
+            end = time.monotonic() + 1.5
+            while time.monotonic() < end:
+                rclpy.spin_once(node, timeout_sec=0.02)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+    after = [(t, v) for t, v in seen if t > killed_at]
+    zero = next(t for t, v in after if v == 0.0)
+    assert zero - killed_at < 0.25 + 0.1 + 0.15      # timeout + a period + delivery
+    assert all(v == 0.0 for t, v in after if t > zero)

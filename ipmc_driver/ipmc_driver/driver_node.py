@@ -1,6 +1,8 @@
 """driver: the lifecycle node a user runs on the real rig (same topics as plant_sim).
 
-configure: open the transport (serial line protocol) and set 0 V; activate: sample at
+configure: open the transport (serial line protocol), arm the board's own watchdog
+(`board_watchdog_s`: the board goes to 0 V by itself when the driver stops sending, e.g.
+killed; a board that does not confirm it is refused) and set 0 V; activate: sample at
 `rate_hz` (apply the safety layer's output, read the sensor, publish `actuator_state`);
 deactivate: 0 V first, then stop sampling; cleanup: 0 V, close; shutdown: 0 V, close.
 Subscribes `voltage_command`. The safety layer (clamp <= hard limit fixed at start-up,
@@ -36,6 +38,11 @@ class DriverNode(LifecycleNode):
         self.safety = SafetyLayer(hard_limit_v=p['hard_limit_v'], clamp_v=p['clamp_v'],
                                   slew_rate_v_per_s=p['slew_rate_v_per_s'],
                                   watchdog_s=p['watchdog_periods'] / self.rate_hz)
+        self.board_watchdog_s = p['board_watchdog_s']
+        if self.board_watchdog_s < 2.0 / self.rate_hz:
+            raise ConfigError(f"'board_watchdog_s' must be at least 2 sample periods "
+                              f'({2.0 / self.rate_hz:g} s at {self.rate_hz:g} Hz), got '
+                              f'{self.board_watchdog_s:g} s')
         reject_unknown_overrides(self)
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.transport = None
@@ -60,12 +67,16 @@ class DriverNode(LifecycleNode):
         self.transport = SerialTransport(self.port, self.baud_rate, self.timeout_s)
         try:
             self.transport.open()
+            self.transport.arm_watchdog(self.board_watchdog_s)
             self.transport.set_voltage(0.0)
         except TransportError as err:
-            self.get_logger().error(str(err))
+            self.get_logger().error(f'{err}; refusing the board: it must go to 0 V by itself '
+                                    'when the driver stops (README, line protocol)')
+            self.transport.close()
             self.transport = None
             return TransitionCallbackReturn.FAILURE
-        self.get_logger().info(f'connected to {self.port}, 0 V')
+        self.get_logger().info(f'connected to {self.port}, board watchdog '
+                               f'{self.board_watchdog_s:g} s, 0 V')
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state):

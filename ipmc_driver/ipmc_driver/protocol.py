@@ -2,6 +2,7 @@
 
     host -> device          device -> host
     ID                      ID <text>                    identification
+    WATCHDOG <s>            OK WATCHDOG <s>              arm the board's own watchdog
     SET <volts>             OK <applied volts>           apply a voltage (held until the next)
     READ                    MEAS <m> <A> <V>             displacement [m] (nan: no reading),
                                                          current [A], applied voltage [V]
@@ -9,6 +10,11 @@
 
 Numbers are decimal floats (repr), lines end with "\\n". A board that speaks this protocol
 works with the serial backend unchanged.
+
+The board's watchdog is what keeps the strip safe when the host side dies (a killed driver,
+a pulled cable): once armed with WATCHDOG <s>, the board itself must go to 0 V when no SET
+has arrived for s seconds, and stay there until the next SET. The driver arms it at
+configure and refuses a board that does not confirm it with `OK WATCHDOG <s>`.
 """
 from dataclasses import dataclass
 import math
@@ -29,6 +35,17 @@ def set_line(voltage_v: float) -> bytes:
 
 def read_line() -> bytes:
     return b'READ\n'
+
+
+def watchdog_line(seconds: float) -> bytes:
+    return f'WATCHDOG {seconds!r}\n'.encode()
+
+
+def parse_watchdog_ok(line: str) -> float:
+    parts = line.split()
+    if len(parts) != 3 or parts[:2] != ['OK', 'WATCHDOG']:
+        raise TransportError(f'expected "OK WATCHDOG <s>", got {line!r}')
+    return _number(parts[2], line)
 
 
 def parse_ok(line: str) -> float:

@@ -1,7 +1,8 @@
 """How the driver reaches the rig board: the line protocol over a serial port.
 
-A board on another link (USB HID, TCP) is another class with the same four methods: open(),
-set_voltage(v) -> applied V, read() -> Measurement, close(); the node calls nothing else.
+A board on another link (USB HID, TCP) is another class with the same methods: open(),
+arm_watchdog(s), set_voltage(v) -> applied V, read() -> Measurement, close(); the node calls
+nothing else.
 """
 from . import protocol
 from .errors import TransportError
@@ -41,6 +42,18 @@ class SerialTransport:
         if answer.startswith('ERR'):
             raise TransportError(f'{self.port}: device error: {answer.strip()}')
         return answer.strip()
+
+    def arm_watchdog(self, seconds: float):
+        """Have the board go to 0 V by itself when no SET arrives for `seconds`;
+        TransportError when it does not confirm (a board without a watchdog)."""
+        try:
+            confirmed = protocol.parse_watchdog_ok(self._ask(protocol.watchdog_line(seconds)))
+        except TransportError as err:
+            raise TransportError(f'{self.port} does not confirm a watchdog of {seconds:g} s: '
+                                 f'{err}') from err
+        if abs(confirmed - seconds) > 1e-9 * max(1.0, seconds):
+            raise TransportError(f'{self.port} armed a watchdog of {confirmed:g} s, asked '
+                                 f'{seconds:g} s')
 
     def set_voltage(self, voltage_v: float) -> float:
         """Apply a voltage; returns the voltage the board reports applying [V]."""

@@ -28,17 +28,36 @@ IDENT = 'ID ipmc-device-emulator 1'
 
 
 class Board:
-    """The protocol side: one request line in, one answer line out."""
+    """The protocol side: one request line in, one answer line out.
 
-    def __init__(self, rig, clock=time.monotonic):
+    The model advances sample by sample on `clock` with the last SET voltage held. With its
+    watchdog armed (WATCHDOG <s>), a sample interval that starts more than s after the last
+    SET applies 0 V, and 0 V stays until the next SET, as a real board must do. `has_watchdog=False`
+    plays an old board that does not know WATCHDOG. `trace(t, volts)` is called whenever
+    the voltage at the strip changes, with the time [s, clock] of the sample it changed at.
+    """
+
+    def __init__(self, rig, clock=time.monotonic, has_watchdog=True, trace=None):
         self.rig, self.clock = rig, clock
         self.start = clock()
         self.held_v = 0.0
+        self.has_watchdog, self.trace = has_watchdog, trace
+        self.watchdog_s = None
+        self.last_set = None
+        self.applied_v = 0.0
 
     def catch_up(self):
-        due = int((self.clock() - self.start) / self.rig.sample_period_s)
+        period = self.rig.sample_period_s
+        due = int((self.clock() - self.start) / period)
         while self.rig.sequence < due:
+            t = self.start + self.rig.sequence * period     # this sample's voltage starts now
+            if (self.watchdog_s is not None and self.last_set is not None
+                    and t - self.last_set > self.watchdog_s):
+                self.held_v = 0.0            # no SET for too long: the board's own 0 V
             self.rig.advance(self.held_v)
+            if self.held_v != self.applied_v and self.trace:
+                self.trace(t, self.held_v)
+            self.applied_v = self.held_v
 
     def answer(self, line: str) -> str:
         self.catch_up()
@@ -49,6 +68,15 @@ class Board:
             s = self.rig.sample
             return protocol.format_meas(Measurement(s.displacement_m, s.current_a,
                                                     s.applied_voltage_v))
+        if len(words) == 2 and words[0] == 'WATCHDOG' and self.has_watchdog:
+            try:
+                seconds = float(words[1])
+            except ValueError:
+                return f'ERR not a number: {words[1]}\n'
+            if not 0.0 < seconds < float('inf'):
+                return f'ERR watchdog must be > 0 s, got {words[1]}\n'
+            self.watchdog_s, self.last_set = seconds, self.clock()
+            return f'OK WATCHDOG {seconds!r}\n'
         if len(words) == 2 and words[0] == 'SET':
             try:
                 v = float(words[1])
@@ -58,6 +86,7 @@ class Board:
                 return 'ERR non-finite voltage\n'
             limit = self.rig.plant.driver.limit_v
             self.held_v = min(max(v, -limit), limit)
+            self.last_set = self.clock()
             return f'OK {self.held_v!r}\n'
         return f'ERR unknown request: {line.strip()!r}\n'
 
@@ -68,13 +97,24 @@ def main(argv=None):
     parser.add_argument('--link', help='make this path a symlink to the pty')
     parser.add_argument('--rate', type=float, default=100.0,
                         help='model sample rate inside the board [Hz] (default 100)')
+    parser.add_argument('--no-watchdog', action='store_true',
+                        help='play an old board that does not know WATCHDOG')
+    parser.add_argument('--trace', help='append "<monotonic s> <volts>" here whenever the '
+                        'voltage at the strip changes')
     args = parser.parse_args(argv)
     try:
         plant = dict(section(load_document(args.config), 'plant_sim', required=False))
         plant['sample_rate_hz'] = args.rate
-        board = Board(rig_from_plant_section(plant))
+        trace_file = open(args.trace, 'a', buffering=1) if args.trace else None
+        board = Board(rig_from_plant_section(plant), has_watchdog=not args.no_watchdog,
+                      trace=(lambda t, v: trace_file.write(f'{t!r} {v!r}\n'))
+                      if trace_file else None)
     except ConfigError as err:
         print(f'device_emulator: {args.config}: {err}', file=sys.stderr)
+        return 2
+    except OSError as err:
+        print(f'device_emulator: cannot write the trace {args.trace}: {err.strerror}',
+              file=sys.stderr)
         return 2
     master, slave = os.openpty()
     tty.setraw(slave)

@@ -71,6 +71,9 @@ PLANT_NODE_SETTINGS = {
     'time_mode': Setting('realtime', 'realtime (wall clock) or lockstep (wait for the command '
                          'of every sample)', choices=('realtime', 'lockstep')),
     'frame_id': Setting('ipmc', 'frame_id of the published states'),
+    'command_timeout_s': Setting(0.25, 'realtime: with no command for this long the plant '
+                                 "goes to 0 V, as a board's own watchdog does; 0: never [s]",
+                                 0.0, 10.0),
 }
 
 

@@ -28,3 +28,25 @@ def test_board_holds_the_set_voltage_and_advances_the_model():
     assert board.rig.sequence == 100 and m.applied_voltage_v == 3.0 and m.displacement_m > 0
     assert board.answer('SET nan').startswith('ERR')
     assert board.answer('HELLO').startswith('ERR unknown request')
+
+
+def test_the_boards_watchdog_sets_zero_volts_without_the_driver():
+    """Armed with WATCHDOG 0.2, the board goes to 0 V by itself 0.2 s after the last SET
+    (to its 10 ms sample grid), and only a new SET lifts it."""
+    clock, changes = FakeClock(), []
+    board = Board(rig_from_settings({'parameters_file': str(
+        REPO / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml'), 'sample_rate_hz': 100.0}),
+        clock, trace=lambda t, v: changes.append((t, v)))
+    assert board.answer('WATCHDOG 0.2') == 'OK WATCHDOG 0.2\n'
+    assert board.answer('SET 2.0') == 'OK 2.0\n'
+    clock.t = 0.15
+    assert protocol.parse_meas(board.answer('READ')).applied_voltage_v == 2.0
+    clock.t = 1.0                                 # no SET since t = 0: the driver is gone
+    assert protocol.parse_meas(board.answer('READ')).applied_voltage_v == 0.0
+    (t_on, v_on), (t_off, v_off) = changes
+    assert (t_on, v_on) == (0.0, 2.0) and v_off == 0.0
+    assert 0.2 < t_off <= 0.2 + 0.01 + 1e-12      # the first sample after 0.2 s
+    board.answer('SET 1.0')
+    clock.t = 1.05
+    assert protocol.parse_meas(board.answer('READ')).applied_voltage_v == 1.0
+    assert Board(board.rig, clock, has_watchdog=False).answer('WATCHDOG 0.2').startswith('ERR')

@@ -5,7 +5,8 @@ with the same message and meaning, so nothing downstream can tell the two apart.
 
 Time modes
 - realtime: a sampling thread of its own sleeps to absolute deadlines on the steady clock
-  (the executor's timers jitter by milliseconds when it is busy); the latest command is held.
+  (the executor's timers jitter by milliseconds when it is busy); the latest command is held,
+  and with none for `command_timeout_s` the plant goes to 0 V (a board's own watchdog).
   A tick more than one period late advances the model over the missed samples too, and their
   sequence numbers are skipped (a gap = a dropped sample).
 - lockstep: the node publishes /clock and the state of sample k, then waits for the command
@@ -46,6 +47,8 @@ class PlantSimNode(Node):
         reject_unknown_overrides(self)
         self.rig = rig_from_settings(self.settings)
         self.mode, self.frame_id = node_settings['time_mode'], node_settings['frame_id']
+        self.command_timeout_s = node_settings['command_timeout_s']
+        self.last_command_s = time.monotonic()
 
         self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', SAMPLE_QOS)
         self.create_subscription(VoltageCommand, 'voltage_command', self.on_command,
@@ -83,7 +86,7 @@ class PlantSimNode(Node):
             self.get_logger().error(f'non-finite voltage command {v!r}: holding 0 V')
             v = 0.0
         if self.mode == 'realtime':
-            self.held_v = v
+            self.held_v, self.last_command_s = v, time.monotonic()
             return
         if msg.sequence != self.rig.sequence:
             return                     # an answer to an older sample: already advanced
@@ -104,9 +107,19 @@ class PlantSimNode(Node):
             with self.lock:
                 if due <= self.rig.sequence:      # woke a hair early: wait again
                     continue
+                self.apply_command_timeout()
                 while self.rig.sequence < due:   # late: catch up, the missed not published
                     sample = self.rig.advance(self.held_v)
             self.publish(sample, stamp)
+
+    def apply_command_timeout(self):
+        """No command for command_timeout_s: 0 V, as a rig board's own watchdog does when
+        the driver or the controller has died."""
+        stale = (self.command_timeout_s > 0 and self.held_v != 0.0
+                 and time.monotonic() - self.last_command_s > self.command_timeout_s)
+        if stale:
+            self.held_v = 0.0
+            self.get_logger().warning(f'no command for {self.command_timeout_s:g} s: 0 V')
 
     def destroy_node(self):
         if self.mode == 'realtime':
