@@ -13,6 +13,7 @@
   <exec_depend>ipmc_sim</exec_depend>
   <exec_depend>ipmc_driver</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -89,6 +89,18 @@ if [ -z "${ROS_DOMAIN_ID:-}" ]; then
 fi
 cd "$REPO"   # relative paths in the config (parameters_file) are relative to the repo
 
+# One graph per domain: a user who exported ROS_DOMAIN_ID may already run one there, and two
+# graphs of the same names would take each other's samples and goals. Look first (discovery
+# of a running graph takes well under a second on this machine).
+if ! "$WS/run.sh" ipmc_control wait_for_graph --absent plant_sim driver controller recorder \
+        experiment_runner ift_supervisor --timeout 1.0; then
+    echo "[rig] ROS domain $ROS_DOMAIN_ID already has a rig graph: stop it, or run this one" \
+         "on a domain of its own (unset ROS_DOMAIN_ID and rig.sh picks a free one)" >&2
+    exit 2
+fi
+# The run's identifier: the actuator takes commands from this run's controller only.
+run_id="$(date +%Y%m%dT%H%M%S)-$$-$RANDOM"
+
 pids=()
 cleanup() {
     trap - EXIT INT TERM
@@ -137,14 +149,15 @@ if [ $emulate -eq 1 ]; then
     for _ in $(seq 100); do [ -e "$out/rig.pty" ] && break; sleep 0.1; done
 fi
 if [ $hardware -eq 1 ]; then
-    if [ $emulate -eq 1 ]; then start --rt ipmc_driver driver -p "port:=$out/rig.pty"
-    else start --rt ipmc_driver driver; fi
+    if [ $emulate -eq 1 ]; then start --rt ipmc_driver driver -p "port:=$out/rig.pty" \
+        -p "run_id:=$run_id"
+    else start --rt ipmc_driver driver -p "run_id:=$run_id"; fi
     nodes=(driver controller recorder experiment_runner)
 else
-    start --rt ipmc_sim plant_sim
+    start --rt ipmc_sim plant_sim -p "run_id:=$run_id"
     nodes=(plant_sim controller recorder experiment_runner)
 fi
-start --rt ipmc_control controller
+start --rt ipmc_control controller -p "run_id:=$run_id"
 start ipmc_control recorder
 runner_args=(-p "bag_root:=$out/bags" -p "config_files:=[$(IFS=,; echo "${chain[*]}")]")
 # A real rig cannot be reset: the runner waits until the laser reading is still instead.
@@ -155,7 +168,7 @@ if [ "$job" = tune ] || [ "$job" = sweep ]; then
     nodes+=(ift_supervisor)
 fi
 
-echo "[rig] domain $ROS_DOMAIN_ID, logs in $out/logs; waiting for ${nodes[*]}"
+echo "[rig] domain $ROS_DOMAIN_ID, run $run_id, logs in $out/logs; waiting for ${nodes[*]}"
 all_alive() {   # stop at once when a node has exited (a bad parameter: exit code 2)
     for pid in "${pids[@]}"; do
         if ! kill -0 "$pid" 2>/dev/null; then
@@ -183,4 +196,15 @@ all_alive
 if [ $hardware -eq 1 ]; then
     "$WS/run.sh" ipmc_driver driver_lifecycle configure activate
 fi
-"$WS/run.sh" ipmc_control "$job" --config "$config" --out "$out" "${job_args[@]}"
+# The job runs in the background so that this script hears a signal at once (bash runs no
+# trap while a foreground command runs): INT or TERM to this script, from Ctrl-C, kill or
+# timeout, is passed on to the job as TERM, which cancels its experiment (0 V, bag closed)
+# and writes a result that says so; then the nodes are stopped.
+"$WS/run.sh" ipmc_control "$job" --config "$config" --out "$out" "${job_args[@]}" &
+job_pid=$!
+trap 'kill -TERM "$job_pid" 2>/dev/null || true' INT TERM
+while :; do
+    if wait "$job_pid"; then status=0; else status=$?; fi
+    kill -0 "$job_pid" 2>/dev/null || break     # wait was cut short by a signal: again
+done
+exit "$status"

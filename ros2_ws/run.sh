@@ -17,6 +17,9 @@ if [ -x "$WS/.venv/bin/python" ]; then
     # shellcheck disable=SC1091
     . "$WS/.venv/bin/activate"
 fi
+# DDS liveliness: a dead node leaves the graph within ~2 s (fastdds.xml), not 20 s.
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$WS/fastdds.xml}"
+export FASTDDS_DEFAULT_PROFILES_FILE="${FASTDDS_DEFAULT_PROFILES_FILE:-$WS/fastdds.xml}"
 # colcon's setup scripts read unset variables; relax -u while sourcing.
 set +u
 # shellcheck disable=SC1091

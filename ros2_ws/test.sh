@@ -17,6 +17,9 @@ export MPLBACKEND=Agg
 # Tests that start DDS participants stay on this machine and on a domain of their own.
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 100 ))}"
+# The test processes themselves are DDS participants too: the same liveliness as run.sh's.
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$WS/fastdds.xml}"
+export FASTDDS_DEFAULT_PROFILES_FILE="${FASTDDS_DEFAULT_PROFILES_FILE:-$WS/fastdds.xml}"
 cd "$REPO"
 ruff check --quiet .
 tests=()

@@ -118,9 +118,10 @@ def test_cancel_leaves_zero_volts_and_the_saved_state(tmp_path):
     with Graph(config, tmp_path, supervisor=True):
         rclpy.init()
         node = rclpy.create_node('ift_cancel_test')
-        commands = []
+        commands, times = [], []
         node.create_subscription(VoltageCommand, 'voltage_command',
-                                 lambda m: commands.append(m.voltage), SAMPLE_QOS)
+                                 lambda m: (commands.append(m.voltage),
+                                            times.append(time.monotonic())), SAMPLE_QOS)
         stop = threading.Event()
         spinner = threading.Thread(target=lambda: [rclpy.spin_once(node, timeout_sec=0.05)
                                                    for _ in iter(stop.is_set, True)])
@@ -132,6 +133,7 @@ def test_cancel_leaves_zero_volts_and_the_saved_state(tmp_path):
             for line in tune.stdout:              # into the second iteration
                 if 'iteration 1 normal' in line:
                     break
+            interrupted_at = time.monotonic()
             os.killpg(tune.pid, signal.SIGINT)    # Ctrl-C: the CLI cancels the goal
             rest = tune.communicate(timeout=60)[0]
             time.sleep(1.0)                       # let the last commands arrive
@@ -145,6 +147,12 @@ def test_cancel_leaves_zero_volts_and_the_saved_state(tmp_path):
     # Cancelled in iteration 1 (its gradient experiment may have finished meanwhile).
     assert state['iteration'] in (1, 2) and len(state['history']) == state['iteration']
     assert len(commands) > 400 and commands[-1] == 0.0   # the runner stopped the controller
+    # Cancel passes CLI -> supervisor -> runner -> controller within a sample period or two
+    # (10 Hz: 0.1 s), not at the next experiment's end.
+    stopped = next(t for t, v in zip(times, commands) if t > interrupted_at and v == 0.0
+                   and all(w == 0.0 for u, w in zip(times, commands) if u >= t))
+    print(f'cancel: 0 V {stopped - interrupted_at:.3f} s after the Ctrl-C')
+    assert stopped - interrupted_at < 0.3
 
 
 def test_a_killed_supervisor_resumes_at_the_last_iteration(tmp_path):

@@ -33,7 +33,7 @@ class ControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         p = declare_settings(self, CONTROLLER_SETTINGS)
-        self.rate_hz = p['rate_hz']
+        self.rate_hz, self.run_id = p['rate_hz'], p['run_id']
         gains = {name: p[name] for name in ('kp', 'ki', 'kd')}
         self.config = PidConfig(
             period_s=1.0 / self.rate_hz, output_min_v=p['output_min_v'],
@@ -166,6 +166,7 @@ class ControllerNode(Node):
         cmd.header.stamp = stamp if stamp is not None else self.get_clock().now().to_msg()
         cmd.sequence = max(sequence, 0)
         cmd.voltage = voltage
+        cmd.run_id = self.run_id
         self.cmd_pub.publish(cmd)
 
 

@@ -12,7 +12,9 @@
    time, and the samples themselves (ExperimentSamples), so a client far from the
    recorder's disk has everything the bag has of the loop.
 Cancel, or no new sample for `sample_timeout_s`: the controller is stopped (0 V) and the
-bag closed, so what was recorded stays readable.
+bag closed, so what was recorded stays readable. A recorder that falls silent (no status for
+`recorder_timeout_s`: killed, hung) stops the experiment too (0 V): nothing unrecorded is
+played, and the result names the bag it left and the command that recovers it.
 
 The action runs in its own thread (MultiThreadedExecutor, reentrant group) and waits on
 events, so service replies and the executor keep running meanwhile; nothing spins.
@@ -44,6 +46,7 @@ from .ros_calls import CallFailed, call_service
 
 NODE_NAME = 'experiment_runner'
 WAKE_S = 0.05     # longest wait between looks at cancel and the sample timeout [s]
+RECORDER_LOST = 'the recorder stopped answering'
 
 
 class ExperimentFailed(Exception):
@@ -69,6 +72,7 @@ class ExperimentRunnerNode(Node):
         self.rest_window_s, self.rest_tolerance_m = p['rest_window_s'], p['rest_tolerance_m']
         self.rest_timeout_s, self.start_margin_s = p['rest_timeout_s'], p['start_margin_s']
         self.sample_timeout_s, self.config_files = p['sample_timeout_s'], p['config_files']
+        self.recorder_timeout_s = p['recorder_timeout_s']
         reject_unknown_overrides(self)
         self.config_text = self._read_configs()
         self.revision = git_revision()
@@ -84,6 +88,7 @@ class ExperimentRunnerNode(Node):
         self.rec_stop = self.create_client(StopRecording, 'recorder/stop', callback_group=group)
         self.group = group
         self.status, self.status_changed = None, threading.Event()
+        self.followed = None             # the last status taken in by follow()
         self.create_subscription(RecorderStatus, 'recorder/status', self.on_status, STATUS_QOS,
                                  callback_group=group)
         self.readings = []               # (monotonic time, displacement), for rest detection
@@ -95,8 +100,8 @@ class ExperimentRunnerNode(Node):
         # One experiment at a time: a goal that arrives while one runs is rejected.
         self.busy, self.busy_lock = False, threading.Lock()
         ActionServer(self, RunExperiment, 'run_experiment', self.execute,
-                     goal_callback=self.on_goal,
-                     cancel_callback=lambda _: CancelResponse.ACCEPT, callback_group=group)
+                     goal_callback=self.on_goal, cancel_callback=self.on_cancel,
+                     callback_group=group)
 
     def on_goal(self, goal):
         with self.busy_lock:
@@ -117,6 +122,10 @@ class ExperimentRunnerNode(Node):
                     raise ConfigError(f"parameter 'config_files': cannot read {path}: "
                                          f"{err}") from err
         return texts
+
+    def on_cancel(self, _):
+        self.status_changed.set()          # wake the experiment's thread now, not at WAKE_S
+        return CancelResponse.ACCEPT
 
     def on_status(self, msg):
         self.status = msg
@@ -150,8 +159,9 @@ class ExperimentRunnerNode(Node):
 
     def _execute(self, goal_handle):
         goal = goal_handle.request
-        result = RunExperiment.Result()
-        controller_armed = recording = False
+        result = RunExperiment.Result(cost_j=float('nan'))    # NaN until a J is known
+        controller_armed, recording = False, ''
+
         try:
             reference = reference_from_msg(goal.reference)
             if not (goal.duration_s > 0 and goal.sample_rate_hz > 0
@@ -196,7 +206,12 @@ class ExperimentRunnerNode(Node):
             except ExperimentFailed as err:
                 self.get_logger().error(str(err))
         status = None
-        if recording:
+        if outcome.startswith(RECORDER_LOST):
+            # Nobody is left to close the bag (bag_recover will): the last status says what
+            # was written.
+            status = self.status if self.status and self.status.bag_path == recording else None
+            result.bag_path = recording
+        elif recording:
             # The bag closed by itself when done; otherwise it is closed now. Either way the
             # reply holds what was written, samples included.
             try:
@@ -210,9 +225,10 @@ class ExperimentRunnerNode(Node):
             result.samples_recorded = status.controller_states
             result.saturated_fraction = status.saturated_fraction
             result.wall_time_s = status.wall_time_s
-            result.samples = status.samples
+            if isinstance(status, StopRecording.Response):   # a status message has no samples
+                result.samples = status.samples
         result.success = outcome == 'done' and status is not None and status.complete
-        result.message = outcome if status is None else (
+        result.message = outcome if status is None or outcome.startswith(RECORDER_LOST) else (
             f'{outcome}: {status.controller_states} samples, recorder: {status.message}')
         if outcome == 'canceled':
             goal_handle.canceled()
@@ -228,11 +244,14 @@ class ExperimentRunnerNode(Node):
         """Follow the recorder's status until the bag is closed: 'done', 'canceled' or why
         the experiment stopped."""
         last_count, last_change = -1, time.monotonic()
+        last_heard = time.monotonic()
         while True:
             self.status_changed.wait(WAKE_S)
             self.status_changed.clear()
             status = self.status
             if status is not None and status.bag_path == bag_path:
+                if status is not self.followed:
+                    self.followed, last_heard = status, time.monotonic()
                 if status.controller_states != last_count:
                     last_count, last_change = status.controller_states, time.monotonic()
                     goal_handle.publish_feedback(RunExperiment.Feedback(
@@ -242,6 +261,10 @@ class ExperimentRunnerNode(Node):
                     return 'done'
             if goal_handle.is_cancel_requested:
                 return 'canceled'
+            if time.monotonic() - last_heard > self.recorder_timeout_s:
+                return (f'{RECORDER_LOST} (no status for {self.recorder_timeout_s:g} s): '
+                        f'stopped at 0 V; what it wrote is in {bag_path}, recover it with: '
+                        f'ros2_ws/run.sh ipmc_control bag_recover {bag_path}')
             if time.monotonic() - last_change > self.sample_timeout_s:
                 return f'no sample for {self.sample_timeout_s:g} s'
 

@@ -23,6 +23,7 @@ from rclpy.action import ActionClient, ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from std_srvs.srv import Trigger
 
 from ipmc_common.ros.node import run_node
 from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
@@ -48,6 +49,14 @@ class Cancelled(Exception):
     pass
 
 
+class RunnerVanished(CallFailed):
+    """The experiment runner left the graph while an experiment ran."""
+
+
+SLICE_S = 0.02      # the tuning thread looks at cancel and the runner this often [s]
+VANISHED_S = 1.0    # a runner missing from the graph this long is gone [s]
+
+
 class IftSupervisorNode(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
@@ -67,6 +76,8 @@ class IftSupervisorNode(Node):
         self.runner = ActionClient(self.client_node, RunExperiment, 'run_experiment')
         self.params = self.create_client(GetParameters, f'{self.controller}/get_parameters',
                                          callback_group=group)
+        self.stop_client = self.create_client(Trigger, f'{self.controller}/stop',
+                                              callback_group=group)
         self.busy = threading.Lock()
         ActionServer(self, Tune, '~/tune', self.execute, callback_group=group,
                      cancel_callback=lambda _: CancelResponse.ACCEPT)
@@ -119,11 +130,22 @@ class IftSupervisorNode(Node):
             result.state_file = str(path)
             state = load_state(path)
             tuner = Tuner(spec.settings, config, state)
-            if state is not None:
-                self.get_logger().info(f'resuming {path} at iteration {state.iteration}')
+            start = tuner.state
+            note = (f'resuming {path} at iteration {start.iteration}' if state is not None
+                    else f'new session, state in {path}')
+            self.get_logger().info(note)
+            # Where the session starts (a resumed one is not at the goal's initial gains).
+            goal_handle.publish_feedback(Tune.Feedback(
+                iteration=start.iteration, phase='start', experiments_done=0,
+                kp=start.gains.kp, ki=start.gains.ki, kd=start.gains.kd, message=note))
             state = tuner.run(run, save=lambda s: save_state(path, s),
                               report=lambda event: self._feedback(goal_handle, event,
                                                                   tuner.state.bags))
+        except RunnerVanished as err:
+            result.message = str(err)
+            self.stop_controller()
+            goal_handle.abort()
+            return
         except (ConfigError, TuningStopped, CallFailed) as err:
             result.message = str(err)
             goal_handle.abort()
@@ -202,16 +224,22 @@ class IftSupervisorNode(Node):
             time.sleep(0.2)
         handle = sent.result()
         done = handle.get_result_async()
-        waited = 0.0
-        while not self.spin_until(done, 0.1):
-            waited += 0.1
+        start, missing_since = time.monotonic(), None
+        while not self.spin_until(done, SLICE_S):
             if goal_handle.is_cancel_requested:
-                self.spin_until(handle.cancel_goal_async(), 10.0)
-                self.spin_until(done, 30.0)
+                self.spin_until(handle.cancel_goal_async(), 5.0)
+                self.spin_until(done, 15.0)
                 if done.done() and done.result().result.bag_path:
                     bags.append(done.result().result.bag_path)
                 raise Cancelled()
-            if waited > self.timeout_s:
+            if self.runner.server_is_ready():
+                missing_since = None
+            elif time.monotonic() - (missing_since or time.monotonic()) > VANISHED_S:
+                raise RunnerVanished(f'the experiment runner vanished during experiment '
+                                     f'{request.label}: controller stopped (0 V)')
+            else:
+                missing_since = missing_since or time.monotonic()
+            if time.monotonic() - start > self.timeout_s:
                 raise CallFailed(f'experiment {request.label} gave no result in '
                                  f'{self.timeout_s:g} s')
         outcome = done.result().result
@@ -220,6 +248,13 @@ class IftSupervisorNode(Node):
         if not outcome.success:
             raise TuningStopped(f'experiment {request.label} failed: {outcome.message}')
         return record_from_msg(outcome.samples, outcome.bag_path)
+
+    def stop_controller(self):
+        """0 V from the controller directly (the runner that would have done it is gone)."""
+        try:
+            call_service(self.stop_client, Trigger.Request(), 'controller stop', 2.0)
+        except CallFailed as err:
+            self.get_logger().error(f'{err}: the actuator watchdog holds 0 V')
 
     def spin_until(self, future, timeout_s: float) -> bool:
         """Serve the runner client (from the tuning thread only) until `future` is done."""

@@ -30,6 +30,8 @@ CONTROLLER_SETTINGS = {
                                      f'gain schedule offset b of {name} [{GAIN_UNITS[name]}]',
                                      -1e7, 1e7)
        for name in ('kp', 'ki', 'kd')},
+    'run_id': Setting('', 'identifier of the run, stamped on every command; the actuator '
+                      'ignores other runs (rig.sh sets it; empty: no check)'),
     'schedule_cutoff_m': Setting(3e-4, 'schedule cut-off: gains held below this |reference| '
                                  '[m]', 1e-6, 0.1),
 }
@@ -53,6 +55,8 @@ RUNNER_SETTINGS = {
                               0.05, 10.0),
     'sample_timeout_s': Setting(10.0, 'abort when no sample arrives for this long [s]',
                                 0.1, 600.0),
+    'recorder_timeout_s': Setting(1.0, 'stop the experiment (0 V) when the recorder has sent '
+                                  'no status for this long [s]', 0.2, 60.0),
     'config_files': Setting([''], 'parameter YAML files of this graph, copied into every bag'),
 }
 

@@ -15,7 +15,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import TransitionCallbackReturn
 
-from ipmc_common.ros.messages import actuator_state
+from ipmc_common.ros.messages import RunFilter, actuator_state
 from ipmc_common.ros.node import run_node
 from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
 from ipmc_common.ros.qos import SAMPLE_QOS as QOS
@@ -39,6 +39,7 @@ class DriverNode(LifecycleNode):
                                   slew_rate_v_per_s=p['slew_rate_v_per_s'],
                                   watchdog_s=p['watchdog_periods'] / self.rate_hz)
         self.board_watchdog_s = p['board_watchdog_s']
+        self.run_filter = RunFilter(p['run_id'], self.get_logger())
         if self.board_watchdog_s < 2.0 / self.rate_hz:
             raise ConfigError(f"'board_watchdog_s' must be at least 2 sample periods "
                               f'({2.0 / self.rate_hz:g} s at {self.rate_hz:g} Hz), got '
@@ -121,6 +122,8 @@ class DriverNode(LifecycleNode):
 
     # --- sampling ---------------------------------------------------------------------------
     def on_command(self, msg: VoltageCommand):
+        if not self.run_filter.accepts(msg):
+            return
         fault = self.safety.command(msg.voltage, time.monotonic())
         if fault:
             self.get_logger().error(fault)

@@ -15,6 +15,8 @@ DRIVER_SETTINGS = {
     'slew_rate_v_per_s': Setting(100.0, 'largest output change per second [V/s]', 0.01, 1e6),
     'watchdog_periods': Setting(3, 'periods without a fresh command before the output goes '
                                 'to 0 V', 1, 1000),
+    'run_id': Setting('', 'identifier of the run; the actuator ignores commands of other '
+                      'runs (rig.sh sets it; empty: no check)'),
     'board_watchdog_s': Setting(0.25, "the board's own watchdog, armed at configure: with no "
                                 'SET for this long the board goes to 0 V by itself, at least '
                                 '2 sample periods [s]', 0.01, 10.0),

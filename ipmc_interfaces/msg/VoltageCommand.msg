@@ -8,3 +8,8 @@ uint64 sequence
 
 # Commanded voltage across the clamp electrodes [V]. Non-finite values are refused (0 V).
 float64 voltage
+
+# The run this command belongs to (rig.sh gives the controller and the actuator the same
+# identifier). An actuator with a run_id of its own ignores commands of any other run, so
+# a second graph on the same ROS domain cannot drive it. "" on both sides: no check.
+string run_id

@@ -71,6 +71,8 @@ PLANT_NODE_SETTINGS = {
     'time_mode': Setting('realtime', 'realtime (wall clock) or lockstep (wait for the command '
                          'of every sample)', choices=('realtime', 'lockstep')),
     'frame_id': Setting('ipmc', 'frame_id of the published states'),
+    'run_id': Setting('', 'identifier of the run; the actuator ignores commands of other '
+                      'runs (rig.sh sets it; empty: no check)'),
     'command_timeout_s': Setting(0.25, 'realtime: with no command for this long the plant '
                                  "goes to 0 V, as a board's own watchdog does; 0: never [s]",
                                  0.0, 10.0),

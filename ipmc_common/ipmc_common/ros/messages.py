@@ -21,3 +21,21 @@ def actuator_state(stamp, frame_id: str, sequence: int, applied_voltage_v: float
     msg.tip_angle = float(tip_angle_rad)
     msg.force = float(force_n)
     return msg
+
+
+class RunFilter:
+    """Commands of this run only. With a run_id (rig.sh gives the controller and the
+    actuator the same one) a VoltageCommand of another run is dropped, and said once per
+    foreign run: a second graph on the same ROS domain cannot drive this actuator."""
+
+    def __init__(self, run_id: str, logger):
+        self.run_id, self.logger, self.refused = run_id, logger, set()
+
+    def accepts(self, command) -> bool:
+        if not self.run_id or command.run_id == self.run_id:
+            return True
+        if command.run_id not in self.refused:
+            self.refused.add(command.run_id)
+            self.logger.error(f'ignoring voltage commands of run {command.run_id!r}: this '
+                              f'actuator belongs to run {self.run_id!r}')
+        return False

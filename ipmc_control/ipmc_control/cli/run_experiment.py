@@ -49,11 +49,13 @@ def main(argv=None):
                                   kp=goal_spec.kp, ki=goal_spec.ki, kd=goal_spec.kd,
                                   label=goal_spec.label)
         reference_to_msg(goal_spec.reference, goal.reference)
-        every = max(1, int(goal_spec.duration_s * goal_spec.sample_rate_hz) // 10)
+        printed = [0]                   # tenths of the experiment printed so far
 
         def on_feedback(fb):
             f = fb.feedback
-            if f.samples_done % every == 0 or f.samples_done == f.samples_total:
+            tenth = 10 * f.samples_done // max(1, f.samples_total)
+            if tenth > printed[0]:          # a line each time another tenth is done
+                printed[0] = tenth
                 print(f'  sample {f.samples_done}/{f.samples_total}: error '
                       f'{f.error_m * 1e6:+.1f} um, J so far {f.cost_j:.3e} m^2', flush=True)
         result, _ = run_goal(node, client, goal, 'run_experiment', on_feedback, args.timeout)

@@ -29,6 +29,11 @@ from .actions import client_node, run_goal
 
 def on_feedback(fb):
     f = fb.feedback
+    if f.phase == 'start':
+        # Where the supervisor starts: a resumed session is not at the initial gains.
+        print(f'tune: {f.message}: iteration {f.iteration} from Kp {f.kp:g} Ki {f.ki:g} '
+              f'Kd {f.kd:g}', flush=True)
+        return
     line = (f'  [{f.experiments_done:2d}] iteration {f.iteration} {f.phase:9s} '
             f'J {f.cost_j:.4e} m^2  next Kp {f.kp:8.1f} Ki {f.ki:8.1f} Kd {f.kd:7.1f}')
     print(line + (f'  ({f.message})' if f.message else ''), flush=True)
@@ -56,8 +61,7 @@ def main(argv=None):
         s = spec.settings
         plan = (f'online, {spec.online_periods} periods, every {spec.online_every}th a '
                 'gradient experiment' if spec.online_every else f'{s.iterations} iterations')
-        print(f'tune: IFT at {s.target_m * 1e3:g} mm, {plan}, from Kp {s.initial.kp:g} '
-              f'Ki {s.initial.ki:g} Kd {s.initial.kd:g}', flush=True)
+        print(f'tune: IFT at {s.target_m * 1e3:g} mm, {plan}', flush=True)
         start = time.monotonic()
         result, _ = run_goal(node, client, tune_goal_from_spec(spec, Tune.Goal()), 'tune',
                              on_feedback, args.timeout)

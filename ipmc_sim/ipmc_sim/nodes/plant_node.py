@@ -24,7 +24,7 @@ import rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from ipmc_common.ros.messages import actuator_state
+from ipmc_common.ros.messages import RunFilter, actuator_state
 from ipmc_common.ros.node import run_node
 from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
 from ipmc_common.ros.qos import SAMPLE_QOS
@@ -48,6 +48,7 @@ class PlantSimNode(Node):
         self.rig = rig_from_settings(self.settings)
         self.mode, self.frame_id = node_settings['time_mode'], node_settings['frame_id']
         self.command_timeout_s = node_settings['command_timeout_s']
+        self.run_filter = RunFilter(node_settings['run_id'], self.get_logger())
         self.last_command_s = time.monotonic()
 
         self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', SAMPLE_QOS)
@@ -81,6 +82,8 @@ class PlantSimNode(Node):
         self.advanced = False
 
     def on_command(self, msg: VoltageCommand):
+        if not self.run_filter.accepts(msg):
+            return
         v = msg.voltage
         if not math.isfinite(v):
             self.get_logger().error(f'non-finite voltage command {v!r}: holding 0 V')

@@ -1,0 +1,222 @@
+"""Faults on the rig's node graph, as real processes: a signal to rig.sh, a server that dies
+under its client, a recorder that dies under the runner. Each must end at 0 V, say what
+happened, and keep what was recorded."""
+import json
+import os
+import signal
+import subprocess
+import threading
+import time
+
+from graph import REPO, RUN, Graph, experiment_config, send_stairs_goal
+import pytest
+import rclpy
+
+from ipmc_common.ros.qos import SAMPLE_QOS
+
+
+class Commands:
+    """Every voltage command on the graph, with the time it arrived, spun in a thread."""
+
+    def __init__(self, name):
+        from ipmc_interfaces.msg import VoltageCommand
+        rclpy.init()
+        self.node = rclpy.create_node(name)
+        self.seen = []
+        self.node.create_subscription(VoltageCommand, 'voltage_command',
+                                      lambda m: self.seen.append((time.monotonic(),
+                                                                  m.voltage)), SAMPLE_QOS)
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self.spin)
+        self.thread.start()
+
+    def spin(self):
+        while not self.stop.is_set():
+            rclpy.spin_once(self.node, timeout_sec=0.02)
+
+    def close(self):
+        self.stop.set()
+        self.thread.join()
+        self.node.destroy_node()
+        rclpy.try_shutdown()
+
+    def zero_after(self, t0):
+        return zero_after(self.seen, t0)
+
+
+def zero_after(seen, t0):
+    """Time of the 0 V command after which no other voltage came, if it came after t0;
+    `seen`: (arrival time, volts) of every command."""
+    last_nonzero = max((t for t, v in seen if v != 0.0), default=None)
+    zeros = [t for t, v in seen if v == 0.0 and t >= t0
+             and (last_nonzero is None or t > last_nonzero)]
+    return zeros[0] if zeros else None
+
+
+def lines_until(proc, text, timeout_s=60):
+    deadline = time.monotonic() + timeout_s
+    for line in proc.stdout:
+        if text in line or time.monotonic() > deadline:
+            return line
+    return ''
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_a_signal_to_rig_sh_alone_cancels_the_experiment(tmp_path, sig):
+    config = experiment_config(tmp_path, run_experiment={'duration_s': 600.0})
+    rig = subprocess.Popen([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out')],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=REPO,
+                           start_new_session=True)
+    assert '  sample ' in lines_until(rig, '  sample ')
+    rig.send_signal(sig)                        # its own PID only, as kill or timeout does
+    rig.communicate(timeout=60)
+    assert rig.returncode != 0
+    result = json.loads((tmp_path / 'out' / 'result.json').read_text())
+    assert 'canceled' in result['message'] and not result['success']
+    assert 0 < result['samples_recorded'] < 6000
+    time.sleep(0.5)
+    left = subprocess.run(['pgrep', '-f', str(config)], capture_output=True, text=True).stdout
+    assert left.strip() == '', f'processes left running: {left}'
+
+
+def test_run_experiment_notices_a_killed_runner(tmp_path):
+    config = experiment_config(tmp_path, run_experiment={'duration_s': 600.0})
+    with Graph(config, tmp_path) as graph:
+        commands = Commands('killed_runner_test')
+        try:
+            client = subprocess.Popen([RUN, 'ipmc_control', 'run_experiment', '--config',
+                                       str(config), '--out', str(tmp_path / 'out')],
+                                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                      text=True, cwd=REPO, start_new_session=True)
+            assert '  sample ' in lines_until(client, '  sample ')
+            killed_at = time.monotonic()
+            os.killpg(graph.procs['experiment_runner'].pid, signal.SIGKILL)
+            output = client.communicate(timeout=30)[0]
+            noticed_s = time.monotonic() - killed_at
+            time.sleep(0.5)
+        finally:
+            commands.close()
+    assert client.returncode == 1
+    assert 'the run_experiment server vanished' in output and 'safe stop' in output
+    assert noticed_s < 5.0, noticed_s
+    assert commands.zero_after(killed_at) is not None      # the controller stopped: 0 V
+
+
+def test_tune_notices_a_killed_supervisor(tmp_path):
+    config = experiment_config(tmp_path, base='ift_tune_1p5mm.yaml',
+                               tune={'iterations': 5, 'label': 'orphan'})
+    with Graph(config, tmp_path, supervisor=True) as graph:
+        commands = Commands('killed_supervisor_test')
+        try:
+            tune = subprocess.Popen([RUN, 'ipmc_control', 'tune', '--config', str(config),
+                                     '--out', str(tmp_path / 'out')], stdout=subprocess.PIPE,
+                                    stderr=subprocess.STDOUT, text=True, cwd=REPO,
+                                    start_new_session=True)
+            assert 'iteration 0 normal' in lines_until(tune, 'iteration 0 normal')
+            killed_at = time.monotonic()
+            os.killpg(graph.procs['ift_supervisor'].pid, signal.SIGKILL)
+            output = tune.communicate(timeout=30)[0]
+            noticed_s = time.monotonic() - killed_at
+            time.sleep(0.5)
+        finally:
+            commands.close()
+    assert tune.returncode == 1
+    assert 'the ift_supervisor/tune server vanished' in output and 'safe stop' in output
+    assert noticed_s < 5.0, noticed_s
+    assert commands.zero_after(killed_at) is not None
+
+
+def test_a_dead_recorder_stops_the_experiment_at_once(tmp_path):
+    from ipmc_interfaces.msg import VoltageCommand
+    config = experiment_config(tmp_path, run_experiment={'duration_s': 600.0})
+    with Graph(config, tmp_path) as graph:
+        rclpy.init()
+        node = rclpy.create_node('dead_recorder_test')
+        seen = []
+        node.create_subscription(VoltageCommand, 'voltage_command',
+                                 lambda m: seen.append((time.monotonic(), m.voltage)),
+                                 SAMPLE_QOS)
+        try:
+            feedback = []
+            handle = send_stairs_goal(node, 600.0, 150.0, 'recorder',
+                                      lambda f: feedback.append(f.feedback.samples_done))
+            done = handle.get_result_async()
+            deadline = time.monotonic() + 30
+            while (not feedback or feedback[-1] < 300) and time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.02)
+            killed_at = time.monotonic()
+            os.killpg(graph.procs['recorder'].pid, signal.SIGKILL)
+            while not done.done() and time.monotonic() < killed_at + 20:
+                rclpy.spin_once(node, timeout_sec=0.02)
+            stopped_s = time.monotonic() - killed_at
+            end = time.monotonic() + 0.3
+            while time.monotonic() < end:
+                rclpy.spin_once(node, timeout_sec=0.02)
+            result = done.result().result
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+    assert stopped_s < 2.5, stopped_s                       # recorder_timeout_s 1 s
+    assert not result.success and 'the recorder stopped answering' in result.message
+    assert result.bag_path and f'bag_recover {result.bag_path}' in result.message
+    assert 300 <= result.samples_recorded < 6000
+    assert zero_after(seen, killed_at) is not None
+    # What it wrote is recovered with the command it names.
+    done = subprocess.run([RUN, 'ipmc_control', 'bag_recover', result.bag_path],
+                          capture_output=True, text=True, cwd=REPO, timeout=60)
+    assert done.returncode == 0, done.stderr
+
+
+def test_a_second_rig_on_the_same_domain_is_refused(tmp_path):
+    """Users export ROS_DOMAIN_ID: a second rig.sh on a domain where a rig graph runs must
+    not start (it would take the first one's samples and goals)."""
+    config = experiment_config(tmp_path, plant_sim={'time_mode': 'realtime'},
+                               run_experiment={'duration_s': 60.0})
+    env = dict(os.environ, ROS_DOMAIN_ID='97')
+    first = subprocess.Popen([str(REPO / 'ros2_ws' / 'rig.sh'), str(config),
+                              str(tmp_path / 'first')], stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True, cwd=REPO, env=env,
+                             start_new_session=True)
+    try:
+        assert '  sample ' in lines_until(first, '  sample ')
+        second = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config),
+                                 str(tmp_path / 'second')], capture_output=True, text=True,
+                                cwd=REPO, env=env, timeout=120)
+        assert second.returncode == 2
+        assert 'ROS domain 97 already has a rig graph' in second.stderr
+        assert list((tmp_path / 'second' / 'logs').iterdir()) == []
+        assert first.poll() is None                  # the first run goes on
+    finally:
+        first.send_signal(signal.SIGTERM)
+        first.communicate(timeout=60)
+    result = json.loads((tmp_path / 'first' / 'result.json').read_text())
+    assert 'canceled' in result['message']           # stopped by us, not by the second run
+
+
+def test_the_actuator_takes_commands_of_its_own_run_only(tmp_path):
+    from ipmc_interfaces.msg import ActuatorState, VoltageCommand
+    config = experiment_config(tmp_path, plant_sim={'time_mode': 'realtime', 'run_id': 'ours'})
+    with Graph(config, tmp_path) as graph:
+        rclpy.init()
+        node = rclpy.create_node('foreign_commands_test')
+        applied = []
+        node.create_subscription(ActuatorState, 'actuator_state',
+                                 lambda m: applied.append(m.applied_voltage), SAMPLE_QOS)
+        pub = node.create_publisher(VoltageCommand, 'voltage_command', SAMPLE_QOS)
+        try:
+            def drive(run_id, seconds=1.5):
+                applied.clear()
+                end = time.monotonic() + seconds
+                while time.monotonic() < end:
+                    pub.publish(VoltageCommand(voltage=2.0, run_id=run_id))
+                    rclpy.spin_once(node, timeout_sec=0.05)
+                return list(applied)
+            theirs = drive('theirs')
+            ours = drive('ours')
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+        log = graph.log_tails()
+    assert theirs and max(abs(v) for v in theirs) == 0.0
+    assert ours and ours[-1] == pytest.approx(2.0)
+    assert "ignoring voltage commands of run 'theirs'" in log
