@@ -220,3 +220,21 @@ def test_the_actuator_takes_commands_of_its_own_run_only(tmp_path):
     assert theirs and max(abs(v) for v in theirs) == 0.0
     assert ours and ours[-1] == pytest.approx(2.0)
     assert "ignoring voltage commands of run 'theirs'" in log
+
+
+def test_the_drivers_clamp_counts_as_saturation(tmp_path):
+    """The driver clamps at 0.5 V under a controller limited to 3 V: the clipped samples are
+    saturated in the result (it read 0.0 before), and the integrator does not wind up."""
+    config = experiment_config(tmp_path, driver={'clamp_v': 0.5, 'hard_limit_v': 0.5},
+                               run_experiment={'duration_s': 10.0, 'reference': {
+                                   'kind': 'step', 'amplitude_m': 1.0e-3}})
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out'),
+                           '--emulate'], capture_output=True, text=True, cwd=REPO, timeout=180)
+    assert done.returncode == 0, done.stdout + done.stderr
+    result = json.loads((tmp_path / 'out' / 'result.json').read_text())
+    assert result['saturated_fraction'] > 0.5, result
+    from ipmc_control.bags import read_experiment, read_loop_record
+    record = read_loop_record(result['bag_path'])
+    applied = read_experiment(result['bag_path']).topics['/actuator_state']['applied_voltage']
+    assert max(abs(applied)) <= 0.5 + 1e-9 and record.output_v.max() < 1.5   # no windup to 3 V
+    assert record.saturated_fraction == pytest.approx(result['saturated_fraction'], abs=0.01)

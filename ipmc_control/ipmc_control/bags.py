@@ -28,7 +28,7 @@ from rosbags.interfaces import (
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from .loop_record import LoopRecord
+from .loop_record import LoopRecord, saturation
 
 METADATA_TOPIC = '/experiment/metadata'
 _NO_TIME = QosTime(sec=0, nsec=0)
@@ -148,9 +148,11 @@ def read_loop_record(path) -> LoopRecord:
         raise BagError(f"'{path}' holds no controller states")
     order = np.argsort(ctrl['experiment_sample'], kind='stable')
     stamps = ctrl['stamp_s'][order]
+    limited = (ctrl['actuator_limited'][order] if 'actuator_limited' in ctrl
+               else np.zeros(order.size, bool))          # bags of before the field
     return LoopRecord(stamps - stamps[0], ctrl['reference'][order],
                       ctrl['measurement'][order], ctrl['output'][order],
-                      ctrl['saturated'][order].astype(bool), str(path))
+                      saturation(ctrl['saturated'][order], limited), str(path))
 
 
 def recover(damaged, output) -> Dict[str, int]:

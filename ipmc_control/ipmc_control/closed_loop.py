@@ -6,9 +6,11 @@ command held, compute u_k, hold it until t_k+1. Used for finite-difference check
 bias studies, the offline studies and the benchmark baseline; experiments on the rig go
 through the node graph.
 """
+import math
+
 import numpy as np
 
-from .loop_record import LoopRecord
+from .loop_record import LoopRecord, saturation
 from .pid import Pid, PidConfig
 from .tuning import Request
 
@@ -19,13 +21,17 @@ def run_loop(rig, pid: Pid, reference_m: np.ndarray) -> LoopRecord:
     y = np.empty_like(r)
     u = np.empty_like(r)
     saturated = np.zeros(r.size, bool)
+    limited = np.zeros(r.size, bool)
     sample = rig.sample
     for k in range(r.size):
         y[k] = sample.displacement_m
-        out = pid.update(r[k], y[k])
-        u[k], saturated[k] = out.output_v, out.saturated
+        # The voltage the rig applied of the previous output, where the rig reports one
+        # (the controller node does the same with ActuatorState.applied_voltage).
+        applied = getattr(sample, 'applied_voltage_v', math.nan) if k else math.nan
+        out = pid.update(r[k], y[k], applied)
+        u[k], saturated[k], limited[k] = out.output_v, out.saturated, out.previous_limited
         sample = rig.advance(u[k])
-    return LoopRecord.sampled(r, y, u, saturated, pid.config.period_s)
+    return LoopRecord.sampled(r, y, u, saturation(saturated, limited), pid.config.period_s)
 
 
 def loop_runner(rig, config: PidConfig, samples: int):

@@ -142,7 +142,7 @@ class ControllerNode(Node):
             gains = self.schedule.gains(r)
             if gains != self.pid.gains:
                 self.pid.set_gains(gains)
-        out = self.pid.update(r, msg.displacement)
+        out = self.pid.update(r, msg.displacement, msg.applied_voltage)
         self.publish_command(msg.sequence, out.output_v, msg.header.stamp)
         state = ControllerState()
         state.header.stamp = msg.header.stamp
@@ -156,6 +156,7 @@ class ControllerNode(Node):
         state.kp, state.ki, state.kd = self.pid.gains.kp, self.pid.gains.ki, self.pid.gains.kd
         state.mode = self.mode
         state.saturated = out.saturated
+        state.actuator_limited = out.previous_limited
         self.state_pub.publish(state)
         self.sample += 1
         if self.sample == samples:

@@ -10,6 +10,15 @@ import numpy as np
 from .cost import tracking_cost
 
 
+def saturation(own, actuator_limited) -> np.ndarray:
+    """Sample k was saturated when the controller limited its output at k or the actuator
+    cut that output short (reported with sample k + 1: ControllerState.actuator_limited)."""
+    own = np.asarray(own, dtype=bool)
+    cut = np.zeros_like(own)
+    cut[:-1] = np.asarray(actuator_limited, dtype=bool)[1:]
+    return own | cut
+
+
 @dataclass(frozen=True)
 class LoopRecord:
     """Sample k of each array is the controller's k-th sample (time_s[0] = 0)."""

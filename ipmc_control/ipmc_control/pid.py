@@ -16,6 +16,13 @@ Anti-windup, as control_toolbox offers it:
 The integral is stored in volts, so Ki changes do not bump the output; on any gain change the
 integrator is also re-based so that the output computed from the last sample is unchanged
 (bumpless parameter change).
+
+The limit may also sit in the actuator (a driver's clamp below the controller's, a slew
+limit): `update` takes the voltage the actuator reports applying for the previous output.
+When it fell short of that output, the previous sample counts as saturated
+(`PidOutput.previous_limited`) and its anti-windup is applied after the fact: clamping takes
+back that sample's increment if it pushed further into the limit; back-calculation tracks the
+applied voltage.
 """
 from dataclasses import dataclass
 import math
@@ -82,8 +89,9 @@ def config_from_parameters(params: dict) -> PidConfig:
 class PidOutput:
     output_v: float        # after saturation [V]
     unsaturated_v: float   # P + I + D before saturation [V]
-    saturated: bool
+    saturated: bool        # limited by the controller's own output limits
     error_m: float         # control error e = r - y [m]
+    previous_limited: bool = False   # the actuator applied less than the previous output
 
 
 class Pid:
@@ -98,16 +106,41 @@ class Pid:
         self._filtered = 0.0       # v_k of the derivative filter [m/s]
         self._previous = None      # y_{k-1} (or e_{k-1}) [m]
         self._last = None          # (e_k, v_k) of the last update, for bumpless changes
+        self._last_output = None   # (u, integrator increment) of the last update
 
     def _proportional_and_derivative(self, gains: Gains, error: float, filtered: float):
         sign = -1.0 if self.config.derivative_on == 'measurement' else 1.0
         return gains.kp * error + sign * gains.kd * filtered
 
-    def update(self, reference_m: float, measurement_m: float) -> PidOutput:
+    # An applied voltage within this of the output is the output [V].
+    LIMITED_TOLERANCE_V = 1e-6
+
+    def _actuator_limited(self, applied_previous_v: float) -> bool:
+        """Anti-windup after the fact for a previous output the actuator cut short."""
+        if self._last_output is None or not math.isfinite(applied_previous_v):
+            return False
+        output, increment = self._last_output
+        shortfall = output - applied_previous_v
+        if abs(shortfall) <= self.LIMITED_TOLERANCE_V * max(1.0, abs(output)):
+            return False
+        if self.config.anti_windup == 'clamping':
+            if increment * shortfall > 0:      # it pushed further into the actuator's limit
+                self.integral_v -= increment
+        else:
+            self.integral_v -= (self.config.period_s / self.config.tracking_time_s) * shortfall
+        self._last_output = None               # taken care of
+        return True
+
+    def update(self, reference_m: float, measurement_m: float,
+               applied_previous_v: float = math.nan) -> PidOutput:
+        """u_k from r_k and y_k; `applied_previous_v`: what the actuator applied of u_k-1 [V]
+        (NaN: not known)."""
         cfg, g = self.config, self.gains
+        previous_limited = self._actuator_limited(applied_previous_v)
         if not (math.isfinite(reference_m) and math.isfinite(measurement_m)):
             # A lost reading must not reach the integrator; hold 0 V for this sample.
-            return PidOutput(0.0, 0.0, False, float('nan'))
+            self._last_output = None
+            return PidOutput(0.0, 0.0, False, float('nan'), previous_limited)
         T = cfg.period_s
         error = reference_m - measurement_m
         signal = measurement_m if cfg.derivative_on == 'measurement' else error
@@ -130,7 +163,8 @@ class Pid:
             increment += (T / cfg.tracking_time_s) * (output - unsaturated)
         self.integral_v += increment
         self._last = (error, self._filtered)
-        return PidOutput(output, unsaturated, saturated, error)
+        self._last_output = (output, increment)
+        return PidOutput(output, unsaturated, saturated, error, previous_limited)
 
     def set_gains(self, gains: Gains):
         """New gains from the next sample on, re-basing the integrator so that the output for

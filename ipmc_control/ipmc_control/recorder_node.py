@@ -29,7 +29,7 @@ from ipmc_interfaces.srv import StartRecording, StopRecording
 
 from .bags import BagError, ExperimentBagWriter, typestore_with
 from .cost import RunningCost
-from .loop_record import LoopRecord
+from .loop_record import LoopRecord, saturation
 from .messages import record_to_msg
 from .node_settings import RECORDER_SETTINGS
 
@@ -58,7 +58,7 @@ class Recording:
         self.written = {topic: set() for topic in TOPICS}
         self.pending = {topic: {} for topic in TOPICS}  # sequence -> (stamp, raw)
         self.cost = RunningCost()                      # of the controller states written
-        self.saturated = 0
+        self.saturated = set()     # experiment samples saturated (loop_record.saturation)
         self.last_error = float('nan')
         self.controller = []      # (experiment_sample, stamp [ns], r, y, u, saturated)
         self.first_write_s = self.last_write_s = None  # steady clock [s]
@@ -77,10 +77,14 @@ class Recording:
                 return
             self.members.add(sequence)
             self.cost.add(state.error)
-            self.saturated += int(state.saturated)
+            k = state.experiment_sample
+            if state.saturated:
+                self.saturated.add(k)
+            if state.actuator_limited and k > 0:
+                self.saturated.add(k - 1)              # the actuator cut sample k-1 short
             self.last_error = state.error
-            self.controller.append((state.experiment_sample, stamp, state.reference,
-                                    state.measurement, state.output, state.saturated))
+            self.controller.append((k, stamp, state.reference, state.measurement,
+                                    state.output, state.saturated, state.actuator_limited))
             self._write(topic, sequence, stamp, raw)
             for other in ('actuator_state', 'voltage_command'):
                 if sequence in self.pending[other]:
@@ -106,7 +110,8 @@ class Recording:
         t0 = rows[0][1] if rows else 0
         return LoopRecord([1e-9 * (row[1] - t0) for row in rows], [row[2] for row in rows],
                           [row[3] for row in rows], [row[4] for row in rows],
-                          [row[5] for row in rows], str(self.writer.path))
+                          saturation([row[5] for row in rows], [row[6] for row in rows]),
+                          str(self.writer.path))
 
 
 class RecorderNode(Node):
@@ -186,7 +191,7 @@ class RecorderNode(Node):
         status.actuator_states = len(rec.written['actuator_state'])
         status.controller_states = n
         status.cost_j = rec.cost.value
-        status.saturated_fraction = rec.saturated / n if n else 0.0
+        status.saturated_fraction = len(rec.saturated) / n if n else 0.0
         status.last_error_m = rec.last_error
         status.wall_time_s = ((rec.last_write_s - rec.first_write_s)
                               if rec.first_write_s is not None else 0.0)

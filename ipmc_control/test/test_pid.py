@@ -1,6 +1,7 @@
 """The discrete PID against hand-computed sequences, anti-windup and bumpless changes."""
 import math
 
+import numpy as np
 import pytest
 
 from ipmc_control.errors import ConfigError
@@ -85,3 +86,41 @@ def test_bad_config_is_named():
         PidConfig(output_min_v=1.0, output_max_v=0.5)
     with pytest.raises(ConfigError, match="'anti_windup' must be one of clamping"):
         PidConfig(anti_windup='none')
+
+
+class ClampedRig:
+    """A first-order plant behind an actuator that clamps at 0.5 V; with `reports` it says
+    what it applied (as ActuatorState.applied_voltage does)."""
+
+    def __init__(self, reports: bool, limit_v=0.5):
+        from linear_rig import LinearRig
+        self.plant, self.limit_v, self.reports, self.applied = LinearRig(), limit_v, reports, 0.0
+
+    @property
+    def sample(self):
+        from types import SimpleNamespace
+        reading = SimpleNamespace(displacement_m=self.plant.y)
+        if self.reports:
+            reading.applied_voltage_v = self.applied
+        return reading
+
+    def advance(self, u):
+        self.applied = min(max(u, -self.limit_v), self.limit_v)
+        self.plant.advance(self.applied)
+        return self.sample
+
+
+@pytest.mark.parametrize('anti_windup', ['clamping', 'back_calculation'])
+def test_a_clamp_in_the_actuator_is_saturation_and_stops_the_windup(anti_windup):
+    """The controller's limit is 3 V, the actuator's 0.5 V. Told what was applied, the PID
+    counts the clipped samples as saturated and its integrator stays near what 0.5 V
+    needs; blind to it, it winds up until its own 3 V limit stops it."""
+    from ipmc_control.closed_loop import run_loop
+    config = PidConfig(period_s=0.1, anti_windup=anti_windup)
+    r = np.full(300, 1e-3)            # 1 mm: beyond what 0.5 V reaches (b/(1-a) 0.5 V = 0.5 mm)
+    seen, blind = Pid(Gains(1000.0, 500.0, 0.0), config), Pid(Gains(1000.0, 500.0, 0.0), config)
+    record = run_loop(ClampedRig(reports=True), seen, r)
+    unseen = run_loop(ClampedRig(reports=False), blind, r)
+    assert record.saturated_fraction > 0.9 and unseen.saturated_fraction < 0.9
+    assert abs(seen.integral_v) < 0.6            # about the 0.5 V the plant gets, less Kp e
+    assert blind.integral_v > 2.0                # wound up against a limit it cannot see

@@ -29,5 +29,11 @@ float64 kd
 # "pid" or "gain_scheduled"; "idle" when no experiment runs.
 string mode
 
-# True when the output was limited by the saturation bounds at this sample.
+# True when the output was limited by the controller's own bounds at this sample.
 bool saturated
+
+# True when the actuator applied less than the previous sample's output (its own clamp or
+# slew limit): that previous sample was saturated too, wherever the limit sits. A record of
+# the experiment marks sample k saturated when `saturated` holds at k or `actuator_limited`
+# at k + 1 (ipmc_control.loop_record.saturation).
+bool actuator_limited
