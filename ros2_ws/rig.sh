@@ -57,7 +57,11 @@ if [ ${#args[@]} -lt 1 ]; then
 fi
 config="$(cd "$(dirname "${args[0]}")" && pwd)/$(basename "${args[0]}")"
 out="${args[1]:-$REPO/out/$(basename "$config" .yaml)}"
-mkdir -p "$out/logs"
+if ! mkdir -p "$out/logs" 2>/dev/null || ! touch "$out/logs/.write_probe" 2>/dev/null; then
+    echo "[rig] cannot use the output folder '$out': not a folder, or not writable" >&2
+    exit 2
+fi
+rm -f "$out/logs/.write_probe"
 out="$(cd "$out" && pwd)"
 
 "$WS/setup.sh" >/dev/null

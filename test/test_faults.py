@@ -238,3 +238,57 @@ def test_the_drivers_clamp_counts_as_saturation(tmp_path):
     applied = read_experiment(result['bag_path']).topics['/actuator_state']['applied_voltage']
     assert max(abs(applied)) <= 0.5 + 1e-9 and record.output_v.max() < 1.5   # no windup to 3 V
     assert record.saturated_fraction == pytest.approx(result['saturated_fraction'], abs=0.01)
+
+
+def in_small_folder(folder, command, options):
+    """`command` where `folder` is a tmpfs mounted with `options` (size=16k, ro)."""
+    return ['unshare', '--mount', '--propagation', 'private', 'sh', '-c',
+            f'mount -t tmpfs -o {options} none "$0" && exec "$@"', str(folder), *command]
+
+
+@pytest.mark.parametrize('options, cause', [('size=16k', 'the disk is full'),
+                                            ('ro', 'Read-only file system')])
+def test_an_output_folder_that_cannot_take_the_files_is_named(tmp_path, options, cause):
+    from graph import can_hide_folders
+    if not can_hide_folders():
+        pytest.skip('no mount namespaces here (unshare)')
+    folder = tmp_path / 'disk'
+    folder.mkdir()
+    simulate = [RUN, 'ipmc_sim', 'simulate', '--config',
+                str(REPO / 'config' / 'simulate_step_3v.yaml'), '--out', str(folder / 'out')]
+    done = subprocess.run(in_small_folder(folder, simulate, options), capture_output=True,
+                          text=True, cwd=REPO, timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert f"output folder '{folder / 'out'}' cannot take the results: {cause}" in done.stderr
+    assert 'Traceback' not in done.stderr
+
+
+def test_an_output_path_that_is_a_file_is_named(tmp_path):
+    taken = tmp_path / 'taken'
+    taken.write_text('a file')
+    for command in ([RUN, 'ipmc_sim', 'simulate', '--config',
+                     str(REPO / 'config' / 'simulate_step_3v.yaml'), '--out', str(taken)],
+                    [RUN, 'ipmc_control', 'run_experiment', '--config',
+                     str(REPO / 'config' / 'pid_stairs_1mm.yaml'), '--out', str(taken),
+                     '--check']):
+        done = subprocess.run(command, capture_output=True, text=True, cwd=REPO, timeout=120)
+        assert done.returncode == 2 and f"output folder '{taken}' is a file" in done.stderr
+        assert 'Traceback' not in done.stderr
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'),
+                           str(REPO / 'config' / 'pid_stairs_1mm.yaml'), str(taken)],
+                          capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert done.returncode == 2 and 'cannot use the output folder' in done.stderr
+
+
+def test_bag_recover_refuses_junk_and_an_existing_output(tmp_path):
+    junk = tmp_path / 'junk'
+    junk.mkdir()
+    (junk / 'junk.mcap').write_bytes(os.urandom(4096))
+    done = subprocess.run([RUN, 'ipmc_control', 'bag_recover', str(junk)], capture_output=True,
+                          text=True, cwd=REPO, timeout=60)
+    assert done.returncode == 2 and 'is not an MCAP file' in done.stderr
+    (tmp_path / 'junk_recovered').mkdir()
+    done = subprocess.run([RUN, 'ipmc_control', 'bag_recover', str(junk)], capture_output=True,
+                          text=True, cwd=REPO, timeout=60)
+    assert done.returncode == 2 and 'exists already' in done.stderr
+    assert 'Traceback' not in done.stderr

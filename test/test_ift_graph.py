@@ -180,6 +180,13 @@ def test_a_killed_supervisor_resumes_at_the_last_iteration(tmp_path):
     assert resumed['history'][:len(saved['history'])] == saved['history']
     assert len(resumed['history']) == 2 and resumed['final'] is not None
     assert 'resuming' in (tmp_path / 'logs' / 'ift_supervisor.log').read_text()
+    # The CLI says where the session starts, and its result lists the bags of before the
+    # kill too (2 iterations of normal + gradient, and the final: at least 5).
+    header = done.stdout.split('tune: resuming')[1].split('\n')[0]
+    assert f"iteration {saved['iteration']} from Kp" in header
+    tuning = json.loads((tmp_path / 'out2' / 'tuning.json').read_text())
+    assert len(tuning['bag_paths']) >= 5
+    assert tuning['bag_paths'][:len(saved['bags'])] == saved['bags']
 
 
 def test_online_ift_inserts_a_gradient_period_every_kth(tmp_path):

@@ -31,6 +31,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from .loop_record import LoopRecord, saturation
 
 METADATA_TOPIC = '/experiment/metadata'
+_MCAP_MAGIC = b'\x89MCAP0\r\n'
 _NO_TIME = QosTime(sec=0, nsec=0)
 
 
@@ -162,10 +163,18 @@ def recover(damaged, output) -> Dict[str, int]:
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
 
-    damaged = pathlib.Path(damaged)
+    damaged, output = pathlib.Path(damaged), pathlib.Path(output)
+    if not damaged.exists():
+        raise BagError(f"'{damaged}' does not exist")
     files = sorted(damaged.glob('*.mcap')) if damaged.is_dir() else [damaged]
     if not files:
         raise BagError(f"no .mcap file in '{damaged}'")
+    if output.exists():
+        raise BagError(f"'{output}' exists already (recovered before?): remove it or give "
+                       'another --out')
+    with open(files[0], 'rb') as stream:
+        if stream.read(len(_MCAP_MAGIC)) != _MCAP_MAGIC:
+            raise BagError(f"'{files[0]}' is not an MCAP file (no MCAP magic at its start)")
     schemas, channels, messages = {}, {}, []
     with open(files[0], 'rb') as stream:
         try:
@@ -178,6 +187,9 @@ def recover(damaged, output) -> Dict[str, int]:
                     messages.append(record)
         except (McapError, EOFError, ValueError, OSError, struct.error):
             pass   # the torn end of the file: everything before it is kept
+    if not any(record.channel_id in channels for record in messages):
+        raise BagError(f"'{files[0]}' holds no complete message to recover (it broke before "
+                       'its first flushed chunk)')
     store = get_typestore(Stores.ROS2_JAZZY)
     for schema in schemas.values():
         store.register(get_types_from_msg(schema.data.decode(), schema.name))

@@ -76,3 +76,21 @@ def test_recover_keeps_every_flushed_chunk(store, tmp_path):
     assert counts['/actuator_state'] == 50
     data = read_experiment(tmp_path / 'recovered')
     assert data.topics['/actuator_state']['sequence'].tolist() == list(range(50))
+
+
+def test_recovery_refuses_what_is_not_a_bag(tmp_path):
+    junk = tmp_path / 'junk'
+    junk.mkdir()
+    (junk / 'junk.mcap').write_bytes(bytes(range(256)) * 64)
+    with pytest.raises(BagError, match='is not an MCAP file'):
+        recover(junk, tmp_path / 'out')
+    torn = tmp_path / 'torn'
+    torn.mkdir()
+    (torn / 'torn.mcap').write_bytes(b'\x89MCAP0\r\n' + b'\x00' * 10)   # broke at once
+    with pytest.raises(BagError, match='holds no complete message'):
+        recover(torn, tmp_path / 'out')
+    with pytest.raises(BagError, match='does not exist'):
+        recover(tmp_path / 'nothing', tmp_path / 'out')
+    (tmp_path / 'out').mkdir()
+    with pytest.raises(BagError, match='exists already'):
+        recover(torn, tmp_path / 'out')

@@ -89,16 +89,26 @@ class Recorded:
         path = pathlib.Path(path)
         try:
             with path.open(newline='') as f:
-                reader = csv.DictReader(f)
-                columns = set(reader.fieldnames or ())
-                if not {'time_s', 'voltage_v'} <= columns:
-                    raise ConfigError(f"recorded input '{path}' must have columns time_s, "
-                                      f"voltage_v; got {reader.fieldnames}")
-                rows = [(float(r['time_s']), float(r['voltage_v'])) for r in reader]
+                lines = list(csv.reader(f))
         except OSError as err:
             raise ConfigError(f"cannot read recorded input '{path}': {err.strerror}") from err
-        except ValueError as err:
-            raise ConfigError(f"recorded input '{path}': non-numeric value ({err})") from err
+        except (UnicodeDecodeError, csv.Error) as err:
+            raise ConfigError(f"recorded input '{path}' is not a CSV text file ({err})") from err
+        header = lines[0] if lines else []
+        if not {'time_s', 'voltage_v'} <= set(header):
+            raise ConfigError(f"recorded input '{path}' must have columns time_s, "
+                              f"voltage_v; got {header}")
+        columns = (header.index('time_s'), header.index('voltage_v'))
+        rows = []
+        for number, cells in enumerate(lines[1:], start=2):
+            if len(cells) != len(header):
+                raise ConfigError(f"recorded input '{path}', line {number}: {len(cells)} "
+                                  f'cells, the header has {len(header)}')
+            try:
+                rows.append(tuple(float(cells[c]) for c in columns))
+            except ValueError:
+                raise ConfigError(f"recorded input '{path}', line {number}: non-numeric "
+                                  f'time_s or voltage_v {[cells[c] for c in columns]}') from None
         if not rows:
             raise ConfigError(f"recorded input '{path}' has no samples")
         t, v = zip(*rows)

@@ -10,6 +10,8 @@ import pathlib
 
 import numpy as np
 
+from ipmc_common.output import output_folder
+
 GRAM_FORCE_N = 9.80665e-3
 
 
@@ -104,8 +106,7 @@ class OutputFolder:
     """Collects files as <name>.partial and renames them all at `commit()`."""
 
     def __init__(self, path):
-        self.path = pathlib.Path(path)
-        self.path.mkdir(parents=True, exist_ok=True)
+        self.path = output_folder(path)        # ConfigError when it cannot take the files
         self.pending = []
 
     def file(self, name: str) -> pathlib.Path:

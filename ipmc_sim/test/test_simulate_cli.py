@@ -92,6 +92,15 @@ def test_recorded_input_is_held(experiment_dir):
     (experiment_dir / 'rec.csv').write_text('time_s,voltage_v\n0.0,0.5\n0.0,1.0\n')
     with pytest.raises(ConfigError, match='time_s must be strictly increasing'):
         load_experiment(path)
+    cases = [('time_s,voltage_v\n0.0,0.5\n1.0,1.0,7\n', r'line 3: 3 cells, the header has 2'),
+             ('time_s,voltage_v\n0.0,0.5\n1.0\n', r'line 3: 1 cells, the header has 2'),
+             ('time_s,voltage_v\n0.0,abc\n', r"line 2: non-numeric time_s or voltage_v"),
+             (b'\xff\xfe\x00\x01', 'is not a CSV text file')]
+    for text, message in cases:
+        target = experiment_dir / 'rec.csv'
+        target.write_bytes(text) if isinstance(text, bytes) else target.write_text(text)
+        with pytest.raises(ConfigError, match=message):
+            load_experiment(path)
 
 
 def test_other_signal_kinds(experiment_dir):

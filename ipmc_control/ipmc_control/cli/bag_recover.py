@@ -4,6 +4,8 @@
 
 Keeps every message of the complete MCAP chunks (the recorder flushes one every
 `flush_period_s`) and writes a new bag with metadata.yaml; prints the count per topic.
+Exit 2, naming the cause, when the input is no MCAP file, holds no complete message, or the
+output exists already.
 """
 import argparse
 import pathlib
@@ -21,9 +23,12 @@ def main(argv=None):
     out = pathlib.Path(args.out) if args.out else source.with_name(source.name + '_recovered')
     try:
         counts = recover(source, out)
-    except (BagError, OSError) as err:
+    except BagError as err:
         print(f'bag_recover: {err}', file=sys.stderr)
-        return 1
+        return 2
+    except OSError as err:
+        print(f'bag_recover: {err.filename or source}: {err.strerror}', file=sys.stderr)
+        return 2
     for topic, n in sorted(counts.items()):
         print(f'{topic}: {n} messages')
     print(f'recovered bag: {out}')

@@ -12,7 +12,6 @@ Exit 0 when every run succeeded, 1 otherwise, 2 on a bad config.
 """
 import argparse
 import json
-import pathlib
 import sys
 
 import rclpy
@@ -21,6 +20,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
 from ipmc_common.errors import ConfigError
+from ipmc_common.output import output_folder, writes_reported
 from ipmc_common.parameter_files import load_document
 from ipmc_interfaces.action import RunExperiment
 
@@ -38,7 +38,7 @@ def set_controller(node, client, values: dict):
         raise ConfigError(f'the controller refused {sorted(values)}: {reasons}')
 
 
-def main(argv=None):
+def _main(argv):
     parser = argparse.ArgumentParser(prog='compare', description=__doc__.split('\n')[0])
     parser.add_argument('--config', required=True, help='YAML with a compare: section')
     parser.add_argument('--out', required=True, help='output folder (created)')
@@ -48,13 +48,12 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         plan = load_compare(load_document(args.config), args.pid_from)
+        out = output_folder(args.out, check_only=args.check)
     except ConfigError as err:
         print(f'compare: {args.config}: {err}', file=sys.stderr)
         return 2
     if args.check:
         return 0
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     rows, records, ok = {}, {}, True
     gains = plan.gains
     try:
@@ -103,6 +102,11 @@ def main(argv=None):
         plot_comparison(name, records[name], out / f'{name}.png')
     print((out / 'report.md').read_text())
     return 0 if ok else 1
+
+
+def main(argv=None):
+    with writes_reported('compare'):
+        return _main(argv)
 
 
 if __name__ == '__main__':

@@ -8,10 +8,10 @@ trend checks) and study.json. Exit 0 when it ran, 2 on a bad config.
 """
 import argparse
 import json
-import pathlib
 import sys
 
 from ipmc_common.errors import ConfigError
+from ipmc_common.output import output_folder, writes_reported
 from ipmc_common.parameter_files import load_document
 
 from ..studies.rig_study import load_study, run_study, study_markdown
@@ -26,7 +26,7 @@ def print_result(variant, target, row):
               f"{row['improvement_percent']:5.1f}% better", flush=True)
 
 
-def main(argv=None):
+def _main(argv):
     parser = argparse.ArgumentParser(prog='rig_study', description=__doc__.split('\n')[0])
     parser.add_argument('--config', required=True, help='YAML with plant_sim, controller, '
                         'tune and rig_study sections (or their base files)')
@@ -35,16 +35,20 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         plan = load_study(load_document(args.config))
+        out = output_folder(args.out, check_only=False)
     except ConfigError as err:
         print(f'rig_study: {args.config}: {err}', file=sys.stderr)
         return 2
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     results = run_study(plan, args.jobs, print_result)
     (out / 'study.json').write_text(json.dumps(results, indent=1, default=float) + '\n')
     (out / 'study.md').write_text(study_markdown(results))
     print((out / 'study.md').read_text().split('\n## ')[0])
     return 0
+
+
+def main(argv=None):
+    with writes_reported('rig_study'):
+        return _main(argv)
 
 
 if __name__ == '__main__':

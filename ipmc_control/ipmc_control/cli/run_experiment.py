@@ -9,12 +9,12 @@ Exit 0 on success, 1 on a failed experiment, 2 on a bad config.
 """
 import argparse
 import json
-import pathlib
 import sys
 
 from rclpy.action import ActionClient
 
 from ipmc_common.errors import ConfigError
+from ipmc_common.output import output_folder, writes_reported
 from ipmc_common.parameter_files import load_document
 from ipmc_interfaces.action import RunExperiment
 
@@ -24,7 +24,7 @@ from ..plots import plot_experiment
 from .actions import client_node, run_goal
 
 
-def main(argv=None):
+def _main(argv):
     parser = argparse.ArgumentParser(prog='run_experiment', description=__doc__.split('\n')[0])
     parser.add_argument('--config', required=True, help='experiment parameter YAML')
     parser.add_argument('--out', required=True, help='output folder (created)')
@@ -34,13 +34,12 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         goal_spec = load_goal(load_document(args.config))
+        out = output_folder(args.out, check_only=args.check)
     except ConfigError as err:
         print(f'run_experiment: {args.config}: {err}', file=sys.stderr)
         return 2
     if args.check:
         return 0
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
 
     with client_node('run_experiment') as node:
         client = ActionClient(node, RunExperiment, 'run_experiment')
@@ -72,6 +71,11 @@ def main(argv=None):
                         out / 'experiment.png')
         print(f'plot: {out / "experiment.png"}')
     return 0 if result.success else 1
+
+
+def main(argv=None):
+    with writes_reported('run_experiment'):
+        return _main(argv)
 
 
 if __name__ == '__main__':

@@ -14,13 +14,13 @@ Exit 0 when every target tuned, 1 otherwise, 2 on a bad config.
 """
 import argparse
 import json
-import pathlib
 import sys
 
 from rclpy.action import ActionClient
 import yaml
 
 from ipmc_common.errors import ConfigError
+from ipmc_common.output import output_folder, writes_reported
 from ipmc_common.parameter_files import load_document
 from ipmc_interfaces.action import Tune
 
@@ -35,7 +35,7 @@ from .actions import client_node, run_goal
 from .tune import on_feedback
 
 
-def main(argv=None):
+def _main(argv):
     parser = argparse.ArgumentParser(prog='sweep', description=__doc__.split('\n')[0])
     parser.add_argument('--config', required=True, help='YAML with tune: and sweep: sections')
     parser.add_argument('--out', required=True, help='output folder (created)')
@@ -46,13 +46,12 @@ def main(argv=None):
         document = load_document(args.config)
         targets, cutoff = load_sweep(document)
         specs = specs_per_target(load_tune(document), targets)
+        out = output_folder(args.out, check_only=args.check)
     except ConfigError as err:
         print(f'sweep: {args.config}: {err}', file=sys.stderr)
         return 2
     if args.check:
         return 0
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     with client_node('sweep') as node:
         client = ActionClient(node, Tune, 'ift_supervisor/tune')
         rows, failed = [], []
@@ -94,6 +93,11 @@ def main(argv=None):
     print((out / 'table_2_3.md').read_text())
     print(f'sweep: table, schedule and plot in {out}')
     return 0 if not failed else 1
+
+
+def main(argv=None):
+    with writes_reported('sweep'):
+        return _main(argv)
 
 
 if __name__ == '__main__':

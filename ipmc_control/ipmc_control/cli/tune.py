@@ -11,13 +11,13 @@ Exit 0 on success, 1 on a failed session, 2 on a bad config.
 """
 import argparse
 import json
-import pathlib
 import sys
 import time
 
 from rclpy.action import ActionClient
 
 from ipmc_common.errors import ConfigError
+from ipmc_common.output import output_folder, writes_reported
 from ipmc_common.parameter_files import load_document
 from ipmc_interfaces.action import Tune
 
@@ -39,7 +39,7 @@ def on_feedback(fb):
     print(line + (f'  ({f.message})' if f.message else ''), flush=True)
 
 
-def main(argv=None):
+def _main(argv):
     parser = argparse.ArgumentParser(prog='tune', description=__doc__.split('\n')[0])
     parser.add_argument('--config', required=True, help='parameter YAML with a tune: section')
     parser.add_argument('--out', required=True, help='output folder (created)')
@@ -49,13 +49,12 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         spec = load_tune(load_document(args.config))
+        out = output_folder(args.out, check_only=args.check)
     except ConfigError as err:
         print(f'tune: {args.config}: {err}', file=sys.stderr)
         return 2
     if args.check:
         return 0
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     with client_node('tune') as node:
         client = ActionClient(node, Tune, 'ift_supervisor/tune')
         s = spec.settings
@@ -93,6 +92,11 @@ def main(argv=None):
         print(f'tuned gains: Kp {result.final_kp:.2f} V/m, Ki {result.final_ki:.2f} V/(m s), '
               f'Kd {result.final_kd:.2f} V s/m')
     return 0 if result.success else 1
+
+
+def main(argv=None):
+    with writes_reported('tune'):
+        return _main(argv)
 
 
 if __name__ == '__main__':

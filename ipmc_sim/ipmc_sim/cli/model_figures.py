@@ -8,6 +8,7 @@ import sys
 import numpy as np
 
 from ipmc_common.errors import IpmcError
+from ipmc_common.output import writes_reported
 
 from .. import report, studies
 from ..model.parameters import load_parameters
@@ -104,7 +105,7 @@ def table_markdown(title, rows):
     return lines + ['']
 
 
-def main(argv=None) -> int:
+def _main(argv) -> int:
     parser = argparse.ArgumentParser(prog='model_figures', description=__doc__.splitlines()[0])
     parser.add_argument('--parameters', required=True, help='material parameter YAML')
     parser.add_argument('--out', required=True, help='output folder')
@@ -114,7 +115,11 @@ def main(argv=None) -> int:
     except IpmcError as err:
         print(f'model_figures: {err}', file=sys.stderr)
         return 2
-    out = report.OutputFolder(args.out)
+    try:
+        out = report.OutputFolder(args.out)
+    except IpmcError as err:
+        print(f'model_figures: {err}', file=sys.stderr)
+        return 2
     try:
         base = Plant(params.identification_geometry, params)
         fig_steps(out, base, 'Figs. 2.8/2.9 equivalent: 24 mm sample, 1-3 V steps',
@@ -154,6 +159,11 @@ def main(argv=None) -> int:
     print(f'model_figures: wrote figures and summary.md to {out.path}')
     print('\n'.join(md))
     return 0
+
+
+def main(argv=None) -> int:
+    with writes_reported('model_figures'):
+        return _main(argv)
 
 
 if __name__ == '__main__':

@@ -6,12 +6,13 @@ import argparse
 import sys
 
 from ipmc_common.errors import IpmcError
+from ipmc_common.output import writes_reported
 
 from .. import report
 from ..experiment import load_experiment
 
 
-def main(argv=None) -> int:
+def _main(argv) -> int:
     parser = argparse.ArgumentParser(prog='simulate', description=__doc__.splitlines()[0])
     parser.add_argument('--config', required=True, help='experiment YAML (node "simulate")')
     parser.add_argument('--out', required=True, help='output folder (created if missing)')
@@ -24,7 +25,11 @@ def main(argv=None) -> int:
     except IpmcError as err:
         print(f'simulate: {err}', file=sys.stderr)
         return 2
-    out = report.OutputFolder(args.out)
+    try:
+        out = report.OutputFolder(args.out)
+    except IpmcError as err:
+        print(f'simulate: {err}', file=sys.stderr)
+        return 2
     try:
         out.write_csv('signals.csv', report.columns(result))
         report.plot_result(out.file('signals.png'), result, experiment.source.name)
@@ -37,6 +42,11 @@ def main(argv=None) -> int:
         raise
     print(f'simulate: wrote signals.csv, signals.png, summary.json to {out.path}')
     return 0
+
+
+def main(argv=None) -> int:
+    with writes_reported('simulate'):
+        return _main(argv)
 
 
 if __name__ == '__main__':
