@@ -41,15 +41,20 @@ def can_hide_folders() -> bool:
 class Graph:
     """The four nodes of the simulated rig (and the ift_supervisor with `supervisor=True`),
     each a process, on the test's ROS domain. Nodes named in `blind` run without sight of
-    the bag folder (without_folder)."""
+    the bag folder (without_folder). With `emulator_args` (a list, possibly empty) the
+    driver and the device emulator take plant_sim's place, as `rig.sh --emulate` does."""
 
     def __init__(self, config: pathlib.Path, workdir: pathlib.Path, supervisor=False,
-                 blind=()):
+                 blind=(), emulator_args=None):
         self.config, self.workdir = config, workdir
         self.logs = workdir / 'logs'
         self.logs.mkdir(parents=True, exist_ok=True)
         self.bags = workdir / 'bags'
         self.nodes = dict(NODES, **({'ift_supervisor': 'ipmc_control'} if supervisor else {}))
+        self.emulator_args = emulator_args
+        if emulator_args is not None:
+            del self.nodes['plant_sim']
+            self.nodes = {'driver': 'ipmc_driver', **self.nodes}
         self.blind = set(blind)
         self.procs = {}
 
@@ -58,7 +63,10 @@ class Graph:
         chain = [str(f) for f in file_chain(self.config)]    # as rig.sh passes them
         extra = {'experiment_runner': ['-p', f'bag_root:={self.bags}',
                                        '-p', f'config_files:=[{",".join(chain)}]'],
-                 'ift_supervisor': ['-p', f'state_dir:={self.workdir / "ift_state"}']}
+                 'ift_supervisor': ['-p', f'state_dir:={self.workdir / "ift_state"}'],
+                 'driver': ['-p', f'port:={self.workdir / "rig.pty"}']}
+        if self.emulator_args is not None:      # a real rig: no reset, wait for rest
+            extra['experiment_runner'] += ['-p', "plant_reset_service:=''"]
         command = [RUN, self.nodes[exe], exe, '--ros-args',
                    *[arg for f in chain for arg in ('--params-file', f)], *extra.get(exe, [])]
         if exe in self.blind:
@@ -74,11 +82,31 @@ class Graph:
         if done.returncode != 0:
             raise RuntimeError(f'graph did not come up: {done.stderr}\n{self.log_tails()}')
 
+    def start_emulator(self):
+        pty = self.workdir / 'rig.pty'
+        self.procs['device_emulator'] = subprocess.Popen(
+            [RUN, 'ipmc_sim', 'device_emulator', '--config', str(self.config), '--link',
+             str(pty), *self.emulator_args], stdout=open(self.logs / 'device_emulator.log', 'a'),
+            stderr=subprocess.STDOUT, cwd=REPO, start_new_session=True)
+        deadline = time.monotonic() + 30
+        while not pty.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+
+    def lifecycle(self, *transitions):
+        return subprocess.run([RUN, 'ipmc_driver', 'driver_lifecycle', *transitions],
+                              capture_output=True, text=True, cwd=REPO, timeout=60)
+
     def __enter__(self):
+        if self.emulator_args is not None:
+            self.start_emulator()
         for exe in self.nodes:
             self.start(exe)
         try:
             self.wait_for(*self.nodes)
+            if self.emulator_args is not None:
+                done = self.lifecycle('configure', 'activate')
+                if done.returncode != 0:
+                    raise RuntimeError(f'driver did not activate: {done.stderr}')
         except RuntimeError:
             self.__exit__()
             raise

@@ -54,7 +54,7 @@ class RunnerVanished(CallFailed):
 
 
 SLICE_S = 0.02      # the tuning thread looks at cancel and the runner this often [s]
-VANISHED_S = 1.0    # a runner missing from the graph this long is gone [s]
+VANISHED_S = 0.5    # a runner missing from the graph this long is gone [s]
 
 
 class IftSupervisorNode(Node):

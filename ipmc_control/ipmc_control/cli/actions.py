@@ -23,7 +23,7 @@ from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
 SLICE_S = 0.02           # spin slices: the longest a signal waits to be seen [s]
-VANISHED_S = 1.0         # a server missing from the graph this long is gone [s]
+VANISHED_S = 0.5         # a server missing from the graph this long is gone [s]
 REPEAT_S = 2.0           # a second signal within this of the first is the same one [s]
 CANCEL_WAIT_S = 15.0     # how long a cancelled goal's result is waited for [s]
 
