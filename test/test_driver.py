@@ -128,12 +128,18 @@ def test_deactivate_sets_zero_on_the_device(rig):
     assert answer[0] == 'MEAS' and float(answer[3]) == 0.0
 
 
+# The tests below start a driver of their own while the module's rig fixture may still run
+# one: they use a ROS domain of their own.
+OWN_DOMAIN = (int(os.environ.get('ROS_DOMAIN_ID', '0')) + 50) % 200 + 1
+OWN_ENV = dict(os.environ, ROS_DOMAIN_ID=str(OWN_DOMAIN))
+
+
 def start_emulator(tmp, *args):
     pty = tmp / 'board.pty'
     emulator = subprocess.Popen([RUN, 'ipmc_sim', 'device_emulator', '--config',
                                  str(REPO / 'config' / 'pid_stairs_1mm.yaml'), '--link', str(pty),
                                  *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                text=True, cwd=REPO, start_new_session=True)
+                                text=True, cwd=REPO, start_new_session=True, env=OWN_ENV)
     assert emulator.stdout.readline().startswith('/dev/'), 'emulator did not start'
     return emulator, pty
 
@@ -150,10 +156,10 @@ def test_a_board_without_a_watchdog_is_refused(tmp_path):
     log = tmp_path / 'driver.log'
     driver = subprocess.Popen([RUN, 'ipmc_driver', 'driver', '--ros-args', '-p', f'port:={pty}'],
                               stdout=open(log, 'w'), stderr=subprocess.STDOUT, cwd=REPO,
-                              start_new_session=True)
+                              start_new_session=True, env=OWN_ENV)
     try:
         done = subprocess.run([RUN, 'ipmc_driver', 'driver_lifecycle', 'configure'],
-                              capture_output=True, text=True, cwd=REPO, timeout=60)
+                              capture_output=True, text=True, cwd=REPO, timeout=60, env=OWN_ENV)
     finally:
         stop(driver, emulator)
     assert done.returncode == 1 and 'configure refused' in done.stderr
@@ -169,13 +175,14 @@ def test_a_killed_driver_leaves_zero_volts_on_the_board(tmp_path):
     driver = subprocess.Popen([RUN, 'ipmc_driver', 'driver', '--ros-args', '-p', f'port:={pty}',
                                '-p', 'board_watchdog_s:=0.25'],
                               stdout=open(tmp_path / 'driver.log', 'w'),
-                              stderr=subprocess.STDOUT, cwd=REPO, start_new_session=True)
+                              stderr=subprocess.STDOUT, cwd=REPO, start_new_session=True,
+                              env=OWN_ENV)
     context = rclpy.context.Context()
-    rclpy.init(context=context)
+    rclpy.init(context=context, domain_id=OWN_DOMAIN)
     node = rclpy.create_node('killed_driver_test', context=context)
     try:
         done = subprocess.run([RUN, 'ipmc_driver', 'driver_lifecycle', 'configure', 'activate'],
-                              capture_output=True, text=True, cwd=REPO, timeout=60)
+                              capture_output=True, text=True, cwd=REPO, timeout=60, env=OWN_ENV)
         assert done.returncode == 0, done.stderr
         pub = node.create_publisher(VoltageCommand, 'voltage_command',
                                     QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))

@@ -128,7 +128,10 @@ def test_tune_notices_a_killed_supervisor(tmp_path):
 
 def test_a_dead_recorder_stops_the_experiment_at_once(tmp_path):
     from ipmc_interfaces.msg import VoltageCommand
-    config = experiment_config(tmp_path, run_experiment={'duration_s': 600.0})
+    # Flushed every 0.1 s: the 300 samples before the kill (under 0.5 s in lockstep) are in
+    # complete chunks that bag_recover can keep.
+    config = experiment_config(tmp_path, recorder={'flush_period_s': 0.1},
+                               run_experiment={'duration_s': 600.0})
     with Graph(config, tmp_path) as graph:
         rclpy.init()
         node = rclpy.create_node('dead_recorder_test')
