@@ -103,8 +103,11 @@ def test_gradient_on_the_noise_free_ipmc_plant():
     """The chapter's IFT sample, noise-free and below saturation (0.3 mm, max |u| 0.3 V).
     The plant is nonlinear (voltage-dependent parameters), so IFT is not exact here: the
     gradient experiment runs at the small voltages of r - y1, not along the normal run.
-    Measured: error 5.9% of the gradient's size (bench/ift_bias.py: 6%). Tolerance 10%,
-    with the size taken in dJ/dln(rho) = rho dJ/drho so the three units compare."""
+    Measured: error 8.5% of the gradient's size with the modal coupling (5.9% with the
+    controllable form before: bench/ift_bias.py). Tolerance 10%, with the size taken in
+    dJ/dln(rho) = rho dJ/drho so the three units compare; deterministic (no noise). The
+    direction must agree in every component that carries more than a tenth of it (dJ/dKi is
+    2% of the gradient here, within the bias)."""
     from ipmc_sim.rig import rig_from_settings
     rig = rig_from_settings({'laser_resolution_m': 0.0, 'laser_noise_m': 0.0})
     gains = Gains(1000.0, 500.0, 50.0)
@@ -115,4 +118,5 @@ def test_gradient_on_the_noise_free_ipmc_plant():
     fd = finite_difference_gradient(rig, gains, reference)
     rho = np.array([1000.0, 500.0, 50.0])
     assert np.linalg.norm(rho * (ift - fd)) < 0.10 * np.linalg.norm(rho * fd)
-    assert np.all(np.sign(ift) == np.sign(fd))
+    large = np.abs(rho * fd) > 0.1 * np.linalg.norm(rho * fd)
+    assert large.sum() >= 1 and np.all(np.sign(ift[large]) == np.sign(fd[large]))

@@ -133,3 +133,35 @@ def test_laser_noise_is_seeded_and_quantised(params):
     np.testing.assert_array_equal(a, b)
     assert not np.array_equal(a, c)
     np.testing.assert_allclose(a / 3e-6, np.round(a / 3e-6), atol=1e-9)
+
+
+@pytest.mark.parametrize('before_v, after_v', [(3.0, 0.0), (2.0, 3.0), (3.0, -3.0)])
+def test_displacement_and_force_are_continuous_when_the_voltage_changes(plant, before_v,
+                                                                        after_v):
+    """A strip cannot teleport: across a change of the held voltage, the tip and the force on
+    a stop move by an amount that shrinks with the sample period (what a continuous response
+    does), where the controllable-form realisation jumped by 46% (2.168 -> 3.159 mm when
+    3 V was switched off after 30 s). One sample either side at 1 ms: below 2 um and
+    0.01 gf, against a 2 mm, 5 gf response."""
+    h = 1e-3
+    n = int(30.0 / h)
+    v = np.r_[np.full(n, before_v), np.full(n // 10, after_v)]
+    r = plant.simulate(v, h, blocked_force=True)
+    y, f = r.tip_displacement_m, r.blocked_force_n
+    assert abs(y[n] - y[n - 1]) < 2e-6 and abs(y[n + 1] - y[n]) < 2e-6
+    assert abs(f[n] - f[n - 1]) < 0.01 * 9.80665e-3
+    # ... and at 10 ms the step across the switch is about ten times larger: O(h), no jump.
+    coarse = plant.simulate(v[::10], 10 * h, blocked_force=True).tip_displacement_m
+    k = n // 10
+    assert abs(coarse[k] - coarse[k - 1]) < 2e-5
+
+
+def test_a_change_of_voltage_keeps_the_stress_and_relaxes_from_it(plant):
+    """After 30 s at 3 V the strip is at 2.17 mm; switched off it starts from there and
+    relaxes back (the slow mode), it does not first overshoot."""
+    h = 0.01
+    r = plant.simulate(np.r_[np.full(3000, 3.0), np.zeros(6000)], h)
+    y = r.tip_displacement_m
+    assert y[2999] == pytest.approx(2.168e-3, abs=2e-6)
+    assert np.max(y[3000:]) <= y[2999] + 1e-6
+    assert y[-1] < 0.5 * y[2999]

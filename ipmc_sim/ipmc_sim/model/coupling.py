@@ -9,13 +9,19 @@ the current in amperes, or per unit area) is in docs/model-note.md: it is the on
 gives the millimetre displacements and gram-force blocked forces the chapter's samples show.
 `coupling_input` is the one place that fixes it.
 
-Realisation: controllable canonical form, states q = [q1, q2] with dq1/dt = q2,
-dq2/dt = -P2 q1 - P1 q2 + u, sigma = K (Z q1 + q2). When the voltage, and so K, Z, P1, P2,
-change between samples, q is continuous and sigma follows the new coefficients.
+Realisation: modal form, the stress as the sum of its fast and its slow part,
+    sigma = sigma_f + sigma_s,   dsigma_i/dt = m_i sigma_i + A_i u,
+m_f < m_s < 0 the roots of s^2 + P1 s + P2 and A_i = K (m_i + Z) / (m_i - m_j) the residues
+of C_EM. With K, Z, P1, P2 held this is C_EM exactly, so a step from rest is what the
+chapter identified. When the voltage, and so the coefficients, change, each part keeps its
+value and relaxes from there at its new rate toward its new level: the voltage sets how
+fast stress builds and relaxes, not the stress present (the water has already moved through
+the polymer), so displacement and force never jump (docs/model-note.md, section 6).
 """
 import numpy as np
 
 from . import lti
+from .errors import ModelError
 from .geometry import Geometry
 from .parameters import MaterialParameters
 from .runs import Runs, held_states
@@ -25,6 +31,16 @@ from .segments import ExponentialSegments
 def coupling_input(beam_current: ExponentialSegments, geometry: Geometry) -> ExponentialSegments:
     """u = I_B / L_B [A/m]: the beam current spread evenly over the free length."""
     return beam_current.scaled(1.0 / geometry.length_beam_m)
+
+
+def modal(K, Z, P1, P2):
+    """((m_s, m_f), (A_s, A_f)) of K (s + Z) / (s^2 + P1 s + P2), for arrays or floats."""
+    half, disc = -0.5 * P1, 0.25 * P1 * P1 - P2
+    if np.any(disc <= 1e-18 * P1 * P1):
+        raise ModelError('coupling C_EM: poles not real and distinct (P1^2 <= 4 P2)')
+    root = disc ** 0.5
+    m_s, m_f = half + root, half - root
+    return (m_s, m_f), (K * (m_s + Z) / (m_s - m_f), K * (m_f + Z) / (m_f - m_s))
 
 
 class Coupling:
@@ -38,21 +54,22 @@ class Coupling:
         return (p.coupling_gain_k(voltage_abs), p.coupling_zero_z_per_s(voltage_abs),
                 p.coupling_p1_per_s(voltage_abs), p.coupling_p2_per_s2(voltage_abs))
 
+    def modes(self, voltage_abs):
+        """Poles of C_EM, the slow one first (m_s > m_f), and their residues
+        [Pa s^-1 per (A/m)]: C_EM(s) = sum_i A_i / (s - m_i). Arrays or floats alike."""
+        return modal(*self.coefficients(voltage_abs))
+
     def respond(self, runs: Runs, u: ExponentialSegments, q0: np.ndarray):
         """Exact response to u (one exponential sum per run) with coefficients set by V.
 
         Returns (states (2, n + 1), stress (n,) [Pa] at every sample).
         """
-        K, Z, P1, P2 = self.coefficients(runs.levels_v)
+        mu, residues = (np.stack(q) for q in self.modes(runs.levels_v))
         A = np.zeros((2, 2, runs.levels_v.size))
-        A[0, 1] = 1.0
-        A[1, 0] = -P2
-        A[1, 1] = -P1
-        mu = lti.eigenvalues_2x2(A, 'coupling C_EM')
+        A[0, 0], A[1, 1] = mu                # diagonal: the two parts of the stress
         P = lti.spectral_projectors(A, mu)
-        K, Z, mu, P = (runs.per_run(q) for q in (K, Z, mu, P))
-
-        Pb = P[:, :, 1]    # P_i b, b = [0, 1]: where the input enters each mode
+        mu, P, b = (runs.per_run(q) for q in (mu, P, residues))
+        Pb = np.stack([lti.matvec(P[i], b) for i in (0, 1)])   # P_i b, per mode
 
         def forcing(per_run, s):
             # weight_i = integral over [0, s] of exp(mu_i (s - r)) u(r) dr, mode by mode;
@@ -77,6 +94,4 @@ class Coupling:
                     + weight[0] * pb[0] + weight[1] * pb[1])
 
         _, states = held_states(step, fill, runs, q0)
-        q = states[:, :-1]
-        stress = runs.per_sample(K) * (runs.per_sample(Z) * q[0] + q[1])
-        return states, stress
+        return states, states[0, :-1] + states[1, :-1]

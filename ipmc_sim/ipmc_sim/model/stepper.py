@@ -81,18 +81,14 @@ def _section(section: ElectrodeSection, v, x, h):
 
 
 def _coupling(coupling: Coupling, v, u, q, h):
-    """C_EM states and stress at h, driven by u = (c, a0, a1, r0, r1) [A/m]."""
-    K, Z, P1, P2 = (float(c) for c in coupling.coefficients(abs(v)))
-    m0, m1, P = _modes(0.0, 1.0, -P2, -P1, 'coupling C_EM')
+    """The two parts of the stress at h (Coupling's modal form), driven by
+    u = (c, a0, a1, r0, r1) [A/m]; and the stress, their sum."""
+    (m0, m1), (b0, b1) = coupling.modes(abs(v))
     c, a0, a1, r0, r1 = u
-    weights = [c * _conv(m, 0.0, h) + a0 * _conv(m, r0, h) + a1 * _conv(m, r1, h)
-               for m in (m0, m1)]
-    Pb = ((P[1], P[3]), (-P[1], 1.0 - P[3]))     # P_i b with b = (0, 1)
-    f0, f1 = _project(P, q[0], q[1])
-    E0, E1 = math.exp(m0 * h), math.exp(m1 * h)
-    q_h = tuple(E0 * f0[i] + E1 * f1[i] + weights[0] * Pb[0][i] + weights[1] * Pb[1][i]
-                for i in (0, 1))
-    return q_h, K * (Z * q_h[0] + q_h[1])
+    q_h = tuple(math.exp(m * h) * qi + b * (c * _conv(m, 0.0, h) + a0 * _conv(m, r0, h)
+                                            + a1 * _conv(m, r1, h))
+                for m, b, qi in ((m0, b0, q[0]), (m1, b1, q[1])))
+    return q_h, q_h[0] + q_h[1]
 
 
 def step(plant: Plant, state: PlantState, command_v: float, h: float) -> StepResult:
