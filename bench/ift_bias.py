@@ -18,7 +18,7 @@ import sys
 import numpy as np
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-for pkg in ('ipmc_sim', 'ipmc_control'):
+for pkg in ('ipmc_common', 'ipmc_sim', 'ipmc_control'):
     sys.path.insert(0, str(REPO / pkg))
 
 from ipmc_control.closed_loop import run_loop  # noqa: E402
@@ -31,7 +31,7 @@ CONFIG = PidConfig(period_s=0.1, derivative_on='error', derivative_filter_s=0.1)
 CASES = [('0.3 mm, below saturation', 3e-4, Gains(1000.0, 500.0, 50.0)),
          ('1 mm, below saturation', 1e-3, Gains(1000.0, 500.0, 50.0)),
          ('3 mm, saturated', 3e-3, Gains(1000.0, 500.0, 50.0)),
-         ('1.5 mm, tuned gains, saturated', 1.5e-3, Gains(2010.0, 1028.0, 1251.0))]
+         ('1.5 mm, tuned gains, saturated', 1.5e-3, Gains(2146.0, 1170.0, 1664.0))]
 
 
 def main():

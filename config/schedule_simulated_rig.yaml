@@ -4,9 +4,9 @@
 controller:
   ros__parameters:
     schedule_cutoff_m: 0.0003
-    schedule_kd_a: -530.608255089844
-    schedule_kd_b: -2370.127793440352
-    schedule_ki_a: -379.4273473888976
-    schedule_ki_b: -1494.4038553211083
-    schedule_kp_a: -1051.3701449354523
-    schedule_kp_b: -4742.482968632586
+    schedule_kd_a: -22.187455663965327
+    schedule_kd_b: 1523.8096267210606
+    schedule_ki_a: -210.18074485733658
+    schedule_ki_b: -244.46021078835224
+    schedule_kp_a: -592.5804316219868
+    schedule_kp_b: -1565.0412525427705
