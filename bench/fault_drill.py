@@ -194,9 +194,9 @@ def recorder_killed(tmp):
     if result is None or not result.bag_path:
         return None, None
     recovered = pathlib.Path(result.bag_path + '_drill')
-    subprocess.run([RUN, 'ipmc_control', 'bag_recover', result.bag_path, '--out',
+    subprocess.run([RUN, 'ipmc_recordings', 'bag_recover', result.bag_path, '--out',
                     str(recovered)], capture_output=True, cwd=REPO)
-    from ipmc_control.bags import read_experiment
+    from ipmc_recordings.bags import read_experiment
     in_bag = read_experiment(recovered).count('/controller_state')
     return settled_zero(watch.applied, t0), len(watch.samples) - in_bag
 

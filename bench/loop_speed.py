@@ -35,7 +35,7 @@ import numpy as np
 import yaml
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-for pkg in ('ipmc_common', 'ipmc_sim', 'ipmc_control'):
+for pkg in ('ipmc_common', 'ipmc_recordings', 'ipmc_sim', 'ipmc_control'):
     sys.path.insert(0, str(REPO / pkg))
 
 from machine import Phase, require_idle  # noqa: E402
@@ -87,7 +87,7 @@ def run_rig(config, out, realtime=False) -> dict:
 
 
 def jitter(result, rate_hz):
-    from ipmc_control.bags import read_experiment
+    from ipmc_recordings.bags import read_experiment
     states = read_experiment(result['bag_path']).topics['/actuator_state']
     seq, t = states['sequence'], states['stamp_s']
     order = np.argsort(seq)

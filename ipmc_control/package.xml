@@ -10,6 +10,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ipmc_interfaces</exec_depend>
   <exec_depend>ipmc_common</exec_depend>
+  <exec_depend>ipmc_recordings</exec_depend>
   <exec_depend>ipmc_sim</exec_depend>
   <exec_depend>ipmc_driver</exec_depend>
   <exec_depend>std_srvs</exec_depend>

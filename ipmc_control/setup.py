@@ -23,7 +23,6 @@ setup(
         'ift_supervisor = ipmc_control.ift_supervisor_node:main',
         'run_experiment = ipmc_control.cli.run_experiment:main',
         'wait_for_graph = ipmc_control.cli.wait_for_graph:main',
-        'bag_recover = ipmc_control.cli.bag_recover:main',
         'tune = ipmc_control.cli.tune:main',
         'sweep = ipmc_control.cli.sweep:main',
         'compare = ipmc_control.cli.compare:main',

@@ -165,7 +165,7 @@ def test_a_dead_recorder_stops_the_experiment_at_once(tmp_path):
     assert 300 <= result.samples_recorded < 6000
     assert zero_after(seen, killed_at) is not None
     # What it wrote is recovered with the command it names.
-    done = subprocess.run([RUN, 'ipmc_control', 'bag_recover', result.bag_path],
+    done = subprocess.run([RUN, 'ipmc_recordings', 'bag_recover', result.bag_path],
                           capture_output=True, text=True, cwd=REPO, timeout=60)
     assert done.returncode == 0, done.stderr
 
@@ -236,7 +236,9 @@ def test_the_drivers_clamp_counts_as_saturation(tmp_path):
     assert done.returncode == 0, done.stdout + done.stderr
     result = json.loads((tmp_path / 'out' / 'result.json').read_text())
     assert result['saturated_fraction'] > 0.5, result
-    from ipmc_control.bags import read_experiment, read_loop_record
+    from ipmc_recordings.bags import read_experiment
+
+    from ipmc_control.recorded_loops import read_loop_record
     record = read_loop_record(result['bag_path'])
     applied = read_experiment(result['bag_path']).topics['/actuator_state']['applied_voltage']
     assert max(abs(applied)) <= 0.5 + 1e-9 and record.output_v.max() < 1.5   # no windup to 3 V
@@ -287,11 +289,11 @@ def test_bag_recover_refuses_junk_and_an_existing_output(tmp_path):
     junk = tmp_path / 'junk'
     junk.mkdir()
     (junk / 'junk.mcap').write_bytes(os.urandom(4096))
-    done = subprocess.run([RUN, 'ipmc_control', 'bag_recover', str(junk)], capture_output=True,
+    done = subprocess.run([RUN, 'ipmc_recordings', 'bag_recover', str(junk)], capture_output=True,
                           text=True, cwd=REPO, timeout=60)
     assert done.returncode == 2 and 'is not an MCAP file' in done.stderr
     (tmp_path / 'junk_recovered').mkdir()
-    done = subprocess.run([RUN, 'ipmc_control', 'bag_recover', str(junk)], capture_output=True,
+    done = subprocess.run([RUN, 'ipmc_recordings', 'bag_recover', str(junk)], capture_output=True,
                           text=True, cwd=REPO, timeout=60)
     assert done.returncode == 2 and 'exists already' in done.stderr
     assert 'Traceback' not in done.stderr

@@ -9,12 +9,11 @@ import subprocess
 import time
 
 from graph import REPO, RUN, Graph, experiment_config, send_stairs_goal
+from ipmc_recordings.bags import read_experiment, recover
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 import pytest
-
-from ipmc_control.bags import read_experiment, recover
 
 TOPICS = ('/actuator_state', '/voltage_command', '/controller_state')
 

@@ -8,11 +8,11 @@ import subprocess
 import time
 
 from graph import REPO, RUN, Graph, can_hide_folders, experiment_config, without_folder
+from ipmc_recordings.bags import read_experiment
 import numpy as np
 import pytest
 import yaml
 
-from ipmc_control.bags import read_experiment
 from ipmc_control.ift import gauss_newton_step
 from ipmc_control.pid import Gains, PidConfig
 

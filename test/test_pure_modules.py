@@ -13,7 +13,7 @@ import re
 import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-PACKAGES = ('ipmc_common', 'ipmc_sim', 'ipmc_driver', 'ipmc_control')
+PACKAGES = ('ipmc_common', 'ipmc_recordings', 'ipmc_sim', 'ipmc_driver', 'ipmc_control')
 
 # Modules that talk to ROS, by path under REPO.
 ROS_FACING = {
@@ -36,7 +36,7 @@ ROS_FACING = {
 }
 # The one layer that reads and writes bags (with rosbags and mcap, not the ROS runtime).
 # Pure modules may use it: a bag is data.
-BAG_TOOLS = {'ipmc_control/ipmc_control/bags.py'}
+BAG_TOOLS = {'ipmc_recordings/ipmc_recordings/bags.py'}
 
 ROS_NAMES = re.compile(r'^(rclpy|rcl_.*|rcutils|rmw.*|rosidl.*|rpyutils|ament_.*|launch.*|'
                        r'builtin_interfaces|rosgraph_msgs|tf2.*|message_filters|'

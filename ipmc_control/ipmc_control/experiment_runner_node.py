@@ -264,7 +264,7 @@ class ExperimentRunnerNode(Node):
             if time.monotonic() - last_heard > self.recorder_timeout_s:
                 return (f'{RECORDER_LOST} (no status for {self.recorder_timeout_s:g} s): '
                         f'stopped at 0 V; what it wrote is in {bag_path}, recover it with: '
-                        f'ros2_ws/run.sh ipmc_control bag_recover {bag_path}')
+                        f'ros2_ws/run.sh ipmc_recordings bag_recover {bag_path}')
             if time.monotonic() - last_change > self.sample_timeout_s:
                 return f'no sample for {self.sample_timeout_s:g} s'
 

@@ -17,6 +17,7 @@ flushed every `flush_period_s`, so a recorder killed with SIGKILL loses at most 
 import time
 
 from ament_index_python.packages import get_package_share_directory
+from ipmc_recordings.bags import BagError, ExperimentBagWriter, typestore_with
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
@@ -27,7 +28,6 @@ from ipmc_common.ros.qos import STATUS_QOS
 from ipmc_interfaces.msg import ActuatorState, ControllerState, RecorderStatus, VoltageCommand
 from ipmc_interfaces.srv import StartRecording, StopRecording
 
-from .bags import BagError, ExperimentBagWriter, typestore_with
 from .cost import RunningCost
 from .loop_record import LoopRecord, saturation
 from .messages import record_to_msg

@@ -28,8 +28,6 @@ from rosbags.interfaces import (
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from .loop_record import LoopRecord, saturation
-
 METADATA_TOPIC = '/experiment/metadata'
 _MCAP_MAGIC = b'\x89MCAP0\r\n'
 _NO_TIME = QosTime(sec=0, nsec=0)
@@ -118,7 +116,8 @@ def read_experiment(path, topics=None) -> ExperimentData:
     path = pathlib.Path(path)
     if not (path / 'metadata.yaml').exists():
         raise BagError(f"'{path}' is not a complete bag (no metadata.yaml); if its recorder "
-                       f"was killed, recover it with: bag_recover {path}")
+                       'was killed, recover it with: ros2_ws/run.sh ipmc_recordings '
+                       f'bag_recover {path}')
     columns: Dict[str, Dict[str, list]] = {}
     metadata = ''
     with AnyReader([path]) as reader:
@@ -139,21 +138,6 @@ def read_experiment(path, topics=None) -> ExperimentData:
                     row.setdefault(name, []).append(value)
     return ExperimentData({t: {k: np.asarray(v) for k, v in f.items()}
                            for t, f in columns.items()}, metadata)
-
-
-def read_loop_record(path) -> LoopRecord:
-    """The controller's samples of an experiment bag, in experiment order."""
-    topic = '/controller_state'
-    ctrl = read_experiment(path, [topic]).topics.get(topic)
-    if not ctrl:
-        raise BagError(f"'{path}' holds no controller states")
-    order = np.argsort(ctrl['experiment_sample'], kind='stable')
-    stamps = ctrl['stamp_s'][order]
-    limited = (ctrl['actuator_limited'][order] if 'actuator_limited' in ctrl
-               else np.zeros(order.size, bool))          # bags of before the field
-    return LoopRecord(stamps - stamps[0], ctrl['reference'][order],
-                      ctrl['measurement'][order], ctrl['output'][order],
-                      saturation(ctrl['saturated'][order], limited), str(path))
 
 
 def recover(damaged, output) -> Dict[str, int]:

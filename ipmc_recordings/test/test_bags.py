@@ -2,16 +2,15 @@
 import pathlib
 import shutil
 
-import numpy as np
-import pytest
-
-from ipmc_control.bags import (
+from ipmc_recordings.bags import (
     BagError,
     ExperimentBagWriter,
     read_experiment,
     recover,
     typestore_with,
 )
+import numpy as np
+import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 SHARE = REPO / 'ros2_ws' / 'install' / 'ipmc_interfaces' / 'share' / 'ipmc_interfaces'
