@@ -19,12 +19,12 @@ import math
 import pathlib
 from typing import Optional
 
+from ipmc_common.geometry import Geometry
 from ipmc_common.parameter_files import read_yaml_file
 
 from . import inputs
 from .model.driver import VoltageDriver
 from .model.errors import ConfigError
-from .model.geometry import Geometry
 from .model.parameters import MaterialParameters, geometry_from_mapping, load_parameters
 from .model.plant import Plant
 from .model.sensor import LaserSensor

@@ -12,11 +12,11 @@ import math
 import numpy as np
 
 from ipmc_common.errors import ConfigError
+from ipmc_common.geometry import Geometry
 from ipmc_common.settings import Setting, check_settings, defaults
 
 from .model.driver import VoltageDriver
 from .model.dynamics import MEDIA, BeamMode, ReadingPath, first_mode
-from .model.geometry import Geometry
 from .model.parameters import load_parameters
 from .model.plant import Plant, PlantState
 from .model.sensor import LaserSensor

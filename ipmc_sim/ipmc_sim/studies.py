@@ -6,7 +6,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .model.geometry import Geometry
+from ipmc_common.geometry import Geometry
+
 from .model.parameters import MaterialParameters
 from .model.plant import Plant
 

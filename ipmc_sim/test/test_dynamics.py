@@ -121,8 +121,8 @@ def cantilever_first_frequency_fd(length_m, ei_nm2, mass_per_length, n=400):
 
 
 def test_the_medium_sets_the_first_mode_of_the_strip(params):
+    from ipmc_common.geometry import Geometry
     from ipmc_sim.model.dynamics import first_mode
-    from ipmc_sim.model.geometry import Geometry
     g = Geometry(0.035, 0.005, 0.010, 0.0002)         # the chapter's IFT sample
     ei = params.youngs_modulus_pa * g.second_moment_m4
     air = first_mode(g, params.youngs_modulus_pa, 2000.0, 'air')

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import yaml
 
+from ipmc_common.geometry import Geometry
 from ipmc_sim.model.errors import ConfigError
-from ipmc_sim.model.geometry import Geometry
 from ipmc_sim.model.parameters import load_parameters, parameters_from_mapping
 
 CONFIG = pathlib.Path(__file__).resolve().parents[2] / 'config'

@@ -4,9 +4,9 @@ import pathlib
 import numpy as np
 import pytest
 
+from ipmc_common.geometry import Geometry
 from ipmc_sim import inputs
 from ipmc_sim.model.errors import ConfigError
-from ipmc_sim.model.geometry import Geometry
 from ipmc_sim.model.plant import Plant
 from ipmc_sim.model.sensor import LaserSensor
 from ipmc_sim.rig import SimulatedRig, rig_from_settings

@@ -21,8 +21,9 @@ import math
 
 import numpy as np
 
+from ipmc_common.geometry import Geometry
+
 from .errors import ConfigError, ConvergenceError
-from .geometry import Geometry
 
 _SHAPE_TOL_M = 1e-13      # fixed point on the deformed x coordinates
 _FORCE_TOL_M = 1e-12      # tip position error accepted when solving for a tip force

@@ -19,8 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ipmc_common.geometry import Geometry
+
 from . import lti
-from .geometry import Geometry
 from .parameters import MaterialParameters
 from .runs import Runs, held_states
 from .segments import ExponentialSegments

@@ -20,9 +20,10 @@ the polymer), so displacement and force never jump (docs/model-note.md, section 
 """
 import numpy as np
 
+from ipmc_common.geometry import Geometry
+
 from . import lti
 from .errors import ModelError
-from .geometry import Geometry
 from .parameters import MaterialParameters
 from .runs import Runs, held_states
 from .segments import ExponentialSegments

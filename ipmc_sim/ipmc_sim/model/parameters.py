@@ -16,10 +16,10 @@ import math
 
 import numpy as np
 
+from ipmc_common.geometry import Geometry
 from ipmc_common.parameter_files import read_yaml_file
 
 from .errors import ConfigError, ExtrapolationError
-from .geometry import Geometry
 
 
 @dataclass(frozen=True)

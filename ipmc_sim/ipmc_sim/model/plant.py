@@ -16,12 +16,13 @@ from typing import Optional
 
 import numpy as np
 
+from ipmc_common.geometry import Geometry
+
 from .beam import Beam, ElasticCurve
 from .circuit import Circuit
 from .coupling import Coupling, coupling_input
 from .driver import VoltageDriver
 from .errors import ConfigError
-from .geometry import Geometry
 from .parameters import MaterialParameters
 from .runs import Runs
 from .sensor import LaserSensor

@@ -1,4 +1,5 @@
-"""Geometry of a cantilevered IPMC strip (chapter Table 2.1), in metres."""
+"""Geometry of a cantilevered IPMC strip (chapter Table 2.1), in metres (pure): the model's,
+the rig's and a recording's, one type."""
 from dataclasses import dataclass
 import math
 
