@@ -19,5 +19,7 @@ setup(
     license='Apache-2.0',
     entry_points={'console_scripts': [
         'bag_recover = ipmc_recordings.cli.bag_recover:main',
+        'import_csv = ipmc_recordings.cli.import_csv:main',
+        'export_csv = ipmc_recordings.cli.export_csv:main',
     ]},
 )

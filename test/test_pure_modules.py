@@ -20,6 +20,7 @@ ROS_FACING = {
     'ipmc_common/ipmc_common/ros/__init__.py', 'ipmc_common/ipmc_common/ros/node.py',
     'ipmc_common/ipmc_common/ros/params.py', 'ipmc_common/ipmc_common/ros/qos.py',
     'ipmc_common/ipmc_common/ros/messages.py', 'ipmc_common/ipmc_common/cli/graph_diagram.py',
+    'ipmc_recordings/ipmc_recordings/cli/import_csv.py',
     'ipmc_sim/ipmc_sim/nodes/plant_node.py',
     'ipmc_driver/ipmc_driver/driver_node.py', 'ipmc_driver/ipmc_driver/driver_lifecycle.py',
     'ipmc_control/ipmc_control/controller_node.py',
@@ -36,7 +37,8 @@ ROS_FACING = {
 }
 # The one layer that reads and writes bags (with rosbags and mcap, not the ROS runtime).
 # Pure modules may use it: a bag is data.
-BAG_TOOLS = {'ipmc_recordings/ipmc_recordings/bags.py'}
+BAG_TOOLS = {'ipmc_recordings/ipmc_recordings/bags.py',
+             'ipmc_recordings/ipmc_recordings/bag_recording.py'}
 
 ROS_NAMES = re.compile(r'^(rclpy|rcl_.*|rcutils|rmw.*|rosidl.*|rpyutils|ament_.*|launch.*|'
                        r'builtin_interfaces|rosgraph_msgs|tf2.*|message_filters|'

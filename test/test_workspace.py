@@ -14,7 +14,8 @@ def test_actuator_state_message_has_si_fields():
     assert ActuatorState.get_fields_and_field_types() == {
         'header': 'std_msgs/Header', 'sequence': 'uint64', 'applied_voltage': 'double',
         'current': 'double',
-        'displacement': 'double', 'tip_angle': 'double', 'force': 'double'}
+        'displacement': 'double', 'tip_angle': 'double', 'force': 'double',
+        'joint_angle': 'double'}
     assert msg.applied_voltage == 1.5
 
 

@@ -24,3 +24,7 @@ float64 tip_angle
 # Force the tip exerts on an obstacle, perpendicular to the undeformed beam [N].
 # NaN when not measured.
 float64 force
+
+# Angle of the joint a strip drives (rotary joint, stepper), from its own encoder [rad].
+# NaN when there is none.
+float64 joint_angle

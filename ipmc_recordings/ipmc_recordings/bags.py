@@ -111,7 +111,8 @@ _NUMERIC = (int, float, bool, np.integer, np.floating)
 
 
 def read_experiment(path, topics=None) -> ExperimentData:
-    """Every numeric field of every message (header stamps as `stamp_s`), per topic; only
+    """Every numeric field of every message (header stamps as `stamp_s` [s] and, exact,
+    `stamp_ns` [ns]), per topic; only
     the topics named in `topics` (and the metadata) when given."""
     path = pathlib.Path(path)
     if not (path / 'metadata.yaml').exists():
@@ -130,8 +131,9 @@ def read_experiment(path, topics=None) -> ExperimentData:
                 continue
             row = columns.setdefault(connection.topic, {})
             if hasattr(msg, 'header'):
-                row.setdefault('stamp_s', []).append(msg.header.stamp.sec
-                                                     + 1e-9 * msg.header.stamp.nanosec)
+                stamp = msg.header.stamp
+                row.setdefault('stamp_s', []).append(stamp.sec + 1e-9 * stamp.nanosec)
+                row.setdefault('stamp_ns', []).append(stamp.sec * 1_000_000_000 + stamp.nanosec)
             for name in msg.__dataclass_fields__:
                 value = getattr(msg, name)
                 if isinstance(value, _NUMERIC):

@@ -32,7 +32,7 @@ def states(store, first, n):
         msg = cls(header=header(stamp=stamp(sec=k // 10, nanosec=(k % 10) * 100_000_000),
                                 frame_id='ipmc'),
                   sequence=k, applied_voltage=0.1 * k, current=1e-3, displacement=1e-6 * k,
-                  tip_angle=0.0, force=0.0)
+                  tip_angle=0.0, force=0.0, joint_angle=float("nan"))
         yield k * 100_000_000, store.serialize_cdr(msg, TYPE)
 
 

@@ -10,7 +10,8 @@ NOT_MEASURED = math.nan
 
 def actuator_state(stamp, frame_id: str, sequence: int, applied_voltage_v: float,
                    current_a: float, displacement_m: float, tip_angle_rad: float = NOT_MEASURED,
-                   force_n: float = NOT_MEASURED) -> ActuatorState:
+                   force_n: float = NOT_MEASURED,
+                   joint_angle_rad: float = NOT_MEASURED) -> ActuatorState:
     msg = ActuatorState()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
@@ -20,6 +21,7 @@ def actuator_state(stamp, frame_id: str, sequence: int, applied_voltage_v: float
     msg.displacement = float(displacement_m)
     msg.tip_angle = float(tip_angle_rad)
     msg.force = float(force_n)
+    msg.joint_angle = float(joint_angle_rad)
     return msg
 
 
