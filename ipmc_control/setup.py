@@ -28,5 +28,7 @@ setup(
         'compare = ipmc_control.cli.compare:main',
         'rig_study = ipmc_control.cli.rig_study:main',
         'check_config = ipmc_control.cli.check_config:main',
+        'index = ipmc_control.cli.index:main',
+        'analyze = ipmc_control.cli.analyze:main',
     ]},
 )

@@ -21,5 +21,6 @@ setup(
         'bag_recover = ipmc_recordings.cli.bag_recover:main',
         'import_csv = ipmc_recordings.cli.import_csv:main',
         'export_csv = ipmc_recordings.cli.export_csv:main',
+        'replay = ipmc_recordings.replay_node:main',
     ]},
 )

@@ -21,6 +21,7 @@ ROS_FACING = {
     'ipmc_common/ipmc_common/ros/params.py', 'ipmc_common/ipmc_common/ros/qos.py',
     'ipmc_common/ipmc_common/ros/messages.py', 'ipmc_common/ipmc_common/cli/graph_diagram.py',
     'ipmc_recordings/ipmc_recordings/cli/import_csv.py',
+    'ipmc_recordings/ipmc_recordings/replay_node.py',
     'ipmc_sim/ipmc_sim/nodes/plant_node.py',
     'ipmc_driver/ipmc_driver/driver_node.py', 'ipmc_driver/ipmc_driver/driver_lifecycle.py',
     'ipmc_control/ipmc_control/controller_node.py',

@@ -170,12 +170,14 @@ class ExperimentRunnerNode(Node):
                                   f"{goal.duration_s!r} s, {goal.sample_rate_hz!r} Hz")
             samples = int(round(goal.duration_s * goal.sample_rate_hz))
             self.count += 1
-            stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%S')
+            now = datetime.datetime.now(datetime.timezone.utc)
+            stamp = now.strftime('%Y%m%dT%H%M%S')
             label = ''.join(c if c.isalnum() or c in '-_' else '_' for c in goal.label)
             result.experiment_id = f'{stamp}_{self.count:03d}' + (f'_{label}' if label else '')
             first = self.rest(goal.sample_rate_hz)
             metadata = yaml.safe_dump({
                 'experiment_id': result.experiment_id, 'label': goal.label,
+                'started_at': now.isoformat(timespec='milliseconds'),   # wall clock, UTC
                 'git_revision': self.revision, 'mode': goal.mode,
                 'gains': {'kp': goal.kp, 'ki': goal.ki, 'kd': goal.kd},
                 'reference': reference.as_dict(),

@@ -106,3 +106,55 @@ def plot_comparison(title, runs, png_path) -> pathlib.Path:
     ax.legend(loc='best', fontsize=8)
     ax.grid(True, alpha=0.3)
     return _save(fig, png_path)
+
+
+def plot_recording(recording, loop, png_path, title: str = '') -> pathlib.Path:
+    """One experiment (a Recording and, closed loop, its LoopRecord): reference and
+    displacement, the error r - y (closed loop), and voltage with current against time."""
+    t = recording.time_s - recording.time_s[0] if len(recording) else recording.time_s
+    panels = 3 if loop is not None else 2
+    fig, axes = plt.subplots(panels, 1, sharex=True, figsize=(8, 2.3 * panels + 1))
+    top = axes[0]
+    if loop is not None:
+        top.plot(loop.time_s, 1e3 * loop.reference_m, 'k--', lw=1, label='reference')
+        top.plot(loop.time_s, 1e3 * loop.measurement_m, lw=1, label='laser')
+        axes[1].plot(loop.time_s, 1e6 * loop.error_m, lw=1, color='C3')
+        axes[1].set_ylabel('error r - y [um]')
+        top.set_title(f'{title}: J = {loop.cost_j:.3e} m$^2$')
+    else:
+        top.plot(t, 1e3 * recording.displacement_m, lw=1, label='laser')
+        if recording.measured('force_n'):
+            right = top.twinx()
+            right.plot(t, 1e3 * recording.force_n, lw=1, color='C2', label='force')
+            right.set_ylabel('force [mN]', color='C2')
+        top.set_title(f'{title} (open loop)')
+    top.set_ylabel('displacement [mm]')
+    top.legend(loc='best', fontsize=8)
+    bottom = axes[-1]
+    bottom.step(t, recording.input_voltage_v, where='post', lw=1, label='voltage')
+    bottom.set_ylabel('voltage [V]')
+    if recording.measured('current_a'):
+        right = bottom.twinx()
+        right.plot(t, 1e3 * recording.current_a, lw=1, color='C1')
+        right.set_ylabel('current [mA]', color='C1')
+    bottom.set_xlabel('time [s]')
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    return _save(fig, png_path)
+
+
+def plot_overlay(runs, png_path, title: str = '') -> pathlib.Path:
+    """Several experiments' displacement (`runs`: label -> Recording) on one time axis, each
+    from its first sample, with the reference where one was recorded."""
+    fig, ax = plt.subplots(figsize=(9, 3.8))
+    for label, recording in runs.items():
+        t = recording.time_s - recording.time_s[0]
+        line, = ax.plot(t, 1e3 * recording.displacement_m, lw=1, label=label)
+        if recording.measured('reference_m'):
+            ax.plot(t, 1e3 * recording.reference_m, '--', lw=0.8, color=line.get_color())
+    ax.set_xlabel('time [s]')
+    ax.set_ylabel('displacement [mm] (dashed: reference)')
+    ax.set_title(title)
+    ax.legend(loc='best', fontsize=7)
+    ax.grid(True, alpha=0.3)
+    return _save(fig, png_path)

@@ -16,7 +16,7 @@ import yaml
 
 from ipmc_common.geometry import Geometry
 
-from .bags import BagError, ExperimentBagWriter, read_experiment
+from .bags import BagError, ExperimentBagWriter, ExperimentData, read_experiment
 from .recording import Recording, RecordingInfo
 
 STATE, COMMAND, CONTROL, EXTRA = ('/actuator_state', '/voltage_command', '/controller_state',
@@ -50,9 +50,22 @@ def _plant_section(meta: dict) -> dict:
 
 def read_bag_recording(path) -> Recording:
     """The recording an experiment bag holds (live or imported)."""
-    data = read_experiment(path)
-    meta = yaml.safe_load(data.metadata) if data.metadata else {}
-    meta = meta if isinstance(meta, dict) else {}
+    return recording_of(read_experiment(path), path)
+
+
+def metadata_of(data: ExperimentData) -> dict:
+    """The experiment description of a bag as a mapping ({} when it has none)."""
+    try:
+        meta = yaml.safe_load(data.metadata) if data.metadata else {}
+    except yaml.YAMLError:
+        return {}
+    return meta if isinstance(meta, dict) else {}
+
+
+def recording_of(data: ExperimentData, path) -> Recording:
+    """The recording of a bag already read (read_experiment), for callers that also want
+    its other topics."""
+    meta = metadata_of(data)
     states = data.topics.get(STATE)
     if not states:
         raise BagError(f"'{path}' holds no actuator states")
@@ -73,7 +86,21 @@ def read_bag_recording(path) -> Recording:
                    reference_m=_by_sequence(data.topics.get(CONTROL), seq, 'reference'))
     if 'joint_angle' in state:
         signals['joint_angle_rad'] = state['joint_angle']
-    return Recording.of(time_s, _info(path, meta), _extra(path), **signals)
+    extra = _extra(path) if imported and EXTRA in data.topics else {}
+    return Recording.of(time_s, _info(path, meta), extra, **signals)
+
+
+def _started_at(meta: dict) -> str:
+    """When a live experiment began: the runner's `started_at`, or for bags of before it
+    the UTC time its experiment id begins with (YYYYmmddTHHMMSS); '' when neither."""
+    if meta.get('started_at'):
+        return str(meta['started_at'])
+    try:
+        when = datetime.datetime.strptime(str(meta.get('experiment_id', ''))[:15],
+                                          '%Y%m%dT%H%M%S')
+    except ValueError:
+        return ''
+    return when.replace(tzinfo=datetime.timezone.utc).isoformat()
 
 
 def _epoch_ns(started_at: str) -> int:
@@ -106,6 +133,7 @@ def _info(path, meta: dict) -> RecordingInfo:
     return RecordingInfo(condition='free', medium=plant.get('medium', 'water'),
                          sample_rate_hz=float(meta.get('sample_rate_hz', 0.0)),
                          geometry=geometry, laser_position_m=plant.get('laser_position_m'),
+                         started_at=_started_at(meta),
                          description=str(meta.get('label', '')),
                          source='plant_sim' if plant else 'driver', source_file=str(path),
                          closed_loop=closed)

@@ -12,8 +12,9 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from ..errors import ConfigError
 
 
-def run_node(node_class, name: str, args=None, threads: int = 1):
-    """main() body: `threads` > 1 spins a MultiThreadedExecutor (for blocking callbacks)."""
+def run_node(node_class, name: str, args=None, threads: int = 1, until=None):
+    """main() body: `threads` > 1 spins a MultiThreadedExecutor (for blocking callbacks);
+    `until(node)` true ends a node that finishes by itself (exit code: node.exit_code)."""
     rclpy.init(args=args)
     try:
         node = node_class()
@@ -23,7 +24,10 @@ def run_node(node_class, name: str, args=None, threads: int = 1):
         raise SystemExit(2) from None
     executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else None
     try:
-        if executor is None:
+        if until is not None:
+            while rclpy.ok() and not until(node):
+                rclpy.spin_once(node, timeout_sec=0.1)
+        elif executor is None:
             rclpy.spin(node)
         else:
             executor.add_node(node)
@@ -33,3 +37,5 @@ def run_node(node_class, name: str, args=None, threads: int = 1):
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+    if until is not None:
+        raise SystemExit(getattr(node, 'exit_code', 0))
