@@ -1,0 +1,151 @@
+"""A live experiment through the recording tools as a user chains them after a day on the
+rig: index -> analyze -> export_csv -> import_csv -> index and analyze again, and the
+replay node republishing the bag to a live subscriber."""
+import json
+import os
+import subprocess
+import threading
+import time
+
+from graph import REPO, RUN, Graph
+from ipmc_recordings.bag_recording import read_bag_recording
+from ipmc_recordings.bags import read_experiment
+from ipmc_recordings.recording import SIGNALS
+import numpy as np
+import pytest
+
+
+def run(package, exe, *args, timeout=120):
+    return subprocess.run([RUN, package, exe, *args], capture_output=True, text=True,
+                          cwd=REPO, timeout=timeout, env=dict(os.environ, MPLBACKEND='Agg'))
+
+
+@pytest.fixture(scope='module')
+def live_run(tmp_path_factory):
+    """The chapter's 60 s, 1 mm PID stair step, recorded by the live graph."""
+    tmp = tmp_path_factory.mktemp('live')
+    with Graph(REPO / 'config' / 'pid_stairs_1mm.yaml', tmp) as graph:
+        done = graph.run_experiment(tmp / 'out')
+        logs = graph.log_tails()
+    assert done.returncode == 0, done.stdout + done.stderr + logs
+    result = json.loads((tmp / 'out' / 'result.json').read_text())
+    return tmp, result
+
+
+def index_of(folder, out):
+    done = run('ipmc_control', 'index', str(folder), '--out', str(out))
+    assert done.returncode == 0, done.stderr
+    return json.loads((out / 'index.json').read_text())['experiments'], done.stdout
+
+
+def analysis_of(path, out):
+    done = run('ipmc_control', 'analyze', str(path), '--out', str(out))
+    assert done.returncode == 0, done.stderr
+    return json.loads((out / 'analysis.json').read_text())['experiments']
+
+
+def test_live_bag_index_analyze_export_import_give_the_same_numbers(live_run, tmp_path):
+    tmp, result = live_run
+    bag = result['bag_path']
+
+    rows, table = index_of(tmp / 'bags', tmp_path / 'index_live')
+    assert len(rows) == 1 and rows[0]['id'] in table
+    live = rows[0]
+    # The runner's J (eq. 2.15 over the samples it scored) is the index's and analyze's J.
+    assert live['cost_j'] == pytest.approx(result['cost_j'], rel=1e-12)
+    assert (live['source'], live['mode'], live['samples']) == ('plant_sim', 'pid', 600)
+    assert (live['kp'], live['ki'], live['reference']) == (1000.0, 500.0, 'stairs')
+    assert live['duration_s'] == pytest.approx(60.0, abs=1e-6) and live['gaps'] == 0
+    [analysis] = analysis_of(bag, tmp_path / 'analysis_live')
+    assert analysis['cost_j'] == pytest.approx(result['cost_j'], rel=1e-12)
+    # From rest to 1 mm at 0 s, then 0, -1 and 0 mm every 15 s: four set-point changes.
+    assert [s['time_s'] for s in analysis['steps']] == pytest.approx([0.0, 15.0, 30.0, 45.0])
+    assert (tmp_path / 'analysis_live' / 'analysis.md').is_file()
+
+    csv_stem = tmp_path / 'exported' / 'stairs'
+    done = run('ipmc_recordings', 'export_csv', bag, '--out', str(csv_stem))
+    assert done.returncode == 0, done.stderr
+    done = run('ipmc_recordings', 'import_csv', str(csv_stem), '--out', str(tmp_path / 'bags'))
+    assert done.returncode == 0, done.stderr
+
+    [imported], _ = index_of(tmp_path / 'bags', tmp_path / 'index_imported')
+    assert imported['source'] == 'import'
+    assert imported['condition'] == live['condition']
+    for column in ('cost_j', 'samples', 'duration_s', 'peak_voltage_v', 'gaps'):
+        assert imported[column] == pytest.approx(live[column], rel=1e-12), column
+    [again] = analysis_of(imported['path'], tmp_path / 'analysis_imported')
+    for key in ('cost_j', 'energy_j', 'voltage_rms_v', 'duration_s'):
+        assert again[key] == pytest.approx(analysis[key], rel=1e-12), key
+    # Times agree to 1 us: the live controller stamps its states itself (10.29999995 s
+    # for the 103rd sample), the CSV carries the sensor's sample times.
+    for kind in ('steps', 'segments'):
+        assert len(again[kind]) == len(analysis[kind])
+        for a, b in zip(again[kind], analysis[kind]):
+            assert a == pytest.approx(b, rel=1e-12, abs=1e-6), kind
+
+    # The samples themselves, not only their figures, came through: the same Recording
+    # (imported bags hold it in its own convention, the voltage held from t_k on).
+    before, after = read_bag_recording(bag), read_bag_recording(imported['path'])
+    for signal in SIGNALS:
+        assert np.array_equal(getattr(before, signal), getattr(after, signal),
+                              equal_nan=True), signal
+    assert np.allclose(before.time_s, after.time_s, rtol=0, atol=1e-9)
+
+
+def test_replay_publishes_exactly_the_bag_to_a_live_subscriber(live_run):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from ipmc_common.ros.qos import SAMPLE_QOS
+    from ipmc_interfaces.msg import ActuatorState, VoltageCommand
+
+    _, result = live_run
+    data = read_experiment(result['bag_path'])
+    rclpy.init()
+    try:
+        node = rclpy.create_node('replay_listener')
+        received = {'/actuator_state': [], '/voltage_command': []}
+        arrivals = []
+
+        def on_state(msg):
+            received['/actuator_state'].append(msg)
+            arrivals.append(time.monotonic())
+        node.create_subscription(ActuatorState, '/actuator_state', on_state, SAMPLE_QOS)
+        node.create_subscription(VoltageCommand, '/voltage_command',
+                                 lambda m: received['/voltage_command'].append(m), SAMPLE_QOS)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        stop = threading.Event()
+        spinner = threading.Thread(target=lambda: [executor.spin_once(0.05)
+                                                   for _ in iter(stop.is_set, True)])
+        spinner.start()
+        # 60 s of recording at 20x: 3 s, each message at its own recorded instant.
+        done = run('ipmc_recordings', 'replay', '--ros-args', '-p',
+                   f"bag:={result['bag_path']}", '-p', 'speed:=20.0',
+                   '-p', "topics:=['/actuator_state','/voltage_command']",
+                   '-p', 'wait_for_subscribers:=1', timeout=60)
+        stop.set()
+        spinner.join()
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+    assert done.returncode == 0, done.stdout + done.stderr
+    states = data.topics['/actuator_state']
+    got = received['/actuator_state']
+    assert len(got) == data.count('/actuator_state') == 600
+    assert np.array_equal([m.sequence for m in got], states['sequence'])
+    assert np.array_equal([m.displacement for m in got], states['displacement'])
+    assert np.array_equal([m.current for m in got], states['current'])
+    # At the recorded pace scaled by 20: 59.9 s of states arrive over 3.0 s (one 5 ms tick
+    # of rate_hz and the spinner's 50 ms wait are the slack).
+    assert arrivals[-1] - arrivals[0] == pytest.approx(59.9 / 20.0, abs=0.15)
+    commands = data.topics['/voltage_command']
+    assert np.array_equal([m.voltage for m in received['/voltage_command']],
+                          commands['voltage'])
+
+
+def test_replay_refuses_a_missing_bag_and_says_which_parameter(tmp_path):
+    done = run('ipmc_recordings', 'replay', '--ros-args', '-p', f'bag:={tmp_path / "none"}',
+               timeout=60)
+    assert done.returncode == 2
+    assert "parameter 'bag'" in done.stderr + done.stdout
