@@ -90,6 +90,8 @@ def test_live_bag_index_analyze_export_import_give_the_same_numbers(live_run, tm
         assert np.array_equal(getattr(before, signal), getattr(after, signal),
                               equal_nan=True), signal
     assert np.allclose(before.time_s, after.time_s, rtol=0, atol=1e-9)
+    # plant_sim reads the current before it applies the next command; the CSV says so.
+    assert before.info.current_sampled == after.info.current_sampled == 'before_switch'
 
 
 def test_replay_publishes_exactly_the_bag_to_a_live_subscriber(live_run):

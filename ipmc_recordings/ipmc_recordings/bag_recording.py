@@ -3,6 +3,8 @@
 Live bags (the recorder's, from plant_sim or the driver): the actuator state at t_k reports
 the voltage held since t_k-1, so the voltage held from t_k on (the Recording's convention,
 as in the CSV format) is that of the state k+1; the command is the one answering state k.
+The current of state k was read before the command answering it: `current_sampled` is
+'before_switch'.
 Imported bags (import_csv) are written in the Recording's own convention and say so in their
 metadata (a `recording:` section: the CSV's YAML, and `source_sha256`), so that exporting
 one gives back the numbers it was imported from.
@@ -123,7 +125,8 @@ def _info(path, meta: dict) -> RecordingInfo:
                              laser_position_m=float(r['laser_position_m']),
                              started_at=str(r.get('started_at', '') or ''),
                              description=r.get('description', ''), source='csv',
-                             source_file=str(path), source_sha256=meta.get('source_sha256', ''))
+                             source_file=str(path), source_sha256=meta.get('source_sha256', ''),
+                             current_sampled=r.get('current_sampled', 'after_switch'))
     plant = _plant_section(meta)
     geometry = None
     if {'length_total_m', 'length_clamped_m', 'width_m', 'thickness_m'} <= set(plant):
@@ -136,7 +139,7 @@ def _info(path, meta: dict) -> RecordingInfo:
                          started_at=_started_at(meta),
                          description=str(meta.get('label', '')),
                          source='plant_sim' if plant else 'driver', source_file=str(path),
-                         closed_loop=closed)
+                         closed_loop=closed, current_sampled='before_switch')
 
 
 def _extra(path) -> dict:

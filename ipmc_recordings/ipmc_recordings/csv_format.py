@@ -21,6 +21,7 @@ NAME.yaml:
     medium: water                 # water | air
     started_at: "2026-12-01T10:15:00Z"   # optional (ISO 8601)
     description: "3 V step, sample B"    # optional
+    current_sampled: after_switch        # optional: after_switch (default) | before_switch
 
 Bad input raises ConfigError naming the file and the line (row) and what is wrong; gaps
 longer than 1.5 sample periods are returned as warnings (with where). Nothing is dropped or
@@ -40,14 +41,14 @@ import yaml
 from ipmc_common.errors import ConfigError
 from ipmc_common.geometry import Geometry
 
-from .recording import CONDITIONS, MEDIA, SIGNALS, Recording, RecordingInfo
+from .recording import CONDITIONS, CURRENT_SAMPLING, MEDIA, SIGNALS, Recording, RecordingInfo
 
 FORMAT = 'ipmc-csv-1'
 REQUIRED = ('time_s', 'current_a', 'displacement_m')
 VOLTAGES = ('voltage_v', 'voltage_command_v')
 COLUMNS = ('time_s',) + SIGNALS
 _KEYS = {'format', 'csv', 'sample_rate_hz', 'geometry', 'laser_position_m', 'condition',
-         'medium', 'started_at', 'description'}
+         'medium', 'started_at', 'description', 'current_sampled'}
 _REQUIRED_KEYS = ('format', 'sample_rate_hz', 'geometry', 'laser_position_m', 'condition',
                   'medium')
 GAP_PERIODS = 1.5
@@ -112,7 +113,9 @@ def _info(yaml_path: pathlib.Path, csv_sha256: str) -> Tuple[RecordingInfo, path
             or not 0 < laser <= geometry.length_beam_m):
         raise bad('laser_position_m', f'must be in (0, L_B = {geometry.length_beam_m:g}] m, '
                   f'got {laser!r}')
-    for key, allowed in (('condition', CONDITIONS), ('medium', MEDIA)):
+    r = {'current_sampled': 'after_switch', **r}
+    for key, allowed in (('condition', CONDITIONS), ('medium', MEDIA),
+                         ('current_sampled', CURRENT_SAMPLING)):
         if r[key] not in allowed:
             raise bad(key, f'must be one of {", ".join(allowed)}, got {r[key]!r}')
     started = r.get('started_at', '')
@@ -131,7 +134,8 @@ def _info(yaml_path: pathlib.Path, csv_sha256: str) -> Tuple[RecordingInfo, path
                          sample_rate_hz=float(rate), geometry=geometry,
                          laser_position_m=float(laser), started_at=str(started or ''),
                          description=description, source='csv',
-                         source_file=str(yaml_path.parent / csv_name), source_sha256=csv_sha256)
+                         source_file=str(yaml_path.parent / csv_name), source_sha256=csv_sha256,
+                         current_sampled=r['current_sampled'])
     return info, yaml_path.parent / csv_name
 
 
@@ -242,5 +246,7 @@ def write_csv_recording(recording: Recording, path) -> Tuple[pathlib.Path, pathl
         document['recording']['started_at'] = info.started_at
     if info.description:
         document['recording']['description'] = info.description
+    if info.current_sampled != 'after_switch':
+        document['recording']['current_sampled'] = info.current_sampled
     yaml_path.write_text(yaml.safe_dump(document, sort_keys=False))
     return yaml_path, csv_path

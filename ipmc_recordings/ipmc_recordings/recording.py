@@ -15,6 +15,10 @@ from ipmc_common.geometry import Geometry
 
 CONDITIONS = ('free', 'blocked', 'joint', 'stepper')
 MEDIA = ('water', 'air')
+# When a sample's current was taken relative to the voltage change at that sample: a rig that
+# reads its sensors, then writes the new command (plant_sim, the driver) samples just before
+# it; a logger sampling all channels on the voltage's own clock, just after.
+CURRENT_SAMPLING = ('after_switch', 'before_switch')
 SIGNALS = ('voltage_command_v', 'voltage_v', 'current_a', 'displacement_m', 'force_n',
            'joint_angle_rad', 'reference_m')
 
@@ -34,6 +38,7 @@ class RecordingInfo:
     source_file: str = ''                   # what was read
     source_sha256: str = ''                 # of the imported CSV (its bag keeps it)
     closed_loop: Dict = field(default_factory=dict)   # mode, gains, reference: closed loop
+    current_sampled: str = 'after_switch'   # see CURRENT_SAMPLING
 
     def __post_init__(self):
         if self.condition not in CONDITIONS:
@@ -42,6 +47,9 @@ class RecordingInfo:
         if self.medium not in MEDIA:
             raise ConfigError(f"'medium' must be one of {', '.join(MEDIA)}, got "
                               f'{self.medium!r}')
+        if self.current_sampled not in CURRENT_SAMPLING:
+            raise ConfigError(f"'current_sampled' must be one of {', '.join(CURRENT_SAMPLING)}"
+                              f', got {self.current_sampled!r}')
 
 
 @dataclass(frozen=True)

@@ -102,6 +102,8 @@ def test_a_bad_header_is_named(tmp_path, header, message):
     ({'sample_rate_hz': -5}, r"'recording.sample_rate_hz' must be in \(0, 1e6\] Hz"),
     ({'started_at': 'yesterday'}, r"'recording.started_at' must be an ISO 8601 time"),
     ({'gain': 3}, r"'recording.gain' is not a key of ipmc-csv-1"),
+    ({'current_sampled': 'later'}, r"'recording.current_sampled' must be one of after_switch, "
+                                   r'before_switch'),
 ])
 def test_a_bad_metadata_key_is_named(tmp_path, changes, message):
     with pytest.raises(ConfigError, match=r"step.yaml'.*" + message) as raised:
@@ -196,3 +198,16 @@ def test_import_then_export_gives_back_the_csv_numbers(tmp_path, store):
                  'joint_angle_rad', 'reference_m'):
         np.testing.assert_array_equal(getattr(exported, name), getattr(original, name))
     np.testing.assert_array_equal(exported.extra['humidity'], original.extra['humidity'])
+
+
+def test_when_the_current_was_sampled_is_kept_through_import_and_export(tmp_path, store):
+    from ipmc_recordings.cli import export_csv, import_csv
+    assert read_csv_recording(write(tmp_path))[0].info.current_sampled == 'after_switch'
+    stem = write(tmp_path, current_sampled='before_switch')
+    assert import_csv.main([str(stem), '--out', str(tmp_path / 'bags')]) == 0
+    assert read_bag_recording(tmp_path / 'bags' / 'step').info.current_sampled == \
+        'before_switch'
+    assert export_csv.main([str(tmp_path / 'bags' / 'step'), '--out',
+                            str(tmp_path / 'out' / 'step')]) == 0
+    assert read_csv_recording(tmp_path / 'out' / 'step')[0].info.current_sampled == \
+        'before_switch'

@@ -31,6 +31,23 @@ def test_rig_readings_equal_the_batch_simulation(params):
     assert readings[-1].applied_voltage_v == v[-2]
 
 
+def test_rig_current_is_the_batch_current_before_each_switch(params):
+    # The rig reads its current before the next command is applied: at every sample,
+    # switches included, that is the batch's current_before_switch_a (which at a switch
+    # differs from current_a by the capacitors' charging jump, here up to 0.4 A).
+    geo = Geometry(0.024, 0.005, 0.010, 0.0007)
+    plant = Plant(geo, params, sensor=LaserSensor(0.017))
+    v = np.r_[inputs.Stairs((1.0, -2.0, 3.0, 0.0, 2.0), 1.0).sample(5.0, 10.0),
+              2.0 * np.sin(np.arange(30) * 0.3)]
+    batch = plant.simulate(v, 0.1)
+    rig = SimulatedRig(plant, 0.1)
+    currents = [rig.sample.current_a] + [rig.advance(vk).current_a for vk in v[:-1]]
+    np.testing.assert_allclose(currents, batch.current_before_switch_a, rtol=1e-9,
+                               atol=1e-15)
+    switched = np.flatnonzero(np.diff(v) != 0) + 1
+    assert np.max(np.abs(batch.current_a - batch.current_before_switch_a)[switched]) > 0.1
+
+
 def test_reset_restarts_rest_with_fresh_noise_but_not_the_sequence(params):
     settings = {'parameters_file': str(CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml'),
                 'laser_noise_m': 5e-6, 'seed': 3}

@@ -47,6 +47,9 @@ class SimulationResult:
     clipped: np.ndarray              # True where the driver clipped the command
     extrapolated: np.ndarray         # True where |V| exceeded the identified range
     current_a: np.ndarray            # total current [A]
+    current_before_switch_a: np.ndarray  # at t_k just before the input switched to V[k]
+                                     # (what a rig that reads, then commands, sees) [A];
+                                     # 0 at k = 0 from rest, NaN from another state
     current_clamped_a: np.ndarray    # clamped-section current I_C [A]
     current_beam_a: np.ndarray       # beam-section current I_B [A]
     beam_voltage_v: np.ndarray       # V_B, polymer voltage of the beam section [V]
@@ -117,6 +120,12 @@ class Plant:
         charge = (circuit.clamped.current_segments.integral(runs.duration_s)
                   + circuit.beam.current_segments.integral(runs.duration_s))
         current = circuit.current
+        before = current.copy()
+        ends = (circuit.clamped.current_segments.at_end(runs.duration_s)
+                + circuit.beam.current_segments.at_end(runs.duration_s))
+        before[np.cumsum(runs.length)[:-1]] = ends[:-1]
+        at_rest = not any(np.any(x) for x in (state.clamped_v, state.beam_v, state.coupling))
+        before[0] = 0.0 if at_rest else np.nan
         return SimulationResult(
             time_s=np.arange(voltage.size) * h,
             command_v=command_v,
@@ -124,6 +133,7 @@ class Plant:
             clipped=clipped,
             extrapolated=extrapolated,
             current_a=current,
+            current_before_switch_a=before,
             current_clamped_a=circuit.clamped.current,
             current_beam_a=circuit.beam.current,
             beam_voltage_v=circuit.beam.section_voltage,

@@ -30,3 +30,8 @@ class ExponentialSegments:
         """Integral over every interval of length h [s] (scalar or one per interval) [units
         of y times s], exact."""
         return h * (self.constant + (self.amplitude * exprel(self.rate * h)).sum(axis=0))
+
+    def at_end(self, h) -> np.ndarray:
+        """y at the end of every interval of length h [s] (scalar or one per interval), just
+        before the next input takes over."""
+        return self.constant + (self.amplitude * np.exp(self.rate * h)).sum(axis=0)
