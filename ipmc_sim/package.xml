@@ -11,6 +11,7 @@
   <exec_depend>ipmc_common</exec_depend>
   <exec_depend>ipmc_interfaces</exec_depend>
   <exec_depend>ipmc_driver</exec_depend>
+  <exec_depend>ipmc_recordings</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

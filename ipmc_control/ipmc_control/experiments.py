@@ -10,8 +10,8 @@ from typing import List, Optional
 from ipmc_recordings.bag_recording import metadata_of, recording_of
 from ipmc_recordings.bags import BagError, read_experiment
 from ipmc_recordings.csv_format import files_of, read_csv_recording
+from ipmc_recordings.loading import is_bag, is_csv_recording
 from ipmc_recordings.recording import Recording
-import yaml
 
 from .loop_record import LoopRecord
 from .recorded_loops import loop_record_of
@@ -33,22 +33,6 @@ class Experiment:
         if info.source == 'csv' and is_bag(self.path):
             return 'import'
         return info.source
-
-
-def is_bag(path) -> bool:
-    return (pathlib.Path(path) / 'metadata.yaml').is_file()
-
-
-def is_csv_recording(path) -> bool:
-    """NAME.yaml with a `recording:` section beside it (the ipmc-csv-1 metadata file)."""
-    yaml_path, _ = files_of(path)
-    if not yaml_path.is_file():
-        return False
-    try:
-        document = yaml.safe_load(yaml_path.read_text())
-    except (OSError, yaml.YAMLError):
-        return False
-    return isinstance(document, dict) and isinstance(document.get('recording'), dict)
 
 
 def _loop_of_csv(recording: Recording) -> Optional[LoopRecord]:

@@ -18,6 +18,7 @@ import pathlib
 import sys
 
 from ipmc_recordings.bags import BagError
+from ipmc_recordings.loading import is_bag, is_csv_recording
 
 from ipmc_common.errors import ConfigError
 from ipmc_common.output import output_folder, writes_reported
@@ -25,7 +26,7 @@ from ipmc_common.output import output_folder, writes_reported
 from ..analysis import analyze_experiment
 from ..analysis_report import report_markdown
 from ..chapter import TABLE_2_3
-from ..experiments import find_experiments, is_bag, is_csv_recording, load_experiment
+from ..experiments import find_experiments, load_experiment
 from ..pid import Gains
 from ..plots import plot_overlay, plot_recording, plot_schedule, plot_tuning
 from ..sessions import is_sweep, is_tuning_session, load_sweep_folder, load_tuning_session

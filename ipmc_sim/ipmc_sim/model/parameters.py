@@ -172,6 +172,21 @@ def parameters_from_mapping(data, source: str = 'parameters') -> MaterialParamet
     return params
 
 
+def parameters_to_mapping(params: MaterialParameters, description: str = '') -> dict:
+    """The mapping of a parameter YAML (parameters_from_mapping reads it back exactly)."""
+    g = params.identification_geometry
+    out = {'description': description or 'IPMC material parameters', 'units':
+           'SI (ohm, A, V, F, Pa, s, m)'}
+    out.update({key: float(getattr(params, field)) for key, field in _SCALARS.items()})
+    out.update({key: {'slope': float(getattr(params, field).slope),
+                      'intercept': float(getattr(params, field).intercept)}
+                for key, field in _LINEAR.items()})
+    out['identification_geometry'] = {'length_total_m': g.length_total_m,
+                                      'length_clamped_m': g.length_clamped_m,
+                                      'width_m': g.width_m, 'thickness_m': g.thickness_m}
+    return out
+
+
 def load_parameters(path) -> MaterialParameters:
     """Read a material parameter YAML file."""
     return parameters_from_mapping(read_yaml_file(path, 'parameter file'), source=str(path))

@@ -1,0 +1,289 @@
+"""The staged least-squares fit of Table 2.2 to recordings, and what the data say about it.
+
+Stages follow the physics (section 2.2): the current depends on the circuit only, so the
+circuit is fitted on the currents first; the blocked force on the circuit and the coupling
+(not on E: a straight, blocked strip), so the coupling next; the free displacement on all of
+them, so E last. A joint fit over every parameter the recordings reach then refines the lot,
+each channel weighted by the inverse of its residual RMS after the stages (its noise, when
+the model is right: the maximum-likelihood weighting for Gaussian noise of unknown level).
+
+Standard errors come from the Jacobian of the joint fit, cov = s^2 (J^T J)^-1. A coordinate
+is unidentifiable when the channels given cannot see it (its Jacobian column is zero) or
+cannot tell it from the others (standard error above IDENTIFIABLE_STD: 50% of the value for
+a log coordinate, a 50% change of p per volt for a relative slope). Those are fixed at their
+initial values and the joint fit is repeated without them: they are reported, never
+invented. The errors assume the model right and the noise white; model error makes them
+optimistic.
+"""
+from dataclasses import dataclass, field
+import math
+import time
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..model.errors import ModelError
+from ..model.parameters import MaterialParameters
+from .parametrization import CIRCUIT, COUPLING, STIFFNESS, Parametrization
+from .predictions import BlockedForceTable, RecordingModel, nrmse
+
+IDENTIFIABLE_STD = 0.5
+ZERO_COLUMN = 1e-9          # a Jacobian column this small next to the largest: not seen
+FAILED_RESIDUAL = 1e3       # residual of a parameter set the model cannot simulate
+
+
+@dataclass(frozen=True)
+class Stage:
+    name: str
+    entries: tuple          # material file keys fitted
+    channels: tuple         # channels compared
+
+
+@dataclass
+class StageResult:
+    name: str
+    parameters: List[str]
+    channels: List[str]
+    cost: float             # half the sum of squared weighted residuals at the end
+    evaluations: int
+    wall_s: float
+
+
+@dataclass
+class Calibration:
+    """What `calibrate` found."""
+
+    params: MaterialParameters
+    initial: MaterialParameters
+    parametrization: Parametrization
+    theta: np.ndarray
+    fitted: np.ndarray                       # bool per coordinate: fitted (identifiable)
+    std_error: np.ndarray                    # per coordinate (NaN: not fitted)
+    correlation: np.ndarray                  # among the fitted coordinates
+    unidentifiable: Dict[str, str]           # coordinate -> why
+    stages: List[StageResult]
+    fit_nrmse: Dict[str, Dict[str, float]]
+    holdout_nrmse: Dict[str, Dict[str, float]] = field(default_factory=dict)
+    predictions: Dict[str, Dict[str, np.ndarray]] = field(default_factory=dict)
+    initial_predictions: Dict[str, Dict[str, np.ndarray]] = field(default_factory=dict)
+    wall_s: float = 0.0
+
+    @property
+    def names(self) -> List[str]:
+        return self.parametrization.names
+
+
+def plan(models: Sequence[RecordingModel]) -> Tuple[List[Stage], Dict[str, str]]:
+    """The stages the given recordings allow, and why each entry they leave out is left."""
+    have = {c for m in models for c in m.channels}
+    stages, held = [], {}
+    if 'current_a' in have:
+        stages.append(Stage('circuit', CIRCUIT, ('current_a',)))
+    else:
+        held.update({e: 'no current recorded' for e in CIRCUIT})
+    if 'force_n' in have:
+        stages.append(Stage('coupling', COUPLING, ('force_n',)))
+        if 'displacement_m' in have:
+            stages.append(Stage('stiffness', STIFFNESS, ('displacement_m',)))
+        else:
+            held['E_Pa'] = 'no free displacement recorded'
+    elif 'displacement_m' in have:
+        # Without a force the displacement sees the coupling gain over E only: E stays put.
+        stages.append(Stage('coupling', COUPLING, ('displacement_m',)))
+        held['E_Pa'] = ('free displacement sees K / E only: E held at its initial value and '
+                        'K relative to it (a blocked-force recording separates them)')
+    else:
+        held.update({e: 'no blocked force and no free displacement recorded'
+                     for e in COUPLING + STIFFNESS})
+    return stages, held
+
+
+class Objective:
+    """Weighted residuals of the chosen channels of every recording, as a function of the
+    free coordinates (the others held at theta0)."""
+
+    def __init__(self, models, parametrization: Parametrization, theta0, free, channels,
+                 weights: Dict[tuple, float]):
+        self.models, self.parametrization = models, parametrization
+        self.theta0, self.free = np.array(theta0, float), np.asarray(free, int)
+        self.channels = tuple(channels)
+        self.weights = weights
+        self.tables = {m.name: BlockedForceTable(m.recording.info.geometry) for m in models
+                       if 'force_n' in m.channels and 'force_n' in self.channels}
+        self.evaluations = 0
+        self.size = sum(int(np.isfinite(m.measured[c]).sum()) for m in models
+                        for c in self._channels_of(m))
+
+    def _channels_of(self, model):
+        return [c for c in model.channels if c in self.channels]
+
+    def theta(self, x) -> np.ndarray:
+        theta = self.theta0.copy()
+        theta[self.free] = x
+        return theta
+
+    def __call__(self, x) -> np.ndarray:
+        self.evaluations += 1
+        params = self.parametrization.to_params(self.theta(x))
+        parts = []
+        for model in self.models:
+            channels = self._channels_of(model)
+            if not channels:
+                continue
+            try:
+                predicted = model.predict(params, channels, self.tables.get(model.name))
+            except (ModelError, ValueError, FloatingPointError):
+                return np.full(self.size, FAILED_RESIDUAL)
+            for c in channels:
+                y = model.measured[c]
+                ok = np.isfinite(y)
+                r = (predicted[c][ok] - y[ok]) * self.weights[model.name, c]
+                parts.append(np.where(np.isfinite(r), r, FAILED_RESIDUAL))
+        return np.concatenate(parts)
+
+
+def spread_weights(models) -> Dict[tuple, float]:
+    """1 / ||y - mean(y)|| per recording and channel: every channel counts as its NRMSE."""
+    out = {}
+    for m in models:
+        for c, y in m.measured.items():
+            ok = y[np.isfinite(y)]
+            spread = float(np.linalg.norm(ok - ok.mean()))
+            out[m.name, c] = 1.0 / spread if spread > 0 else 1.0
+    return out
+
+
+def _solve(objective: Objective, x0, bounds, max_nfev):
+    low, high = bounds
+    return least_squares(objective, x0, bounds=(low, high), method='trf', x_scale=1.0,
+                         max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10)
+
+
+def _statistics(J: np.ndarray, residual: np.ndarray):
+    """Standard errors and correlations from the Jacobian at the optimum."""
+    n, p = J.shape
+    s2 = float(residual @ residual) / max(n - p, 1)
+    cov = s2 * np.linalg.pinv(J.T @ J)
+    std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    with np.errstate(invalid='ignore', divide='ignore'):
+        corr = cov / np.outer(std, std)
+    return std, np.nan_to_num(corr)
+
+
+def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
+              holdout: Sequence[RecordingModel] = (), max_nfev: int = 200) -> Calibration:
+    """Fit Table 2.2 to `models`; predict `holdout` with the result."""
+    start = time.perf_counter()
+    if not models:
+        raise ValueError('calibrate needs at least one recording to fit')
+    max_v = max(m.max_voltage_v for m in models)
+    par = Parametrization.around(initial, max_v, models[0].recording.info.geometry)
+    theta = par.clipped(par.to_theta(par.base))
+    theta_initial = theta.copy()
+    low_all, high_all = par.bounds()
+    weights = spread_weights(models)
+    stages = []
+    reached = []
+    planned, held = plan(models)
+    for stage in planned:
+        free = par.indices(stage.entries)
+        reached += free
+        t0 = time.perf_counter()
+        objective = Objective(models, par, theta, free, stage.channels, weights)
+        fit = _solve(objective, theta[free], (low_all[free], high_all[free]), max_nfev)
+        theta = objective.theta(fit.x)
+        stages.append(StageResult(stage.name, [par.names[i] for i in free],
+                                  list(stage.channels), float(fit.cost),
+                                  objective.evaluations, time.perf_counter() - t0))
+
+    # Joint refinement, each channel weighted by its residual after the stages.
+    channels = sorted({c for m in models for c in m.channels})
+    joint_weights = _residual_weights(models, par, theta, channels)
+    free = sorted(set(reached))
+    unidentifiable: Dict[int, str] = {i: held[par.entry_of(i)]
+                                      for i in range(len(theta)) if i not in free}
+    std_free, corr = np.array([]), np.zeros((0, 0))
+    for _ in range(len(theta)):
+        if not free:
+            break
+        t0 = time.perf_counter()
+        objective = Objective(models, par, theta, free, channels, joint_weights)
+        fit = _solve(objective, theta[free], (low_all[free], high_all[free]), max_nfev)
+        theta = objective.theta(fit.x)
+        stages.append(StageResult('joint', [par.names[i] for i in free], channels,
+                                  float(fit.cost), objective.evaluations,
+                                  time.perf_counter() - t0))
+        J = fit.jac
+        norms = np.linalg.norm(J, axis=0)
+        unseen = [free[j] for j in np.flatnonzero(norms <= ZERO_COLUMN * norms.max())]
+        std_free, corr = _statistics(J, fit.fun)
+        if unseen:
+            for i in unseen:
+                unidentifiable[i] = 'the recordings do not depend on it'
+        else:
+            worst = int(np.argmax(std_free))
+            if std_free[worst] <= IDENTIFIABLE_STD:
+                break
+            partner = _strongest_partner(corr, worst, free, par)
+            unidentifiable[free[worst]] = (
+                f'standard error {std_free[worst]:.2g} in its coordinate'
+                + (f' (correlated with {partner})' if partner else ''))
+            unseen = [free[worst]]
+        for i in unseen:
+            theta[i] = theta_initial[i]
+        free = [i for i in free if i not in unseen]
+    std = np.full(theta.size, np.nan)
+    fitted = np.zeros(theta.size, bool)
+    if free:
+        std[free] = std_free
+        fitted[free] = True
+    params = par.to_params(theta)
+    result = Calibration(params, par.base, par, theta, fitted, std, corr,
+                         {par.names[i]: why for i, why in sorted(unidentifiable.items())},
+                         stages, {})
+    for m in models:
+        result.predictions[m.name] = m.predict(params)
+        result.initial_predictions[m.name] = m.predict(par.base)
+        result.fit_nrmse[m.name] = {c: nrmse(m.measured[c], result.predictions[m.name][c])
+                                    for c in m.channels}
+    for m in holdout:
+        result.predictions[m.name] = m.predict(params)
+        result.initial_predictions[m.name] = m.predict(par.base)
+        result.holdout_nrmse[m.name] = {c: nrmse(m.measured[c], result.predictions[m.name][c])
+                                        for c in m.channels}
+    result.wall_s = time.perf_counter() - start
+    return result
+
+
+def _residual_weights(models, par, theta, channels) -> Dict[tuple, float]:
+    """1 / RMS residual per recording and channel at theta (floored at 1e-9 of the spread,
+    so that a perfect channel cannot take all the weight)."""
+    params = par.to_params(theta)
+    out = {}
+    for m in models:
+        predicted = m.predict(params, [c for c in m.channels if c in channels])
+        for c, p in predicted.items():
+            y = m.measured[c]
+            ok = np.isfinite(y)
+            rms = float(np.sqrt(np.mean((p[ok] - y[ok]) ** 2)))
+            spread = float(np.std(y[ok]))
+            out[m.name, c] = 1.0 / max(rms, 1e-9 * spread, 1e-300)
+    return out
+
+
+def _strongest_partner(corr, j, free, par) -> Optional[str]:
+    row = np.abs(corr[j]).copy()
+    row[j] = 0.0
+    if not row.size or row.max() < 0.9:
+        return None
+    return par.names[free[int(np.argmax(row))]]
+
+
+def relative_errors(found: MaterialParameters, truth: MaterialParameters, names,
+                    voltages=(1.0, 2.0, 3.0)) -> Dict[str, float]:
+    """|found / truth - 1| of the given material file keys (lines at each voltage)."""
+    from .parametrization import values_at
+    a, b = values_at(found, voltages), values_at(truth, voltages)
+    return {k: abs(a[k] / b[k] - 1.0) for k in a
+            if k.split('@')[0] in names and math.isfinite(a[k] / b[k])}

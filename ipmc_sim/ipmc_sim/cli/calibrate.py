@@ -1,0 +1,96 @@
+"""calibrate: fit the material parameters (Table 2.2) to recordings of one strip.
+
+    calibrate --recording PATH [--recording PATH ...] --out DIR [--initial PARAMS.yaml]
+              [--holdout PATH ...] [--max-evaluations N]
+
+PATH is an experiment bag (live or imported) or a CSV recording (NAME). Free recordings give
+current and laser displacement, blocked ones current and force: the circuit is fitted on
+the currents, the coupling on the forces, E on the displacements, then all jointly
+(ipmc_sim.calibration.fit). The model's input is the voltage recorded at the strip, the
+command where that is all a recording has, so closed-loop recordings serve too. --holdout
+recordings (any geometry: the 30 and 35 mm samples of Fig. 2.12) are predicted with the
+result, not fitted. Writes DIR/parameters.yaml (the material file format, identification
+geometry the fitted strip's), DIR/calibration.json, DIR/report.md and a PNG per recording,
+all at once at the end. Exit 2 on bad input (nothing written).
+"""
+import argparse
+import sys
+
+from ipmc_recordings.bags import BagError
+from ipmc_recordings.loading import load_recording
+
+from ipmc_common.errors import ConfigError, IpmcError
+from ipmc_common.output import writes_reported
+
+from ..calibration.fit import calibrate
+from ..calibration.predictions import RecordingModel
+from ..calibration.report import write_calibration
+from ..model.parameters import load_parameters
+from ..report import OutputFolder
+
+DEFAULT_INITIAL = 'config/materials/nafion_pt_table_2_2.yaml'
+
+
+def _models(paths, taken):
+    out = []
+    for path in paths:
+        recording, name, warnings = load_recording(path)
+        for warning in warnings:
+            print(f'calibrate: {warning}', file=sys.stderr)
+        unique, n = name, 2
+        while unique in taken:
+            unique, n = f'{name}_{n}', n + 1
+        taken.add(unique)
+        out.append(RecordingModel.of(unique, recording))
+    return out
+
+
+def _main(argv) -> int:
+    parser = argparse.ArgumentParser(prog='calibrate', description=__doc__.splitlines()[0])
+    parser.add_argument('--recording', action='append', required=True, metavar='PATH',
+                        help='a recording to fit (bag or CSV stem); repeat for more')
+    parser.add_argument('--holdout', action='append', default=[], metavar='PATH',
+                        help='a recording to predict, not fit; repeat for more')
+    parser.add_argument('--initial', default=DEFAULT_INITIAL,
+                        help=f'material file to start from (default {DEFAULT_INITIAL})')
+    parser.add_argument('--out', required=True, help='output folder (created)')
+    parser.add_argument('--max-evaluations', type=int, default=200,
+                        help='model evaluations per least-squares stage, in [10, 10000]')
+    args = parser.parse_args(argv)
+    try:
+        if not 10 <= args.max_evaluations <= 10000:
+            raise ConfigError(f"'--max-evaluations' must be in [10, 10000], got "
+                           f'{args.max_evaluations}')
+        initial = load_parameters(args.initial)
+        taken = set()
+        models = _models(args.recording, taken)
+        holdout = _models(args.holdout, taken)
+        out = OutputFolder(args.out)
+    except (IpmcError, BagError) as err:
+        print(f'calibrate: {err}', file=sys.stderr)
+        return 2
+    result = calibrate(models, initial, holdout, max_nfev=args.max_evaluations)
+    try:
+        write_calibration(result, models, holdout, out, args.initial)
+        out.commit()
+    except BaseException:
+        out.discard()
+        raise
+    for name, why in result.unidentifiable.items():
+        print(f'calibrate: not identified: {name}: {why}')
+    for group, table in (('fit', result.fit_nrmse), ('holdout', result.holdout_nrmse)):
+        for name, channels in table.items():
+            figures = ', '.join(f'{c} {v:.4f}' for c, v in channels.items())
+            print(f'calibrate: {group} {name}: NRMSE {figures}')
+    print(f'calibrate: {len(models)} recordings fitted in {result.wall_s:.1f} s -> '
+          f'{out.path / "parameters.yaml"}')
+    return 0
+
+
+def main(argv=None) -> int:
+    with writes_reported('calibrate'):
+        return _main(argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
