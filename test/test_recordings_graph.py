@@ -151,3 +151,20 @@ def test_replay_refuses_a_missing_bag_and_says_which_parameter(tmp_path):
                timeout=60)
     assert done.returncode == 2
     assert "parameter 'bag'" in done.stderr + done.stdout
+
+
+def test_a_live_closed_loop_bag_calibrates_with_what_it_cannot_tell_named(live_run, tmp_path):
+    # plant_sim's strip (35 mm, Table 2.2) under PID: the model's input is the recorded
+    # voltage, the current read before each command as plant_sim reads it. Free
+    # displacement alone cannot separate K from E: E is named, not invented.
+    _, result = live_run
+    done = run('ipmc_sim', 'calibrate', '--recording', result['bag_path'], '--out',
+               str(tmp_path / 'cal'))
+    assert done.returncode == 0, done.stderr
+    document = json.loads((tmp_path / 'cal' / 'calibration.json').read_text())
+    [fit] = document['recordings']['fit'].values()
+    # The laser's 2 um noise and 3 um steps on a 1 mm stair give an NRMSE floor of ~0.004.
+    assert fit['channels']['displacement_m']['nrmse'] < 0.01
+    assert fit['channels']['current_a']['nrmse'] < 0.01
+    assert list(document['unidentifiable']) == ['E_Pa']
+    assert document['identification_geometry']['length_total_m'] == 0.035

@@ -238,7 +238,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
     if free:
         std[free] = std_free
         fitted[free] = True
-    params = par.to_params(theta)
+    params = par.holding(par.to_params(theta), fitted)
     result = Calibration(params, par.base, par, theta, fitted, std, corr,
                          {par.names[i]: why for i, why in sorted(unidentifiable.items())},
                          stages, {})

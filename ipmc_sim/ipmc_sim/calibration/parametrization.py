@@ -49,12 +49,18 @@ class Parametrization:
 
     @classmethod
     def around(cls, base: MaterialParameters, max_v: float, geometry: Geometry = None):
-        """Coordinates for recordings reaching |V| = max_v [V] on a strip of `geometry`
-        (which becomes the identification geometry: a, the steady current coefficient,
-        is defined on the sample identified)."""
-        params = base if geometry is None else replace(base, identification_geometry=geometry)
-        params = replace(params, identified_voltage_max_v=max(max_v, 1e-3))
-        return cls(params, reference_v=2.0 * max_v / 3.0, max_v=max_v)
+        """Coordinates for recordings reaching |V| = max_v [V] on a strip of `geometry`,
+        which becomes the identification geometry: the fitted a is the strip's own
+        I_ss = a V^3 (eq. 2.2, as the chapter measured it on its sample). The start's a is
+        the base's restated for that strip at V_ref (steady_coefficient_on); elsewhere the
+        two differ, since the cubic law holds on one sample only."""
+        reference_v = 2.0 * max_v / 3.0
+        params = replace(base, identified_voltage_max_v=max(max_v, 1e-3))
+        if geometry is not None and geometry != base.identification_geometry:
+            params = replace(params, identification_geometry=geometry,
+                             steady_current_coefficient_a_per_v3=steady_coefficient_on(
+                                 base, geometry, reference_v))
+        return cls(params, reference_v=reference_v, max_v=max_v)
 
     @property
     def names(self) -> List[str]:
@@ -89,6 +95,14 @@ class Parametrization:
             values[f] = LinearInVoltage(p_ref * sigma, p_ref * (1.0 - sigma * self.reference_v))
         return replace(self.base, **values)
 
+    def holding(self, params: MaterialParameters, fitted) -> MaterialParameters:
+        """`params` with every entry none of whose coordinates was fitted set back to the
+        base's own value (bit for bit, not through exp(log(x)))."""
+        fields_of = {**SCALARS, **LINEAR}
+        held = {fields_of[key]: getattr(self.base, fields_of[key]) for key in fields_of
+                if not any(fitted[i] for i in self.indices([key]))}
+        return replace(params, **held)
+
     def bounds(self) -> Tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds of theta: logs free within 1e6 of the base, relative
         slopes such that p > POSITIVE_MARGIN p_ref at 0 V and at max_v."""
@@ -105,6 +119,18 @@ class Parametrization:
         low, high = self.bounds()
         span = high - low
         return np.clip(theta, low + 1e-6 * span, high - 1e-6 * span)
+
+
+def steady_coefficient_on(params: MaterialParameters, geometry: Geometry,
+                          voltage_v: float) -> float:
+    """a of `params` restated for another identification sample: a is defined by
+    I_ss = a V^3 on the sample identified, so the same material on `geometry` has
+    a' = I_ss'(V) / V^3, exact at `voltage_v` [V] (the steady current is cubic in V on one
+    sample only)."""
+    from ..model.plant import Plant
+    v = max(voltage_v, 1e-3)
+    held = Plant(geometry, params, allow_extrapolation=True).simulate(np.full(2, v), 1e7)
+    return float(held.current_a[-1]) / v ** 3
 
 
 def values_at(params: MaterialParameters, voltages=(1.0, 2.0, 3.0)) -> Dict[str, float]:

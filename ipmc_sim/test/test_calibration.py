@@ -1,0 +1,190 @@
+"""Calibration: recordings of a strip with known parameters (Table 2.2 with every entry
+scaled by a random factor in [0.8, 1.25], the rig's noise) give those parameters back.
+
+Tolerances come from bench/calibration_speed.py (5 sets, 60 s steps at 1, 2, 3 V, 100 Hz):
+median relative error over the identified entries (lines at 1, 2 and 3 V) 0.0005-0.0012,
+worst 0.0027-0.0223, held-out sine displacement NRMSE 0.0050-0.0125. The test takes one
+such set (30 s steps, which halve the samples and the time) with limits 0.01, 0.10 and
+0.03: above the bench's worst by a factor 4 or more, and below what a wrong fit gives
+(starting from Table 2.2 itself: median error 0.1, the blocked-force NRMSE 1.0).
+"""
+import json
+
+from ipmc_recordings.csv_format import write_csv_recording
+import numpy as np
+import pytest
+import yaml
+
+from ipmc_common.errors import ConfigError
+from ipmc_common.geometry import Geometry
+from ipmc_sim.calibration.fit import calibrate, relative_errors
+from ipmc_sim.calibration.parametrization import Parametrization, values_at
+from ipmc_sim.calibration.predictions import BlockedForceTable, RecordingModel
+from ipmc_sim.calibration.synthetic import scaled_parameters, step_recordings, synthetic_recording
+from ipmc_sim.model.parameters import parameters_from_mapping
+from ipmc_sim.model.plant import Plant
+
+SAMPLE = Geometry(0.024, 0.005, 0.010, 0.0007)
+LASER_M = 0.017
+
+
+@pytest.fixture(scope='module')
+def known(params):
+    rng = np.random.default_rng(11)
+    truth = scaled_parameters(params, rng)
+    recordings = step_recordings(truth, SAMPLE, LASER_M, rng, duration_s=30.0)
+    t = np.arange(3000) / 100.0
+    sine = synthetic_recording(truth, SAMPLE, LASER_M, 3.0 * np.sin(2 * np.pi * 0.1 * t),
+                               100.0, 'free', rng)
+    return truth, recordings, sine
+
+
+def models_of(recordings):
+    return [RecordingModel.of(name, r) for name, r in recordings.items()]
+
+
+def test_coordinates_round_trip_and_keep_the_lines_positive(params):
+    par = Parametrization.around(params, 3.0)
+    again = par.to_params(par.to_theta(params))
+    for key, value in values_at(params).items():
+        assert values_at(again)[key] == pytest.approx(value, rel=1e-12), key
+    # Every line at either of its slope bounds is still positive at 0 and 3 V.
+    low, high = par.bounds()
+    slopes = [i for i, n in enumerate(par.names) if n.endswith('relative_slope_per_V')]
+    for bound in (low, high):
+        theta = par.to_theta(params)
+        theta[slopes] = bound[slopes]
+        for line in par.to_params(theta).voltage_dependent().values():
+            assert line(0.0) > 0 and line(3.0) > 0
+
+
+def test_the_blocked_force_table_equals_the_exact_solve(params):
+    plant = Plant(Geometry(0.035, 0.005, 0.010, 0.0002), params)
+    beam = plant.beam
+    moments = np.linspace(-1.9, 1.9, 301) * beam.flexural_rigidity / beam.length_m
+    table = BlockedForceTable(beam.geometry)
+    exact = beam.blocked_force(moments)
+    np.testing.assert_allclose(table.force_n(moments, beam), exact, rtol=0,
+                               atol=1e-9 * np.abs(exact).max())
+
+
+def test_calibration_recovers_known_parameters_and_predicts_the_held_out_sine(known, params):
+    truth, recordings, sine = known
+    before = relative_errors(params, truth, {k.split('@')[0] for k in values_at(params)})
+    assert np.median(list(before.values())) > 0.05          # the start is far off
+    cal = calibrate(models_of(recordings), params, [RecordingModel.of('sine', sine)])
+    assert cal.unidentifiable == {}
+    errors = relative_errors(cal.params, truth, {k.split('@')[0] for k in values_at(truth)})
+    assert np.median(list(errors.values())) < 0.01, errors
+    assert max(errors.values()) < 0.10, errors
+    assert cal.holdout_nrmse['sine']['displacement_m'] < 0.03
+    # The standard errors say how far off the fit is: every coordinate within 5 of them.
+    truth_theta = cal.parametrization.to_theta(truth)
+    z = np.abs(cal.theta - truth_theta) / cal.std_error
+    assert np.all(z < 5.0), dict(zip(cal.names, np.round(z, 1)))
+
+
+def test_free_recordings_alone_cannot_separate_the_coupling_gain_from_E(known, params):
+    truth, recordings, _ = known
+    free = {k: v for k, v in recordings.items() if k.startswith('free')}
+    cal = calibrate(models_of(free), params)
+    assert list(cal.unidentifiable) == ['E_Pa']
+    assert 'K / E' in cal.unidentifiable['E_Pa']
+    assert cal.params.youngs_modulus_pa == params.youngs_modulus_pa      # held, not invented
+    # What the displacement does fix is K / E: right to within the noise.
+    ratio = (cal.params.coupling_gain_k(2.0) / cal.params.youngs_modulus_pa) / \
+        (truth.coupling_gain_k(2.0) / truth.youngs_modulus_pa)
+    assert ratio == pytest.approx(1.0, abs=0.05)
+
+
+def test_current_alone_fixes_the_circuit_and_names_the_rest(known, params):
+    truth, recordings, _ = known
+    blocked = {k: r for k, r in recordings.items() if k.startswith('blocked')}
+    no_force = {k: r.__class__.of(r.time_s, r.info, voltage_v=r.voltage_v,
+                                  current_a=r.current_a, displacement_m=r.displacement_m)
+                for k, r in blocked.items()}
+    cal = calibrate(models_of(no_force), params)
+    left = {k.split('@')[0].split('.')[0] for k in cal.unidentifiable}
+    assert left == {'K', 'Z_per_s', 'P1_per_s', 'P2_per_s2', 'E_Pa'}
+    assert all('no blocked force and no free displacement' in why
+               for why in cal.unidentifiable.values())
+    circuit = relative_errors(cal.params, truth, {'R_S_ohm_per_square', 'a_A_per_V3',
+                                                  'rho_s_ohm_m', 'rho_f_ohm_m',
+                                                  'eps_s_F_per_m', 'eps_f_F_per_m'})
+    assert max(circuit.values()) < 0.10
+
+
+def test_a_closed_loop_like_input_read_before_each_switch_is_fitted_that_way(params):
+    # The voltage changes at every sample (as a controller's does) and the current is
+    # read just before each change (as plant_sim and the driver read it). Fitted the
+    # recording's way, the circuit comes back; read the other way, the fit is worse.
+    rng = np.random.default_rng(5)
+    truth = scaled_parameters(params, rng)
+    n = 2000
+    v = np.clip(1.5 + 1.2 * np.sin(np.arange(n) * 0.02) + rng.normal(0, 0.2, n), 0, 3.0)
+    plant = Plant(SAMPLE, truth)
+    current = plant.simulate(v, 0.01).current_before_switch_a + rng.normal(0, 0.2e-3, n)
+    from ipmc_recordings.recording import Recording, RecordingInfo
+    info = RecordingInfo(condition='blocked', sample_rate_hz=100.0, geometry=SAMPLE,
+                         laser_position_m=LASER_M, current_sampled='before_switch')
+    recording = Recording.of(np.arange(n) / 100.0, info, voltage_v=v, current_a=current,
+                             displacement_m=np.zeros(n))
+    right = calibrate([RecordingModel.of('loop', recording)], params)
+    wrong = calibrate([RecordingModel.of('loop', recording.with_info(
+        current_sampled='after_switch'))], params)
+    assert right.fit_nrmse['loop']['current_a'] < 0.5 * wrong.fit_nrmse['loop']['current_a']
+    errors = relative_errors(right.params, truth, {'R_S_ohm_per_square', 'rho_f_ohm_m'})
+    assert max(errors.values()) < 0.05, errors
+
+
+def test_the_cli_writes_a_material_file_the_model_loads(known, params, tmp_path):
+    from ipmc_sim.cli import calibrate as cli
+    truth, recordings, sine = known
+    (tmp_path / 'csv').mkdir()
+    paths = []
+    for name, recording in recordings.items():
+        write_csv_recording(recording, tmp_path / 'csv' / name)
+        paths += ['--recording', str(tmp_path / 'csv' / name)]
+    write_csv_recording(sine, tmp_path / 'csv' / 'sine')
+    out = tmp_path / 'cal'
+    assert cli.main(paths + ['--holdout', str(tmp_path / 'csv' / 'sine'), '--out',
+                             str(out)]) == 0
+    fitted = parameters_from_mapping(yaml.safe_load((out / 'parameters.yaml').read_text()))
+    assert fitted.identification_geometry == SAMPLE
+    document = json.loads((out / 'calibration.json').read_text())
+    assert set(document['recordings']['holdout']) == {'sine'}
+    assert set(document['recordings']['fit']) == set(recordings)
+    # The file's numbers are the fit's: the model loaded from it predicts the held-out
+    # sine as the report says.
+    model = RecordingModel.of('sine', sine)
+    from ipmc_sim.calibration.predictions import nrmse
+    predicted = model.predict(fitted)['displacement_m']
+    assert nrmse(model.measured['displacement_m'], predicted) == pytest.approx(
+        document['recordings']['holdout']['sine']['channels']['displacement_m']['nrmse'],
+        rel=1e-6)
+    entry = document['parameters']['K']
+    assert entry['identifiable'] and entry['slope_std_error'] > 0
+    for name in list(recordings) + ['sine']:
+        assert (out / f'{name}.png').stat().st_size > 10_000
+    assert 'Nothing: every coordinate is fixed' in (out / 'report.md').read_text()
+
+
+def test_bad_input_stops_before_anything_is_written(params, tmp_path, capsys):
+    from ipmc_sim.cli import calibrate as cli
+    out = tmp_path / 'cal'
+    assert cli.main(['--recording', str(tmp_path / 'none'), '--out', str(out)]) == 2
+    assert "is neither an experiment bag" in capsys.readouterr().err
+    assert not out.exists()
+    stairs = tmp_path / 'joint'
+    recording = synthetic_recording(params, SAMPLE, LASER_M, np.ones(50), 100.0, 'free',
+                                    np.random.default_rng(0))
+    write_csv_recording(recording.with_info(condition='joint'), stairs)
+    assert cli.main(['--recording', str(stairs), '--out', str(out)]) == 2
+    assert "condition 'joint' cannot be calibrated on" in capsys.readouterr().err
+    assert not out.exists()
+    with pytest.raises(ConfigError, match="off the 0.01 s grid"):
+        t = np.arange(50) / 100.0
+        t[20] += 0.004
+        RecordingModel.of('x', recording.__class__.of(
+            t, recording.info, voltage_v=recording.voltage_v, current_a=recording.current_a,
+            displacement_m=recording.displacement_m))
