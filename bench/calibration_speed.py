@@ -4,7 +4,8 @@ From one run: 5 parameter sets, each Table 2.2 with every entry (each slope and 
 apart) scaled by a random factor in [0.8, 1.25] (ipmc_sim.calibration.synthetic). For each:
 free and blocked 60 s steps from rest at 1, 2 and 3 V, and a +/-3 V 0.1 Hz sine held out,
 at 100 Hz, with the rig's noise (laser 3 um resolution and 1 um rms, current 0.2 mA rms,
-force 2 mgf rms), on the 24 mm identification sample. Calibration starts from Table 2.2.
+force 2 mgf rms), on the 24 mm identification sample; also held out, Fig. 2.12's check,
+2 V steps of the same material cut 30 and 35 mm long. Calibration starts from Table 2.2.
 Prints per set the median and the worst relative error of the identified parameters (each
 line evaluated at 1, 2 and 3 V), the held-out sine's displacement NRMSE, the wall time, and,
 as a baseline of the same run, the wall time of one plain simulation of the six recordings
@@ -53,7 +54,11 @@ def one_set(base, rng):
     t = np.arange(int(DURATION_S * RATE_HZ)) / RATE_HZ
     sine = RecordingModel.of('sine_0.1Hz', synthetic_recording(
         truth, SAMPLE, LASER_M, 3.0 * np.sin(2 * np.pi * 0.1 * t), RATE_HZ, 'free', rng))
-    return truth, models, sine
+    # Fig. 2.12's geometry check: the same material 30 and 35 mm long, a 2 V step.
+    longer = [RecordingModel.of(f'{L * 1e3:.0f}mm', synthetic_recording(
+        truth, Geometry(L, 0.005, 0.010, 0.0007), L - 0.012, np.full(t.size, 2.0), RATE_HZ,
+        'free', rng)) for L in (0.030, 0.035)]
+    return truth, models, sine, longer
 
 
 def main():
@@ -66,14 +71,14 @@ def main():
     rng = np.random.default_rng(args.seed)
     medians, worsts, heldouts, walls = [], [], [], []
     for k in range(args.sets):
-        truth, models, sine = one_set(base, rng)
+        truth, models, sine, longer = one_set(base, rng)
         with Phase() as baseline:
             t0 = time.perf_counter()
             for m in models:
                 m.predict(truth)
             one_eval = time.perf_counter() - t0
         with Phase() as phase:
-            cal = calibrate(models, base, [sine])
+            cal = calibrate(models, base, [sine] + longer)
         identified = {cal.parametrization.entry_of(i) for i in np.flatnonzero(cal.fitted)}
         errors = relative_errors(cal.params, truth, identified)
         worst = max(errors, key=errors.get)
@@ -84,7 +89,9 @@ def main():
         print(f'set {k}: identified {len(identified)}/11 entries, not: '
               f'{", ".join(cal.unidentifiable) or "none"}; relative error median '
               f'{medians[-1]:.4f}, worst {worsts[-1]:.4f} ({worst}); held-out sine '
-              f'displacement NRMSE {heldouts[-1]:.4f}; calibration {walls[-1]:.1f} s = '
+              f'displacement NRMSE {heldouts[-1]:.4f}, 30 and 35 mm strips '
+              + ' '.join(f"{cal.holdout_nrmse[m.name]['displacement_m']:.4f}"
+                         for m in longer) + f'; calibration {walls[-1]:.1f} s = '
               f'{walls[-1] / one_eval:.0f} plain simulations of the six recordings '
               f'(Plant.simulate, exact blocked force: {one_eval * 1e3:.0f} ms, '
               f'{baseline.report()}); {phase.report()}',

@@ -5,6 +5,9 @@
 #  2. compare the gain-scheduled controller (the schedule fitted on this rig,
 #     config/schedule_simulated_rig.yaml, cut-offs 300 and 500 um) against that PID on a
 #     random stair step and the chapter's four sinusoids.
+#  3. after the day on the rig: index every bag, analyse the runs (figures per set-point
+#     change, plots, the IFT session), and calibrate the model on the GS-vs-PID bags,
+#     predicting the tuning bags held out.
 # Leaves bags, plots, tuning.json and report.md in the output folder. The model figures
 # (Figs. 2.8-2.12) and the full sweep (Table 2.3) are one command each: see the README.
 # Usage: ros2_ws/demo.sh [OUTPUT_DIR]   (default: out/demo)
@@ -15,11 +18,22 @@ OUT="$(mkdir -p "${1:-$REPO/out/demo}" && cd "${1:-$REPO/out/demo}" && pwd)"
 "$WS/setup.sh"
 export MPLBACKEND=Agg
 rm -rf "$OUT/tune/ift_state"      # a new demo tunes from the initial gains again
+rm -rf "$OUT/tune/bags" "$OUT/gs_vs_pid/bags"   # and indexes, analyses, calibrates its own runs
 "$WS/rig.sh" "$REPO/config/ift_tune_1p5mm.yaml" "$OUT/tune" --job tune
 echo
 "$WS/rig.sh" "$REPO/config/gs_vs_pid.yaml" "$OUT/gs_vs_pid" --job compare \
     -- --pid-from "$OUT/tune/tuning.json"
 echo
+"$WS/run.sh" ipmc_control index "$OUT" > "$OUT/index.txt"
+"$WS/run.sh" ipmc_control analyze "$OUT/gs_vs_pid/bags" "$OUT/tune" --out "$OUT/analysis"
+holdout=()
+for bag in "$OUT"/tune/bags/*/; do holdout+=(--holdout "$bag"); done
+recordings=()
+for bag in "$OUT"/gs_vs_pid/bags/*/; do recordings+=(--recording "$bag"); done
+"$WS/run.sh" ipmc_sim calibrate "${recordings[@]}" "${holdout[@]}" --out "$OUT/calibration"
+echo
 echo "demo: tuning   $OUT/tune/tuning.json, $OUT/tune/tuning.png (bags in $OUT/tune/bags)"
 echo "      GS vs PID $OUT/gs_vs_pid/report.md and one plot per reference (bags in"
 echo "      $OUT/gs_vs_pid/bags); node logs under logs/ in each"
+echo "      index    $OUT/index.txt, $OUT/index.json, $OUT/index.csv"
+echo "      analysis $OUT/analysis/analysis.md; calibration $OUT/calibration/report.md"

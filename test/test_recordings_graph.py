@@ -167,4 +167,9 @@ def test_a_live_closed_loop_bag_calibrates_with_what_it_cannot_tell_named(live_r
     assert fit['channels']['displacement_m']['nrmse'] < 0.01
     assert fit['channels']['current_a']['nrmse'] < 0.01
     assert list(document['unidentifiable']) == ['E_Pa']
-    assert document['identification_geometry']['length_total_m'] == 0.035
+    # The material file keeps Table 2.2's identification sample; the strip is recorded.
+    assert document['identification_geometry']['length_total_m'] == 0.024
+    assert [g['length_total_m'] for g in document['recorded_geometries'].values()] == [0.035]
+    # Started from the parameters that made the data, the fit cannot end worse.
+    for channel, figures in fit['channels'].items():
+        assert figures['nrmse'] <= figures['nrmse_initial'] + 1e-6, channel

@@ -1,12 +1,13 @@
 """Calibration: recordings of a strip with known parameters (Table 2.2 with every entry
 scaled by a random factor in [0.8, 1.25], the rig's noise) give those parameters back.
 
-Tolerances come from bench/calibration_speed.py (5 sets, 60 s steps at 1, 2, 3 V, 100 Hz):
-median relative error over the identified entries (lines at 1, 2 and 3 V) 0.0005-0.0012,
-worst 0.0027-0.0223, held-out sine displacement NRMSE 0.0050-0.0125. The test takes one
-such set (30 s steps, which halve the samples and the time) with limits 0.01, 0.10 and
-0.03: above the bench's worst by a factor 4 or more, and below what a wrong fit gives
-(starting from Table 2.2 itself: median error 0.1, the blocked-force NRMSE 1.0).
+Tolerances come from bench/calibration_speed.py (5 sets, 60 s steps at 1, 2, 3 V, 100 Hz;
+run of 2026-12-15): median relative error over the identified entries (lines at 1, 2 and
+3 V) 0.0005-0.0043, worst 0.0090-0.0429, held-out sine displacement NRMSE 0.0052-0.0135,
+30 and 35 mm strips 0.0020-0.0075. The test takes one such set with 30 s steps (half the
+samples: errors about 1.4 times larger) and limits 0.01, 0.10, 0.03 and 0.03, twice the
+bench's worst or more, and far below what no fit gives (Table 2.2 itself: median error
+0.1, blocked-force NRMSE 1.0, 30 and 35 mm displacement NRMSE 0.3).
 """
 import json
 
@@ -36,7 +37,11 @@ def known(params):
     t = np.arange(3000) / 100.0
     sine = synthetic_recording(truth, SAMPLE, LASER_M, 3.0 * np.sin(2 * np.pi * 0.1 * t),
                                100.0, 'free', rng)
-    return truth, recordings, sine
+    # Fig. 2.12's check: the same material cut 30 and 35 mm long, laser 12 mm from the tip.
+    longer = {f'free_2V_{L * 1e3:.0f}mm': synthetic_recording(
+        truth, Geometry(L, 0.005, 0.010, 0.0007), L - 0.012, np.full(3000, 2.0), 100.0,
+        'free', rng) for L in (0.030, 0.035)}
+    return truth, recordings, sine, longer
 
 
 def models_of(recordings):
@@ -69,15 +74,19 @@ def test_the_blocked_force_table_equals_the_exact_solve(params):
 
 
 def test_calibration_recovers_known_parameters_and_predicts_the_held_out_sine(known, params):
-    truth, recordings, sine = known
+    truth, recordings, sine, longer = known
     before = relative_errors(params, truth, {k.split('@')[0] for k in values_at(params)})
     assert np.median(list(before.values())) > 0.05          # the start is far off
-    cal = calibrate(models_of(recordings), params, [RecordingModel.of('sine', sine)])
+    cal = calibrate(models_of(recordings), params,
+                    [RecordingModel.of('sine', sine)] + models_of(longer))
     assert cal.unidentifiable == {}
     errors = relative_errors(cal.params, truth, {k.split('@')[0] for k in values_at(truth)})
     assert np.median(list(errors.values())) < 0.01, errors
     assert max(errors.values()) < 0.10, errors
     assert cal.holdout_nrmse['sine']['displacement_m'] < 0.03
+    # Calibrated on the 24 mm strip, the model predicts the longer ones.
+    for name in longer:
+        assert cal.holdout_nrmse[name]['displacement_m'] < 0.03, name
     # The standard errors say how far off the fit is: every coordinate within 5 of them.
     truth_theta = cal.parametrization.to_theta(truth)
     z = np.abs(cal.theta - truth_theta) / cal.std_error
@@ -85,7 +94,7 @@ def test_calibration_recovers_known_parameters_and_predicts_the_held_out_sine(kn
 
 
 def test_free_recordings_alone_cannot_separate_the_coupling_gain_from_E(known, params):
-    truth, recordings, _ = known
+    truth, recordings, _, _ = known
     free = {k: v for k, v in recordings.items() if k.startswith('free')}
     cal = calibrate(models_of(free), params)
     assert list(cal.unidentifiable) == ['E_Pa']
@@ -98,7 +107,7 @@ def test_free_recordings_alone_cannot_separate_the_coupling_gain_from_E(known, p
 
 
 def test_current_alone_fixes_the_circuit_and_names_the_rest(known, params):
-    truth, recordings, _ = known
+    truth, recordings, _, _ = known
     blocked = {k: r for k, r in recordings.items() if k.startswith('blocked')}
     no_force = {k: r.__class__.of(r.time_s, r.info, voltage_v=r.voltage_v,
                                   current_a=r.current_a, displacement_m=r.displacement_m)
@@ -139,7 +148,7 @@ def test_a_closed_loop_like_input_read_before_each_switch_is_fitted_that_way(par
 
 def test_the_cli_writes_a_material_file_the_model_loads(known, params, tmp_path):
     from ipmc_sim.cli import calibrate as cli
-    truth, recordings, sine = known
+    truth, recordings, sine, _ = known
     (tmp_path / 'csv').mkdir()
     paths = []
     for name, recording in recordings.items():

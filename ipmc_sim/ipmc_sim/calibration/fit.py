@@ -55,7 +55,7 @@ class Calibration:
     """What `calibrate` found."""
 
     params: MaterialParameters
-    initial: MaterialParameters
+    initial: MaterialParameters              # as given (its own identification sample)
     parametrization: Parametrization
     theta: np.ndarray
     fitted: np.ndarray                       # bool per coordinate: fitted (identifiable)
@@ -178,7 +178,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
     if not models:
         raise ValueError('calibrate needs at least one recording to fit')
     max_v = max(m.max_voltage_v for m in models)
-    par = Parametrization.around(initial, max_v, models[0].recording.info.geometry)
+    par = Parametrization.around(initial, max_v)
     theta = par.clipped(par.to_theta(par.base))
     theta_initial = theta.copy()
     low_all, high_all = par.bounds()
@@ -239,17 +239,17 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
         std[free] = std_free
         fitted[free] = True
     params = par.holding(par.to_params(theta), fitted)
-    result = Calibration(params, par.base, par, theta, fitted, std, corr,
+    result = Calibration(params, initial, par, theta, fitted, std, corr,
                          {par.names[i]: why for i, why in sorted(unidentifiable.items())},
                          stages, {})
     for m in models:
         result.predictions[m.name] = m.predict(params)
-        result.initial_predictions[m.name] = m.predict(par.base)
+        result.initial_predictions[m.name] = m.predict(initial)
         result.fit_nrmse[m.name] = {c: nrmse(m.measured[c], result.predictions[m.name][c])
                                     for c in m.channels}
     for m in holdout:
         result.predictions[m.name] = m.predict(params)
-        result.initial_predictions[m.name] = m.predict(par.base)
+        result.initial_predictions[m.name] = m.predict(initial)
         result.holdout_nrmse[m.name] = {c: nrmse(m.measured[c], result.predictions[m.name][c])
                                         for c in m.channels}
     result.wall_s = time.perf_counter() - start

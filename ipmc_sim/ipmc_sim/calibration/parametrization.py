@@ -17,8 +17,6 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
-from ipmc_common.geometry import Geometry
-
 from ..model.parameters import LinearInVoltage, MaterialParameters
 
 # Table 2.2's entries by the material file's keys, with the MaterialParameters field.
@@ -48,19 +46,14 @@ class Parametrization:
     max_v: float                # positivity is kept over [0, max_v] [V]
 
     @classmethod
-    def around(cls, base: MaterialParameters, max_v: float, geometry: Geometry = None):
-        """Coordinates for recordings reaching |V| = max_v [V] on a strip of `geometry`,
-        which becomes the identification geometry: the fitted a is the strip's own
-        I_ss = a V^3 (eq. 2.2, as the chapter measured it on its sample). The start's a is
-        the base's restated for that strip at V_ref (steady_coefficient_on); elsewhere the
-        two differ, since the cubic law holds on one sample only."""
-        reference_v = 2.0 * max_v / 3.0
+    def around(cls, base: MaterialParameters, max_v: float):
+        """Coordinates for recordings reaching |V| = max_v [V]. The identification sample
+        stays the base's: a is defined by I_ss = a V^3 on that sample (eq. 2.2), and
+        restating it for another strip changes the model (the cubic law holds on one sample
+        only: Table 2.2 restated for the 35 mm strip draws 50% more steady current at
+        2 V), so a fit that moved it could end worse than it started."""
         params = replace(base, identified_voltage_max_v=max(max_v, 1e-3))
-        if geometry is not None and geometry != base.identification_geometry:
-            params = replace(params, identification_geometry=geometry,
-                             steady_current_coefficient_a_per_v3=steady_coefficient_on(
-                                 base, geometry, reference_v))
-        return cls(params, reference_v=reference_v, max_v=max_v)
+        return cls(params, reference_v=2.0 * max_v / 3.0, max_v=max_v)
 
     @property
     def names(self) -> List[str]:
@@ -119,18 +112,6 @@ class Parametrization:
         low, high = self.bounds()
         span = high - low
         return np.clip(theta, low + 1e-6 * span, high - 1e-6 * span)
-
-
-def steady_coefficient_on(params: MaterialParameters, geometry: Geometry,
-                          voltage_v: float) -> float:
-    """a of `params` restated for another identification sample: a is defined by
-    I_ss = a V^3 on the sample identified, so the same material on `geometry` has
-    a' = I_ss'(V) / V^3, exact at `voltage_v` [V] (the steady current is cubic in V on one
-    sample only)."""
-    from ..model.plant import Plant
-    v = max(voltage_v, 1e-3)
-    held = Plant(geometry, params, allow_extrapolation=True).simulate(np.full(2, v), 1e7)
-    return float(held.current_a[-1]) / v ** 3
 
 
 def values_at(params: MaterialParameters, voltages=(1.0, 2.0, 3.0)) -> Dict[str, float]:

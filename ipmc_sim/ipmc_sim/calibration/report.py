@@ -10,7 +10,7 @@ import yaml
 from ..model.parameters import parameters_to_mapping
 from .fit import Calibration
 from .parametrization import LINEAR, SCALARS
-from .predictions import RecordingModel
+from .predictions import RecordingModel, nrmse
 
 FORMAT = 'ipmc-calibration-1'
 UNITS = {'current_a': (1e3, 'mA'), 'force_n': (1e3, 'mN'), 'displacement_m': (1e3, 'mm')}
@@ -71,16 +71,15 @@ def calibration_document(cal: Calibration, models, holdout, initial_path) -> dic
                                           'nrmse_initial': _num(_initial_nrmse(cal, m, c))}
                                       for c in m.channels}}
                 for m in group}
-    g = par.base.identification_geometry
     return {
         'format': FORMAT,
         'initial': str(initial_path),
         'parameters_file': 'parameters.yaml',
         'reference_voltage_v': par.reference_v,
         'identified_voltage_max_v': par.base.identified_voltage_max_v,
-        'identification_geometry': {'length_total_m': g.length_total_m,
-                                    'length_clamped_m': g.length_clamped_m,
-                                    'width_m': g.width_m, 'thickness_m': g.thickness_m},
+        'recorded_geometries': {m.name: _geometry(m.recording.info.geometry)
+                                for m in list(models) + list(holdout)},
+        'identification_geometry': _geometry(par.base.identification_geometry),
         'parameters': parameter_table(cal),
         'coordinates': [{'name': n, 'value': float(cal.theta[i]),
                          'std_error': _num(cal.std_error[i]), 'fitted': bool(cal.fitted[i]),
@@ -99,8 +98,12 @@ def calibration_document(cal: Calibration, models, holdout, initial_path) -> dic
     }
 
 
+def _geometry(g) -> dict:
+    return {'length_total_m': g.length_total_m, 'length_clamped_m': g.length_clamped_m,
+            'width_m': g.width_m, 'thickness_m': g.thickness_m}
+
+
 def _initial_nrmse(cal, model, channel):
-    from .predictions import nrmse
     return nrmse(model.measured[channel], cal.initial_predictions[model.name][channel])
 
 
@@ -137,10 +140,11 @@ def _fmt(x) -> str:
 
 def report_markdown(cal: Calibration, document: dict, pictures: Dict[str, str]) -> str:
     lines = ['# Calibration', '',
-             f"Initial parameters: `{document['initial']}`. Fitted: `parameters.yaml` "
-             f"(identification geometry the fitted strip's; valid for |V| up to "
-             f"{document['identified_voltage_max_v']:.3g} V, the recordings' range). "
-             f'Wall time {cal.wall_s:.1f} s.', '',
+             f"Initial parameters: `{document['initial']}`. Fitted: `parameters.yaml`, "
+             f"valid for |V| up to {document['identified_voltage_max_v']:.3g} V (the "
+             'recordings\' range); a material file: the model scales it to any strip. Its '
+             'identification sample stays the initial file\'s (`a_A_per_V3` is I_ss = a V^3 '
+             f'on that sample, eq. 2.2). Wall time {cal.wall_s:.1f} s.', '',
              '## Fit per recording and channel (NRMSE: 0 perfect, 1 no better than the mean)',
              '', '| recording | role | condition | channel | NRMSE initial | NRMSE |',
              '|---|---|---|---|---|---|']

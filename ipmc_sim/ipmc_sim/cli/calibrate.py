@@ -80,7 +80,7 @@ def _main(argv) -> int:
         print(f'calibrate: not identified: {name}: {why}')
     for group, table in (('fit', result.fit_nrmse), ('holdout', result.holdout_nrmse)):
         for name, channels in table.items():
-            figures = ', '.join(f'{c} {v:.4f}' for c, v in channels.items())
+            figures = ', '.join(f'{c} {v:.4g}' for c, v in channels.items())
             print(f'calibrate: {group} {name}: NRMSE {figures}')
     print(f'calibrate: {len(models)} recordings fitted in {result.wall_s:.1f} s -> '
           f'{out.path / "parameters.yaml"}')
