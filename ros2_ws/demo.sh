@@ -18,7 +18,7 @@ OUT="$(mkdir -p "${1:-$REPO/out/demo}" && cd "${1:-$REPO/out/demo}" && pwd)"
 "$WS/setup.sh"
 export MPLBACKEND=Agg
 rm -rf "$OUT/tune/ift_state"      # a new demo tunes from the initial gains again
-rm -rf "$OUT/tune/bags" "$OUT/gs_vs_pid/bags"   # and indexes, analyses, calibrates its own runs
+rm -rf "$OUT/tune/bags" "$OUT/gs_vs_pid/bags" "$OUT/analysis" "$OUT/calibration"  # its own runs only
 "$WS/rig.sh" "$REPO/config/ift_tune_1p5mm.yaml" "$OUT/tune" --job tune
 echo
 "$WS/rig.sh" "$REPO/config/gs_vs_pid.yaml" "$OUT/gs_vs_pid" --job compare \
