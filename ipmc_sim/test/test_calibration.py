@@ -10,6 +10,7 @@ bench's worst or more, and far below what no fit gives (Table 2.2 itself: median
 0.1, blocked-force NRMSE 1.0, 30 and 35 mm displacement NRMSE 0.3).
 """
 import json
+import math
 
 from ipmc_recordings.csv_format import write_csv_recording
 import numpy as np
@@ -197,3 +198,26 @@ def test_bad_input_stops_before_anything_is_written(params, tmp_path, capsys):
         RecordingModel.of('x', recording.__class__.of(
             t, recording.info, voltage_v=recording.voltage_v, current_a=recording.current_a,
             displacement_m=recording.displacement_m))
+
+
+def test_standard_errors_survive_columns_of_very_different_size():
+    # A noise-free current makes its coordinate's column 1e9 times a laser one; two laser
+    # coordinates nearly trade off (as K, P1 and P2 do). Their variances come from the 2x2
+    # block alone, in closed form: inv([[a, b], [b, c]]) = [[c, -b], [-b, a]] / (ac - b^2).
+    from ipmc_sim.calibration.fit import _statistics
+    rng = np.random.default_rng(3)
+    n = 400
+    u, v = rng.normal(size=n), rng.normal(size=n)
+    J = np.zeros((n + 1, 3))
+    J[0, 0] = 1e9
+    J[1:, 1], J[1:, 2] = u, u + 1e-3 * v
+    residual = np.ones(n + 1) * math.sqrt((n + 1 - 3) / (n + 1))      # s^2 = 1
+    a, b, c = u @ u, u @ (u + 1e-3 * v), (u + 1e-3 * v) @ (u + 1e-3 * v)
+    det = a * c - b * b
+    std, corr = _statistics(J, residual)
+    assert std[0] == pytest.approx(1e-9, rel=1e-9)
+    assert std[1] == pytest.approx(math.sqrt(c / det), rel=1e-6)
+    assert std[2] == pytest.approx(math.sqrt(a / det), rel=1e-6)
+    assert corr[1, 2] == pytest.approx(-b / math.sqrt(a * c), abs=1e-6)
+    # numpy's pinv on the unscaled matrix cuts that block off (the error this avoids).
+    assert math.sqrt(np.linalg.pinv(J.T @ J)[1, 1]) < 0.1 * std[1]

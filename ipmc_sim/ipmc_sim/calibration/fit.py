@@ -29,7 +29,9 @@ from .parametrization import CIRCUIT, COUPLING, STIFFNESS, Parametrization
 from .predictions import BlockedForceTable, RecordingModel, nrmse
 
 IDENTIFIABLE_STD = 0.5
-ZERO_COLUMN = 1e-9          # a Jacobian column this small next to the largest: not seen
+# A coordinate whose e-fold change moves the weighted residuals (noise units) by less than
+# this is not seen by the recordings.
+ZERO_COLUMN = 1e-6
 FAILED_RESIDUAL = 1e3       # residual of a parameter set the model cannot simulate
 
 
@@ -91,8 +93,8 @@ def plan(models: Sequence[RecordingModel]) -> Tuple[List[Stage], Dict[str, str]]
     elif 'displacement_m' in have:
         # Without a force the displacement sees the coupling gain over E only: E stays put.
         stages.append(Stage('coupling', COUPLING, ('displacement_m',)))
-        held['E_Pa'] = ('free displacement sees K / E only: E held at its initial value and '
-                        'K relative to it (a blocked-force recording separates them)')
+        held['E_Pa'] = ('free displacement sees K / E only, so K is fitted for the initial E '
+                        '(a blocked-force recording separates them)')
     else:
         held.update({e: 'no blocked force and no free displacement recorded'
                      for e in COUPLING + STIFFNESS})
@@ -161,14 +163,29 @@ def _solve(objective: Objective, x0, bounds, max_nfev):
 
 
 def _statistics(J: np.ndarray, residual: np.ndarray):
-    """Standard errors and correlations from the Jacobian at the optimum."""
+    """Standard errors and correlations from the Jacobian at the optimum.
+
+    The columns are scaled to unit length first: channels weighted by their noise can make
+    one column 1e6 times another (a noise-free current against a laser), and an inverse
+    that cut small singular values relative to the largest would drop exactly the weakly
+    determined combinations whose variance matters."""
     n, p = J.shape
     s2 = float(residual @ residual) / max(n - p, 1)
-    cov = s2 * np.linalg.pinv(J.T @ J)
-    std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    norms = np.linalg.norm(J, axis=0)
+    scale = np.where(norms > 0, 1.0 / np.where(norms > 0, norms, 1.0), 0.0)
+    _, sv, vt = np.linalg.svd(J * scale, full_matrices=False)
+    with np.errstate(divide='ignore'):
+        inv_sv2 = np.where(sv > 1e-12 * sv.max(initial=0.0), 1.0 / sv ** 2, np.inf)
+    cov_scaled = (vt.T * np.where(np.isfinite(inv_sv2), inv_sv2, 0.0)) @ vt
+    # A direction the data cannot see at all: infinite variance for every coordinate in it.
+    blind = np.isinf(inv_sv2)
+    std = np.sqrt(np.clip(np.diag(cov_scaled), 0.0, None)) * scale * math.sqrt(s2)
+    if blind.any():
+        std[np.any(np.abs(vt[blind]) > 1e-6, axis=0)] = np.inf
+    cov = cov_scaled * np.outer(scale, scale) * s2
     with np.errstate(invalid='ignore', divide='ignore'):
         corr = cov / np.outer(std, std)
-    return std, np.nan_to_num(corr)
+    return std, np.nan_to_num(np.clip(corr, -1.0, 1.0))
 
 
 def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
@@ -216,7 +233,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
                                   time.perf_counter() - t0))
         J = fit.jac
         norms = np.linalg.norm(J, axis=0)
-        unseen = [free[j] for j in np.flatnonzero(norms <= ZERO_COLUMN * norms.max())]
+        unseen = [free[j] for j in np.flatnonzero(norms <= ZERO_COLUMN)]
         std_free, corr = _statistics(J, fit.fun)
         if unseen:
             for i in unseen:

@@ -161,7 +161,7 @@ def report_markdown(cal: Calibration, document: dict, pictures: Dict[str, str]) 
             lines.append(f"| {key} | {e['value']:.5g} | {_fmt(e['std_error'])} | "
                          f"{e['initial']:.5g} | {'yes' if e['identifiable'] else 'no'} |")
         else:
-            lines.append(f"| {key} | {e['slope']:.5g} |V| + {e['intercept']:.5g} | "
+            lines.append(f"| {key} | {e['slope']:.5g} \\|V\\| + {e['intercept']:.5g} | "
                          f"{_fmt(e['slope_std_error'])}, {_fmt(e['intercept_std_error'])} | "
                          f"{e['initial']['slope']:.5g}, {e['initial']['intercept']:.5g} | "
                          f"{'yes' if e['identifiable'] else 'no'} |")
