@@ -192,6 +192,14 @@ def test_bad_input_stops_before_anything_is_written(params, tmp_path, capsys):
     assert cli.main(['--recording', str(stairs), '--out', str(out)]) == 2
     assert "condition 'joint' cannot be calibrated on" in capsys.readouterr().err
     assert not out.exists()
+    beyond = tmp_path / 'beyond'                  # 3.6 V: rho_s of Table 2.2 is below zero
+    write_csv_recording(recording.with_info(condition='free').__class__.of(
+        recording.time_s, recording.info, voltage_v=np.full(50, 3.6),
+        current_a=recording.current_a, displacement_m=recording.displacement_m), beyond)
+    assert cli.main(['--recording', str(beyond), '--out', str(out)]) == 2
+    assert "recording 'beyond': the initial parameters cannot simulate it" in \
+        capsys.readouterr().err
+    assert not out.exists()
     with pytest.raises(ConfigError, match="off the 0.01 s grid"):
         t = np.arange(50) / 100.0
         t[20] += 0.004

@@ -23,7 +23,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..model.errors import ModelError
+from ..model.errors import ConfigError, ModelError
 from ..model.parameters import MaterialParameters
 from .parametrization import CIRCUIT, COUPLING, STIFFNESS, Parametrization
 from .predictions import BlockedForceTable, RecordingModel, nrmse
@@ -194,6 +194,12 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
     start = time.perf_counter()
     if not models:
         raise ValueError('calibrate needs at least one recording to fit')
+    for m in list(models) + list(holdout):
+        try:
+            m.predict(initial)
+        except ModelError as err:
+            raise ConfigError(f"recording '{m.name}': the initial parameters cannot simulate "
+                              f'it: {err}') from err
     max_v = max(m.max_voltage_v for m in models)
     par = Parametrization.around(initial, max_v)
     theta = par.clipped(par.to_theta(par.base))

@@ -20,7 +20,7 @@ from ipmc_recordings.bags import BagError
 from ipmc_recordings.loading import load_recording
 
 from ipmc_common.errors import ConfigError, IpmcError
-from ipmc_common.output import writes_reported
+from ipmc_common.output import output_folder, writes_reported
 
 from ..calibration.fit import calibrate
 from ..calibration.predictions import RecordingModel
@@ -65,11 +65,12 @@ def _main(argv) -> int:
         taken = set()
         models = _models(args.recording, taken)
         holdout = _models(args.holdout, taken)
+        output_folder(args.out, check_only=True)       # before minutes of fitting
+        result = calibrate(models, initial, holdout, max_nfev=args.max_evaluations)
         out = OutputFolder(args.out)
     except (IpmcError, BagError) as err:
         print(f'calibrate: {err}', file=sys.stderr)
         return 2
-    result = calibrate(models, initial, holdout, max_nfev=args.max_evaluations)
     try:
         write_calibration(result, models, holdout, out, args.initial)
         out.commit()
