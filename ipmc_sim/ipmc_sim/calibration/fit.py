@@ -156,10 +156,13 @@ def spread_weights(models) -> Dict[tuple, float]:
     return out
 
 
-def _solve(objective: Objective, x0, bounds, max_nfev):
+def _solve(objective: Objective, x0, bounds, max_evaluations):
+    """least_squares within a budget of model evaluations: scipy's max_nfev leaves out the
+    len(x0) evaluations of each finite-difference Jacobian, so it is set per iteration."""
     low, high = bounds
+    iterations = max(3, max_evaluations // (len(x0) + 1))
     return least_squares(objective, x0, bounds=(low, high), method='trf', x_scale=1.0,
-                         max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10)
+                         max_nfev=iterations, xtol=1e-10, ftol=1e-10, gtol=1e-10)
 
 
 def _statistics(J: np.ndarray, residual: np.ndarray):
@@ -189,7 +192,7 @@ def _statistics(J: np.ndarray, residual: np.ndarray):
 
 
 def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
-              holdout: Sequence[RecordingModel] = (), max_nfev: int = 200) -> Calibration:
+              holdout: Sequence[RecordingModel] = (), max_evaluations: int = 2000) -> Calibration:
     """Fit Table 2.2 to `models`; predict `holdout` with the result."""
     start = time.perf_counter()
     if not models:
@@ -214,7 +217,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
         reached += free
         t0 = time.perf_counter()
         objective = Objective(models, par, theta, free, stage.channels, weights)
-        fit = _solve(objective, theta[free], (low_all[free], high_all[free]), max_nfev)
+        fit = _solve(objective, theta[free], (low_all[free], high_all[free]), max_evaluations)
         theta = objective.theta(fit.x)
         stages.append(StageResult(stage.name, [par.names[i] for i in free],
                                   list(stage.channels), float(fit.cost),
@@ -222,7 +225,10 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
 
     # Joint refinement, each channel weighted by its residual after the stages.
     channels = sorted({c for m in models for c in m.channels})
-    joint_weights = _residual_weights(models, par, theta, channels)
+    try:
+        joint_weights = _residual_weights(models, par, theta, channels)
+    except ModelError:          # the stages ended where the exact model fails: keep theirs
+        joint_weights = weights
     free = sorted(set(reached))
     unidentifiable: Dict[int, str] = {i: held[par.entry_of(i)]
                                       for i in range(len(theta)) if i not in free}
@@ -232,7 +238,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
             break
         t0 = time.perf_counter()
         objective = Objective(models, par, theta, free, channels, joint_weights)
-        fit = _solve(objective, theta[free], (low_all[free], high_all[free]), max_nfev)
+        fit = _solve(objective, theta[free], (low_all[free], high_all[free]), max_evaluations)
         theta = objective.theta(fit.x)
         stages.append(StageResult('joint', [par.names[i] for i in free], channels,
                                   float(fit.cost), objective.evaluations,

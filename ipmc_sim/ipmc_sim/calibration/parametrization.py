@@ -98,12 +98,15 @@ class Parametrization:
 
     def bounds(self) -> Tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds of theta: logs free within 1e6 of the base, relative
-        slopes such that p > POSITIVE_MARGIN p_ref at 0 V and at max_v."""
+        slopes such that p > POSITIVE_MARGIN p_ref at 0 V and at max_v / 0.97 (so that the
+        model's extrapolation limit, 2% below where a line reaches zero, stays above
+        max_v)."""
         centre = self.to_theta(self.base)
         low, high = centre - math.log(1e6), centre + math.log(1e6)
+        top = self.max_v / 0.97
         for j in range(len(LINEAR)):
             i = 4 + 2 * j
-            low[i] = -(1.0 - POSITIVE_MARGIN) / (self.max_v - self.reference_v)
+            low[i] = -(1.0 - POSITIVE_MARGIN) / (top - self.reference_v)
             high[i] = (1.0 - POSITIVE_MARGIN) / self.reference_v
         return low, high
 

@@ -54,19 +54,19 @@ def _main(argv) -> int:
     parser.add_argument('--initial', default=DEFAULT_INITIAL,
                         help=f'material file to start from (default {DEFAULT_INITIAL})')
     parser.add_argument('--out', required=True, help='output folder (created)')
-    parser.add_argument('--max-evaluations', type=int, default=200,
-                        help='model evaluations per least-squares stage, in [10, 10000]')
+    parser.add_argument('--max-evaluations', type=int, default=2000,
+                        help='model evaluations per least-squares stage, in [10, 100000]')
     args = parser.parse_args(argv)
     try:
-        if not 10 <= args.max_evaluations <= 10000:
-            raise ConfigError(f"'--max-evaluations' must be in [10, 10000], got "
+        if not 10 <= args.max_evaluations <= 100000:
+            raise ConfigError(f"'--max-evaluations' must be in [10, 100000], got "
                            f'{args.max_evaluations}')
         initial = load_parameters(args.initial)
         taken = set()
         models = _models(args.recording, taken)
         holdout = _models(args.holdout, taken)
         output_folder(args.out, check_only=True)       # before minutes of fitting
-        result = calibrate(models, initial, holdout, max_nfev=args.max_evaluations)
+        result = calibrate(models, initial, holdout, max_evaluations=args.max_evaluations)
         out = OutputFolder(args.out)
     except (IpmcError, BagError) as err:
         print(f'calibrate: {err}', file=sys.stderr)

@@ -1,0 +1,166 @@
+"""The physics the chapter's model leaves out, each a model component with a few parameters,
+and beside it the residual signature it predicts (what diagnose looks for, and what it
+tells the user). Each one acts on the calibrated model's run of a recording (NominalRun)
+and returns the channels it changes; the calibrated physics stays as it is.
+"""
+from dataclasses import dataclass
+from typing import Callable, Dict, Optional, Tuple
+
+import numpy as np
+from scipy.signal import lfilter
+
+from ..model.dynamics import BeamMode
+from .nominal import NominalRun
+
+
+@dataclass(frozen=True)
+class Augmentation:
+    name: str
+    description: str
+    signature: str                       # the residual it predicts
+    parameters: Tuple[str, ...]          # names, with units
+    initial: Tuple[float, ...]
+    low: Tuple[float, ...]
+    high: Tuple[float, ...]
+    channels: Tuple[str, ...]            # the channels it changes
+    apply: Callable[[NominalRun, np.ndarray], Dict[str, np.ndarray]]
+    # Parameters that are gains on the actuation, and the one of them that only rescales
+    # what the coupling gain K already sets: free while Table 2.2 is held, held at 1 (the
+    # others divided by it) when K is refitted with the augmentation.
+    gains: Tuple[int, ...] = ()
+    overall_gain: Optional[int] = None
+    variant: str = ''                    # one of several forms of the same physics
+
+    @property
+    def key(self) -> str:
+        return f'{self.name}/{self.variant}' if self.variant else self.name
+
+    def parameters_of(self, values) -> Dict[str, float]:
+        return dict(zip(self.parameters, map(float, values)))
+
+
+def _dehydration(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # Solvent loss lowers the ionic transport that bends the strip: the stress the current
+    # induces falls with operating time, g(t) = exp(-t / tau).
+    gain = p[1] * np.exp(-run.operating_time_s / p[0])
+    return run.channels_from_stress(run.result.stress_pa * gain)
+
+
+def _asymmetry(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # Electrodes that differ: the same current bends the strip more one way than the other;
+    # the coupling input carries a gain g+ under positive and g- under negative voltage
+    # (both free: the calibration has already averaged them into K).
+    factor = np.where(run.runs.voltage >= 0, p[0], p[1])
+    return run.channels_from_stress(run.stress_for_input_factor(factor))
+
+
+def _bend_asymmetry(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # The same physics seen from the strip: the electrode on one face gives less, so the
+    # stress that bends toward that face is smaller, sigma (g+ if sigma > 0 else g-).
+    stress = run.result.stress_pa
+    return run.channels_from_stress(np.where(stress >= 0, p[0], p[1]) * stress)
+
+
+def _electrolysis(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # Faradaic current of water splitting, which bends nothing: a branch across the strip
+    # that conducts once |V| exceeds its decomposition voltage (1.23 V plus the electrodes'
+    # overpotential), through its own resistance: I_F = G_F sign(V) max(|V| - V_d, 0).
+    conductance, onset = p
+    extra = conductance * np.sign(run.voltage_v) * np.clip(np.abs(run.voltage_v) - onset,
+                                                            0.0, None)
+    # It follows the voltage at once: read before the switch, a sample shows the current of
+    # the voltage held before it.
+    if run.model.recording.info.current_sampled == 'before_switch':
+        extra = np.concatenate([[0.0], extra[:-1]])
+    return {'current_a': run.current_a[run.index] + extra[run.index]}
+
+
+def _beam_inertia(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # The strip's first bending mode in its medium: y'' + 2 z w y' + w^2 y = w^2 y_qs.
+    frequency, damping = p
+    if 'displacement_m' not in run.model.channels:
+        return {}
+    quasi_static = run.channels_from_stress(run.result.stress_pa)['displacement_m']
+    h = run.model.sample_period_s
+    phi, g0, g1 = BeamMode(frequency, damping).discretise(h)
+    # x_k+1 = Phi x_k + g0 u_k + g1 u_k+1, y = x[0]: a second-order filter of u.
+    a = np.array([1.0, -np.trace(phi), np.linalg.det(phi)])
+    b = _beam_numerator(phi, g0, g1)
+    y0 = quasi_static[0]
+    out = lfilter(b, a, quasi_static - y0) + y0
+    return {'displacement_m': out}
+
+
+def _beam_numerator(phi, g0, g1):
+    """Numerator of y/u = c (zI - Phi)^-1 (g0 + g1 z), c = (1, 0), over det(zI - Phi) =
+    z^2 - tr(Phi) z + det(Phi), in powers z^0 .. z^-2. For a 2x2 matrix adj(zI - Phi) =
+    z I + M with M = Phi - tr(Phi) I."""
+    m = phi - np.trace(phi) * np.eye(2)
+    # c (z I + M)(g0 + g1 z) = z^2 c g1 + z (c g0 + c M g1) + c M g0
+    return np.array([g1[0], g0[0] + (m @ g1)[0], (m @ g0)[0]])
+
+
+def _sensor_delay(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # The reading at t is the displacement at t - d: linear between samples.
+    d = p[0]
+    if 'displacement_m' not in run.model.channels:
+        return {}
+    y = run.channels_from_stress(run.result.stress_pa)['displacement_m']
+    t = run.time_s[run.index]
+    return {'displacement_m': np.interp(t - d, t, y, left=y[0])}
+
+
+LIBRARY = {a.key: a for a in (
+    Augmentation('dehydration_drift',
+                 'actuation gain falling with operating time (solvent loss, in air)',
+                 'displacement and force residual of the sign of the response, growing in '
+                 'magnitude with operating time; current unaffected',
+                 ('time_constant_s', 'gain_at_start'), (3600.0, 1.0), (10.0, 0.2), (1e7, 5.0),
+                 ('displacement_m', 'force_n'), _dehydration, gains=(1,),
+                 overall_gain=1),
+    Augmentation('direction_asymmetry',
+                 'different actuation gain for positive and negative voltage (the two '
+                 'electrodes differ)',
+                 'displacement and force residual proportional to the response, of one sign '
+                 'under positive voltage and the other under negative; current unaffected',
+                 ('gain_positive', 'gain_negative'), (1.0, 1.0), (0.1, 0.1), (10.0, 10.0),
+                 ('displacement_m', 'force_n'), _asymmetry, gains=(0, 1),
+                 overall_gain=0, variant='by voltage sign'),
+    Augmentation('direction_asymmetry',
+                 'different actuation gain for bending one way and the other (the two '
+                 'electrodes differ)',
+                 'displacement and force residual proportional to the response, of one sign '
+                 'while the strip bends one way and the other sign the other way; current '
+                 'unaffected',
+                 ('gain_positive', 'gain_negative'), (1.0, 1.0), (0.1, 0.1), (10.0, 10.0),
+                 ('displacement_m', 'force_n'), _bend_asymmetry, gains=(0, 1),
+                 overall_gain=0, variant='by bending direction'),
+    Augmentation('electrolysis_current',
+                 'extra Faradaic current above about 1.23 V (water splitting) that makes no '
+                 'bending',
+                 'current residual of the sign of V, only above a decomposition voltage of '
+                 '1.23 V or more, growing with |V| and following the voltage at once; '
+                 'displacement and force unaffected',
+                 ('conductance_s', 'decomposition_voltage_v'), (1e-3, 1.5), (1e-7, 1.0),
+                 (10.0, 2.9),
+                 ('current_a',), _electrolysis),
+    Augmentation('beam_inertia',
+                 "the strip's first bending mode in its medium (mass, added mass, damping), "
+                 'which the quasi-static beam lacks',
+                 'displacement residual at every fast change of the response (lag, then '
+                 'overshoot and ringing), correlated with the input at short lags; current '
+                 'and blocked force unaffected',
+                 ('frequency_hz', 'damping_ratio'), (5.0, 0.3), (0.05, 0.02), (1e3, 5.0),
+                 ('displacement_m',), _beam_inertia),
+    Augmentation('sensor_delay',
+                 'a transport delay in the displacement measurement',
+                 'displacement residual proportional to the response\'s rate of change, the '
+                 'residual-input cross-correlation peaking at the lag of the delay',
+                 ('delay_s',), (0.01,), (0.0,), (2.0,),
+                 ('displacement_m',), _sensor_delay),
+)}
+
+# In the library's list, not yet in code: electrode_resistance_strain (needs the circuit
+# to take a per-sample electrode resistance), driver_current_limit (the driver in the
+# loop of the circuit), mechanism_friction (needs the stepper and joint).
+PLANNED = ('electrode_resistance_strain', 'driver_current_limit', 'mechanism_friction')

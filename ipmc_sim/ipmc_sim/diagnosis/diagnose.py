@@ -1,0 +1,344 @@
+"""Diagnose: calibrate, locate, name, keep only what held-out data support.
+
+1. Split every recording in time into blocks of BLOCK_S seconds: even blocks train, odd
+   blocks are held out (every regime the recordings visit is in both halves).
+2. Calibrate the nominal model on the training blocks (ipmc_sim.calibration): a strip whose
+   parameters merely differ from the initial file's is not a mismatch.
+3. Test the held-out residual of each channel, in units of the channel's noise (estimated
+   from the recording itself, not from the model): whiteness, correlation with the input,
+   regime-wise means, located windows (residual_tests).
+4. Fit each augmentation of the library that acts on a recorded channel, its own
+   parameters only, on the training blocks; score it on the held-out blocks by the drop of
+   the chi-square it gives, less a BIC penalty k ln(N). Keep the best only when that score
+   exceeds SCORE_MIN and the held-out residual of the channels it changes becomes as noise
+   after (RMS within NOISE_RATIO of the noise). Otherwise `none`, or `unexplained` when the
+   nominal residual is not noise.
+"""
+from dataclasses import dataclass, field, replace
+import math
+from typing import Dict, List, Sequence
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..calibration.fit import Calibration, _statistics, calibrate
+from ..calibration.parametrization import CIRCUIT, COUPLING, STIFFNESS
+from ..calibration.predictions import RecordingModel, nrmse
+from ..model.errors import ModelError
+from ..model.parameters import MaterialParameters
+from .augmentations import LIBRARY, Augmentation
+from .nominal import NominalRun
+from .residual_tests import ChannelTest, Segment, test_channel
+
+BLOCK_S = 10.0
+SCORE_MIN = 25.0           # BIC units: far beyond "very strong" (10)
+NOISE_RATIO = 1.3          # held-out residual RMS over noise that still counts as noise
+RIVAL_MARGIN = 0.5         # candidates scoring within this fraction of the best are refitted
+MAX_REFITS = 3
+
+
+def noise_rms(values: np.ndarray) -> float:
+    """Noise of a recorded channel from the data alone: the median absolute second
+    difference (a smooth signal's is tiny; white noise's has variance 6 sigma^2), robust
+    to the jumps at voltage steps."""
+    y = values[np.isfinite(values)]
+    if y.size < 5:
+        return math.nan
+    d2 = np.diff(y, 2)
+    sigma = float(np.median(np.abs(d2 - np.median(d2)))) / 0.6745 / math.sqrt(6.0)
+    # A quantised, almost constant signal can have a zero MAD: fall back on the RMS of d2.
+    return sigma if sigma > 0 else float(np.sqrt(np.mean(d2 ** 2) / 6.0))
+
+
+def block_mask(time_s: np.ndarray, block_s: float = BLOCK_S) -> np.ndarray:
+    """True on training samples (even blocks of the recording's own time)."""
+    return (np.floor((time_s - time_s[0]) / block_s).astype(int) % 2) == 0
+
+
+def _masked(model: RecordingModel, keep: np.ndarray) -> RecordingModel:
+    return replace(model, measured={c: np.where(keep, y, np.nan)
+                                    for c, y in model.measured.items()})
+
+
+def operating_offsets(models: Sequence[RecordingModel]) -> List[float]:
+    """Operating time of the strip at each recording's start [s]: from `started_at` when
+    every recording has one, else the recordings back to back in the order given."""
+    import datetime
+    stamps = [m.recording.info.started_at for m in models]
+    if all(stamps):
+        when = [datetime.datetime.fromisoformat(s.replace('Z', '+00:00')) for s in stamps]
+        first = min(when)
+        return [(w - first).total_seconds() for w in when]
+    out, total = [], 0.0
+    for m in models:
+        out.append(total)
+        total += float(m.recording.time_s[-1] - m.recording.time_s[0]) + m.sample_period_s
+    return out
+
+
+@dataclass
+class Candidate:
+    augmentation: Augmentation
+    values: np.ndarray
+    std_error: np.ndarray
+    chi2_train: float
+    chi2_heldout: float
+    score: float                      # held-out chi-square drop less k ln(N)
+    predictions: Dict[str, Dict[str, np.ndarray]] = field(default_factory=dict)
+    params: MaterialParameters = None          # Table 2.2 refitted with it (refit_with)
+
+
+@dataclass
+class Diagnosis:
+    verdict: str
+    mismatch_found: bool
+    calibration: Calibration
+    noise: Dict[tuple, float]
+    nominal: Dict[str, Dict[str, np.ndarray]]
+    tests_before: Dict[str, ChannelTest]
+    tests_after: Dict[str, ChannelTest]
+    candidates: List[Candidate]
+    chosen: Candidate = None
+    heldout_nrmse_before: Dict[str, float] = field(default_factory=dict)
+    heldout_nrmse_after: Dict[str, float] = field(default_factory=dict)
+    masks: Dict[str, np.ndarray] = field(default_factory=dict)
+    models: List[RecordingModel] = field(default_factory=list)
+    runs: List[NominalRun] = field(default_factory=list)
+
+
+def _segments(model, run, residual, keep, noise) -> List[Segment]:
+    """Held-out stretches of one recording's residual, in noise units, with regimes."""
+    t = model.recording.time_s - model.recording.time_s[0]
+    v = run.voltage_v[run.index]
+    regimes = {'voltage_sign': np.sign(v), 'voltage_abs_v': np.abs(v),
+               'operating_time_s': run.operating_offset_s + t}
+    if 'displacement_m' in run.channels:
+        regimes['deflection_abs_m'] = np.abs(run.channels['displacement_m'])
+    if 'current_a' in run.channels:
+        regimes['current_abs_a'] = np.abs(run.channels['current_a'])
+    out = []
+    edges = np.flatnonzero(np.diff(keep.astype(int)) != 0) + 1
+    for chunk in np.split(np.arange(t.size), edges):
+        chunk = chunk[keep[chunk] & np.isfinite(residual[chunk])]
+        if chunk.size > 2:
+            out.append(Segment(t[chunk], residual[chunk] / noise, v[chunk],
+                               {k: r[chunk] for k, r in regimes.items()}))
+    return out
+
+
+def _tests(models, runs, predictions, keep, noise) -> Dict[str, ChannelTest]:
+    out = {}
+    for channel in ('current_a', 'displacement_m', 'force_n'):
+        segments = []
+        for m, run in zip(models, runs):
+            if channel in m.measured:
+                r = m.measured[channel] - predictions[m.name][channel]
+                segments += _segments(m, run, r, keep[m.name], noise[m.name, channel])
+        if segments:
+            out[channel] = test_channel(segments, 1.0)
+    return out
+
+
+def _chi2(models, predictions, keep, noise, channels=None) -> float:
+    total = 0.0
+    for m in models:
+        for c, y in m.measured.items():
+            if channels is not None and c not in channels:
+                continue
+            ok = keep[m.name] & np.isfinite(y)
+            total += float(np.sum(((y[ok] - predictions[m.name][c][ok]) / noise[m.name, c])
+                                  ** 2))
+    return total
+
+
+def _to_x(aug, values):
+    return np.array([math.log(v) if lo > 0 else v for v, lo in zip(values, aug.low)])
+
+
+def _from_x(aug, x):
+    return np.array([math.exp(v) if lo > 0 else v for v, lo in zip(x, aug.low)])
+
+
+def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) -> Candidate:
+    """The augmentation's own parameters fitted on the training blocks, scored held out."""
+    targets = [(m, run) for m, run in zip(models, runs)
+               if set(aug.channels) & set(m.measured)]
+
+    def predictions_at(values):
+        out = {}
+        for m, run in zip(models, runs):
+            out[m.name] = dict(nominal[m.name])
+            if (m, run) in [(a, b) for a, b in targets]:
+                out[m.name].update({c: v for c, v in aug.apply(run, values).items()
+                                    if c in m.measured})
+        return out
+
+    def residuals(x):
+        try:
+            pred = predictions_at(_from_x(aug, x))
+        except (ModelError, ValueError, FloatingPointError):
+            return np.full(n_train, 1e3)
+        parts = []
+        for m, _ in targets:
+            for c in aug.channels:
+                if c in m.measured:
+                    y = m.measured[c]
+                    ok = train[m.name] & np.isfinite(y)
+                    parts.append((y[ok] - pred[m.name][c][ok]) / noise[m.name, c])
+        r = np.concatenate(parts) if parts else np.zeros(0)
+        return np.where(np.isfinite(r), r, 1e3)
+
+    n_train = int(sum(np.sum(train[m.name] & np.isfinite(m.measured[c]))
+                      for m, _ in targets for c in aug.channels if c in m.measured))
+    x0 = _to_x(aug, aug.initial)
+    low, high = _to_x(aug, aug.low), _to_x(aug, aug.high)
+    best = None
+    # A few starts across each parameter's range: these models are not convex in them.
+    starts = [x0] + [low + (high - low) * f for f in (0.25, 0.5, 0.75)]
+    for start in starts:
+        start = np.clip(start, low + 1e-9 * (high - low), high - 1e-9 * (high - low))
+        fit = least_squares(residuals, start, bounds=(low, high), method='trf', max_nfev=60)
+        if best is None or fit.cost < best.cost:
+            best = fit
+    values = _from_x(aug, best.x)
+    std_x, _ = _statistics(best.jac, best.fun)
+    # Back to physical units (log coordinates: relative error times the value).
+    std = np.array([s * v if lo > 0 else s for s, v, lo in zip(std_x, values, aug.low)])
+    predicted = predictions_at(values)
+    k = len(aug.parameters)
+    n_held = int(sum(np.sum(held[m.name] & np.isfinite(y)) for m in models
+                     for y in m.measured.values()))
+    before = _chi2(models, nominal, held, noise)
+    after = _chi2(models, predicted, held, noise)
+    return Candidate(aug, values, std, float(2 * best.cost), after,
+                     before - after - k * math.log(max(n_held, 2)), predicted)
+
+
+# The entries of Table 2.2 a channel's augmentation trades off against: what the nominal
+# calibration may have bent to absorb the effect, and is refitted with it.
+TRADES_WITH = {'current_a': CIRCUIT, 'displacement_m': COUPLING + STIFFNESS,
+               'force_n': COUPLING}
+
+
+def refit_with(candidate: Candidate, cal: Calibration, models, offsets, train, held,
+               noise, max_nfev: int = 40) -> Candidate:
+    """The candidate and the Table 2.2 entries its channels trade off against, refitted
+    together on the training blocks (the nominal calibration absorbed part of the effect:
+    a lower K for a strip that dries, a larger a for a current that splits water)."""
+    aug, par = candidate.augmentation, cal.parametrization
+    entries = sorted({e for c in aug.channels for e in TRADES_WITH[c]})
+    free = [i for i in par.indices(entries) if cal.fitted[i]]
+    own = [j for j in range(len(aug.parameters)) if j != aug.overall_gain]
+    start = np.array(candidate.values, float)
+    if aug.overall_gain is not None:          # K takes the overall gain over
+        start[list(aug.gains)] /= start[aug.overall_gain]
+    low_t, high_t = par.bounds()
+    x_aug, lo_aug, hi_aug = _to_x(aug, start), _to_x(aug, aug.low), _to_x(aug, aug.high)
+    x0 = np.concatenate([cal.theta[free], x_aug[own]])
+    low = np.concatenate([low_t[free], lo_aug[own]])
+    high = np.concatenate([high_t[free], hi_aug[own]])
+    x0 = np.clip(x0, low + 1e-9 * (high - low), high - 1e-9 * (high - low))
+
+    def predictions_at(x):
+        theta = cal.theta.copy()
+        theta[free] = x[:len(free)]
+        params = par.to_params(theta)
+        x_all = x_aug.copy()
+        x_all[own] = x[len(free):]
+        values = _from_x(aug, x_all)
+        out = {}
+        for m, off in zip(models, offsets):
+            run = NominalRun(m, params, off)
+            out[m.name] = dict(run.channels)
+            out[m.name].update({c: v for c, v in aug.apply(run, values).items()
+                                if c in m.measured})
+        return out, params, values
+
+    def residuals(x):
+        try:
+            pred, _, _ = predictions_at(x)
+        except (ModelError, ValueError, FloatingPointError):
+            return np.full(size, 1e3)
+        parts = [(m.measured[c][ok] - pred[m.name][c][ok]) / noise[m.name, c]
+                 for m in models for c in m.measured
+                 for ok in [train[m.name] & np.isfinite(m.measured[c])]]
+        r = np.concatenate(parts)
+        return np.where(np.isfinite(r), r, 1e3)
+
+    size = int(sum(np.sum(train[m.name] & np.isfinite(y)) for m in models
+                   for y in m.measured.values()))
+    fit = least_squares(residuals, x0, bounds=(low, high), method='trf', max_nfev=max_nfev)
+    predicted, params, values = predictions_at(fit.x)
+    std_x, _ = _statistics(fit.jac, fit.fun)
+    std_aug = np.zeros(len(aug.parameters))           # the held overall gain: exact
+    std_aug[own] = std_x[len(free):]
+    std = np.array([s * v if lo > 0 else s for s, v, lo in zip(std_aug, values, aug.low)])
+    return replace(candidate, values=values, std_error=std, predictions=predicted,
+                   chi2_train=float(2 * fit.cost),
+                   chi2_heldout=_chi2(models, predicted, held, noise), params=params)
+
+
+def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
+             block_s: float = BLOCK_S, library=LIBRARY) -> Diagnosis:
+    models = list(models)
+    train = {m.name: block_mask(m.recording.time_s, block_s) for m in models}
+    held = {m.name: ~train[m.name] for m in models}
+    cal = calibrate([_masked(m, train[m.name]) for m in models], initial)
+    offsets = operating_offsets(models)
+    runs = [NominalRun(m, cal.params, off) for m, off in zip(models, offsets)]
+    nominal = {m.name: run.channels for m, run in zip(models, runs)}
+    noise = {(m.name, c): noise_rms(y) for m in models for c, y in m.measured.items()}
+    tests_before = _tests(models, runs, nominal, held, noise)
+    have = {c for m in models for c in m.measured}
+    candidates = []
+    for aug in library.values():
+        if set(aug.channels) & have:
+            candidates.append(fit_candidate(aug, models, runs, nominal, train, held, noise))
+    candidates.sort(key=lambda c: -c.score)
+    diagnosis = Diagnosis('none', False, cal, noise, nominal, tests_before, {}, candidates,
+                          masks=train, models=models, runs=runs)
+    for c in ('current_a', 'displacement_m', 'force_n'):
+        if c in have:
+            diagnosis.heldout_nrmse_before[c] = _channel_nrmse(models, nominal, held, c)
+    # The leaders (within RIVAL_MARGIN of the best, Table 2.2 held) are refitted with the
+    # entries they trade off against, then ranked again: the calibration may have absorbed
+    # part of an effect, and held fixed it favours whichever candidate best mimics what is
+    # left (a laser delay looks like a slow beam mode once the coupling has taken the lag).
+    leaders = [c for c in candidates if c.score > SCORE_MIN
+               and c.score >= candidates[0].score - RIVAL_MARGIN * abs(candidates[0].score)]
+    before = _chi2(models, nominal, held, noise)
+    n_held = int(sum(np.sum(held[m.name] & np.isfinite(y)) for m in models
+                     for y in m.measured.values()))
+    refitted = []
+    for c in leaders[:MAX_REFITS]:
+        r = refit_with(c, cal, models, offsets, train, held, noise)
+        r.score = before - r.chi2_heldout - len(r.augmentation.parameters) * math.log(n_held)
+        refitted.append(r)
+    refitted.sort(key=lambda c: -c.score)
+    for best in refitted[:1]:
+        tests_after = _tests(models, runs, best.predictions, held, noise)
+        explained = all(tests_after[c].rms <= NOISE_RATIO for c in best.augmentation.channels
+                        if c in tests_after)
+        if best.score > SCORE_MIN and explained:
+            diagnosis.verdict, diagnosis.mismatch_found = best.augmentation.name, True
+            diagnosis.chosen, diagnosis.tests_after = best, tests_after
+            diagnosis.candidates = refitted + [c for c in candidates if c not in leaders]
+            for c in diagnosis.heldout_nrmse_before:
+                diagnosis.heldout_nrmse_after[c] = _channel_nrmse(models, best.predictions,
+                                                                  held, c)
+            return diagnosis
+    if any(t.rms > NOISE_RATIO for t in tests_before.values()):
+        diagnosis.verdict, diagnosis.mismatch_found = 'unexplained', True
+    diagnosis.tests_after = tests_before
+    diagnosis.heldout_nrmse_after = dict(diagnosis.heldout_nrmse_before)
+    return diagnosis
+
+
+def _channel_nrmse(models, predictions, keep, channel) -> float:
+    ys, ps = [], []
+    for m in models:
+        if channel in m.measured:
+            ok = keep[m.name]
+            ys.append(m.measured[channel][ok])
+            ps.append(predictions[m.name][channel][ok])
+    return nrmse(np.concatenate(ys), np.concatenate(ps)) if ys else math.nan

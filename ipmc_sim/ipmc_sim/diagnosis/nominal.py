@@ -1,0 +1,94 @@
+"""The calibrated model's run of one recording, opened up: the intermediate signals an
+augmentation acts on (applied voltage, current, coupling input, stress, the displacement at
+the laser) and the way from a changed stress back to the channels."""
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Dict
+
+import numpy as np
+
+from ..calibration.predictions import BlockedForceTable, RecordingModel
+from ..model.coupling import coupling_input
+from ..model.parameters import MaterialParameters
+from ..model.plant import Plant
+from ..model.runs import Runs
+from ..model.segments import ExponentialSegments
+from ..model.sensor import LaserSensor
+
+
+@dataclass
+class NominalRun:
+    model: RecordingModel
+    params: MaterialParameters
+    operating_offset_s: float      # operating time of the strip at the recording's start [s]
+
+    @cached_property
+    def plant(self) -> Plant:
+        info = self.model.recording.info
+        sensor = LaserSensor(info.laser_position_m) if info.laser_position_m else None
+        return Plant(info.geometry, self.params, sensor=sensor, allow_extrapolation=True)
+
+    @cached_property
+    def result(self):
+        return self.plant.simulate(self.model.input_v, self.model.sample_period_s)
+
+    @cached_property
+    def runs(self) -> Runs:
+        return Runs.of(self.result.voltage_v, self.model.sample_period_s)
+
+    @property
+    def index(self) -> np.ndarray:
+        return self.model.grid_index
+
+    @cached_property
+    def force_table(self):
+        return BlockedForceTable(self.model.recording.info.geometry)
+
+    @property
+    def time_s(self) -> np.ndarray:
+        """Grid time since the recording's start [s]."""
+        return self.result.time_s
+
+    @property
+    def operating_time_s(self) -> np.ndarray:
+        return self.operating_offset_s + self.result.time_s
+
+    @property
+    def voltage_v(self) -> np.ndarray:
+        return self.result.voltage_v
+
+    @cached_property
+    def current_a(self) -> np.ndarray:
+        info = self.model.recording.info
+        return (self.result.current_before_switch_a if info.current_sampled == 'before_switch'
+                else self.result.current_a)
+
+    @cached_property
+    def coupling_input(self) -> ExponentialSegments:
+        circuit = self.plant.circuit.respond(self.runs, np.zeros(2), np.zeros(2))
+        return coupling_input(circuit.beam.current_segments, self.plant.geometry)
+
+    def stress_for_input_factor(self, factor_per_run: np.ndarray) -> np.ndarray:
+        """Stress [Pa] when the coupling input of each run is scaled by its factor."""
+        u = self.coupling_input
+        scaled = ExponentialSegments(u.constant * factor_per_run,
+                                     u.amplitude * factor_per_run[None, :], u.rate)
+        return self.plant.coupling.respond(self.runs, scaled, np.zeros(2))[1]
+
+    def channels_from_stress(self, stress_pa: np.ndarray) -> Dict[str, np.ndarray]:
+        """Laser displacement (quasi-static) and blocked force on the recorded samples."""
+        moment = self.plant.beam.moment_from_stress(stress_pa)[self.index]
+        out = {}
+        if 'displacement_m' in self.model.channels:
+            out['displacement_m'] = self.plant.sensor.measure(self.plant.beam.shape(moment))
+        if 'force_n' in self.model.channels:
+            out['force_n'] = self.force_table.force_n(moment, self.plant.beam)
+        return out
+
+    @cached_property
+    def channels(self) -> Dict[str, np.ndarray]:
+        """The nominal model's prediction of every compared channel."""
+        out = self.channels_from_stress(self.result.stress_pa)
+        if 'current_a' in self.model.channels:
+            out['current_a'] = self.current_a[self.index]
+        return out

@@ -1,0 +1,223 @@
+"""The files a diagnosis leaves: DIR/diagnosis.json (the contract's schema, README),
+DIR/report.md, DIR/model.yaml and DIR/parameters.yaml, and the pictures."""
+import math
+from typing import Dict
+
+import numpy as np
+import yaml
+
+from ..model.parameters import parameters_to_mapping
+from .diagnose import Candidate, Diagnosis
+
+FORMAT = 'ipmc-diagnosis-1'
+UNITS = {'current_a': (1e3, 'mA'), 'force_n': (1e3, 'mN'), 'displacement_m': (1e6, 'um')}
+
+
+def _num(x):
+    return None if x is None or not math.isfinite(float(x)) else float(x)
+
+
+def _where(d: Diagnosis, candidate: Candidate) -> dict:
+    return {c: {'windows_s': d.tests_before[c].windows[:20],
+                'regimes': d.tests_before[c].structured_regimes}
+            for c in candidate.augmentation.channels if c in d.tests_before}
+
+
+def _evidence(d: Diagnosis, candidate: Candidate) -> str:
+    parts = []
+    for c in candidate.augmentation.channels:
+        if c in d.tests_before:
+            t = d.tests_before[c]
+            parts.append(f'{c}: held-out residual {t.rms:.2f} x noise'
+                         + ('' if t.white else ', not white')
+                         + ('' if t.uncorrelated_with_input else ', correlated with the input'))
+    return '; '.join(parts) + f'; held-out chi-square falls by {candidate.score:.4g} (BIC)'
+
+
+def effect_entry(d: Diagnosis, c: Candidate, chosen: bool) -> dict:
+    aug = c.augmentation
+    return {'name': aug.name, 'variant': aug.variant, 'description': aug.description,
+            'signature': aug.signature,
+            'evidence': _evidence(d, c), 'where': _where(d, c),
+            'parameters': {name: {'value': float(v), 'std_error': _num(s)}
+                           for name, v, s in zip(aug.parameters, c.values, c.std_error)},
+            'score': _num(c.score), 'chosen': chosen,
+            'heldout_nrmse_before': d.heldout_nrmse_before,
+            'heldout_nrmse_after': (d.heldout_nrmse_after if chosen else None)}
+
+
+def diagnosis_document(d: Diagnosis, model_file: str) -> dict:
+    chosen = d.chosen
+    effects = ([effect_entry(d, chosen, True)] if chosen else []) + \
+        [effect_entry(d, c, False) for c in d.candidates
+         if chosen is None or c.augmentation.key != chosen.augmentation.key]
+    cal = d.calibration
+    return {
+        'format': FORMAT,
+        'verdict': d.verdict,
+        'mismatch_found': d.mismatch_found,
+        'effects': effects,
+        'channels': {c: {'before': d.tests_before[c].as_dict(),
+                         'after': d.tests_after.get(c, d.tests_before[c]).as_dict()}
+                     for c in d.tests_before},
+        'calibration': {'unidentifiable': cal.unidentifiable,
+                        'fit_nrmse': cal.fit_nrmse,
+                        'wall_s': round(cal.wall_s, 3)},
+        'noise': {f'{name}/{c}': _num(v) for (name, c), v in d.noise.items()},
+        'model_file': model_file,
+    }
+
+
+def plot_channel_tests(d: Diagnosis, channel: str, path):
+    """Residual over time (held-out, noise units, located windows shaded), its mean per
+    regime bin, and its auto- and cross-correlation with their bounds."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5))
+    ax = axes[0, 0]
+    offset = 0.0
+    for m in d.models:
+        if channel not in m.measured:
+            continue
+        t = m.recording.time_s - m.recording.time_s[0]
+        held = ~d.masks[m.name]
+        r = (m.measured[channel] - d.nominal[m.name][channel]) / d.noise[m.name, channel]
+        ax.plot(offset + t[held], r[held], '.', ms=1.0, label=m.name)
+        offset += t[-1] + 5.0
+    ax.set_title(f'{channel}: held-out residual / noise, recordings end to end')
+    ax.set_xlabel('time [s]')
+    ax.grid(alpha=0.3)
+    test = d.tests_before[channel]
+    ax = axes[0, 1]
+    labels, values = [], []
+    for name, bins in test.regimes.items():
+        for b in bins:
+            labels.append(f'{name}\n{b["bin"]}')
+            values.append(b['t'])
+    ax.barh(range(len(values)), values, color=['tab:red' if abs(v) > 4 else '0.6'
+                                                 for v in values])
+    ax.set_yticks(range(len(values)), labels, fontsize=6)
+    ax.axvline(4, color='k', lw=0.5, ls='--')
+    ax.axvline(-4, color='k', lw=0.5, ls='--')
+    ax.set_title('mean residual per regime (t statistic; |t| > 4 marked)')
+    for ax, series, name in ((axes[1, 0], test.autocorrelation, 'autocorrelation'),
+                             (axes[1, 1], test.cross_correlation,
+                              'cross-correlation with the input')):
+        lags = np.arange(1, len(series) + 1) if name == 'autocorrelation' \
+            else np.arange(len(series))
+        ax.stem(lags, series)
+        after = d.tests_after.get(channel)
+        if after is not None and after is not test:
+            other = after.autocorrelation if name == 'autocorrelation' \
+                else after.cross_correlation
+            ax.plot(lags, other, 'o', color='tab:green', ms=3, label='after')
+            ax.legend(fontsize=7)
+        ax.axhline(test.bound, color='tab:red', lw=0.8, ls='--')
+        ax.axhline(-test.bound, color='tab:red', lw=0.8, ls='--')
+        ax.set_xlabel('lag [samples]')
+        ax.set_title(f'{name} (99.9% bound)')
+    fig.tight_layout()
+    fig.savefig(path, dpi=100, format='png')
+    plt.close(fig)
+
+
+def plot_before_after(d: Diagnosis, path):
+    """The recording and channel the chosen effect changes most: measured, nominal,
+    augmented."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    best, gain = None, -1.0
+    for m in d.models:
+        for c in d.chosen.augmentation.channels:
+            if c in m.measured:
+                change = float(np.nanmax(np.abs(d.chosen.predictions[m.name][c]
+                                                - d.nominal[m.name][c])))
+                scale = d.noise[m.name, c]
+                if change / scale > gain:
+                    best, gain = (m, c), change / scale
+    m, c = best
+    scale, unit = UNITS[c]
+    t = m.recording.time_s - m.recording.time_s[0]
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    a1.plot(t, scale * m.measured[c], color='0.6', lw=1, label='measured')
+    a1.plot(t, scale * d.nominal[m.name][c], '--', color='tab:orange', label='nominal')
+    a1.plot(t, scale * d.chosen.predictions[m.name][c], color='tab:blue',
+            label=f'with {d.chosen.augmentation.name}')
+    a1.set_ylabel(f'{c} [{unit}]')
+    a1.legend(fontsize=8)
+    a1.set_title(f'{m.name}: {c}')
+    a2.plot(t, scale * (m.measured[c] - d.nominal[m.name][c]), color='tab:orange', lw=0.8,
+            label='residual, nominal')
+    a2.plot(t, scale * (m.measured[c] - d.chosen.predictions[m.name][c]), color='tab:blue',
+            lw=0.8, label='residual, augmented')
+    a2.set_ylabel(f'residual [{unit}]')
+    a2.set_xlabel('time [s]')
+    a2.legend(fontsize=8)
+    for ax in (a1, a2):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100, format='png')
+    plt.close(fig)
+
+
+def _fmt(x) -> str:
+    return '-' if x is None else f'{x:.3g}'
+
+
+def report_markdown(d: Diagnosis, document: dict, pictures: Dict[str, str]) -> str:
+    lines = ['# Diagnosis', '', f"Verdict: **{d.verdict}** (mismatch found: "
+             f"{'yes' if d.mismatch_found else 'no'}).", '']
+    if d.chosen is not None:
+        e = document['effects'][0]
+        lines += [f"{e['description'].capitalize()}. Evidence: {e['evidence']}.", '',
+                  f"Signature predicted: {e['signature']}.", '', '| parameter | value | '
+                  'std error |', '|---|---|---|']
+        lines += [f"| {k} | {v['value']:.5g} | {_fmt(v['std_error'])} |"
+                  for k, v in e['parameters'].items()]
+    lines += ['', '## Held-out NRMSE per channel', '', '| channel | nominal | after |',
+              '|---|---|---|']
+    for c, v in d.heldout_nrmse_before.items():
+        lines.append(f'| {c} | {v:.4g} | {d.heldout_nrmse_after.get(c, v):.4g} |')
+    lines += ['', '## Residual tests (held-out, in noise units)', '',
+              '| channel | RMS before | white | uncorrelated with input | structured regimes | '
+              'RMS after |', '|---|---|---|---|---|---|']
+    for c, t in d.tests_before.items():
+        after = d.tests_after.get(c, t)
+        lines.append(f"| {c} | {t.rms:.3g} | {'yes' if t.white else 'no'} | "
+                     f"{'yes' if t.uncorrelated_with_input else 'no'} | "
+                     f"{', '.join(t.structured_regimes[:4]) or '-'} | {after.rms:.3g} |")
+    lines += ['', '## Candidates (ranked, Table 2.2 held)', '',
+              '| augmentation | score (BIC) | parameters |', '|---|---|---|']
+    for c in d.candidates:
+        values = ', '.join(f'{n} {v:.4g}' for n, v in zip(c.augmentation.parameters,
+                                                          c.values))
+        lines.append(f'| {c.augmentation.key} | {c.score:.4g} | {values} |')
+    lines += ['', '## Pictures', ''] + [f'![{k}]({v})' for k, v in pictures.items()]
+    return '\n'.join(lines) + '\n'
+
+
+def write_diagnosis(d: Diagnosis, out) -> dict:
+    """Every file into `out` (an ipmc_sim.report.OutputFolder)."""
+    pictures = {}
+    for c in d.tests_before:
+        name = f'residual_{c}.png'
+        plot_channel_tests(d, c, out.file(name))
+        pictures[f'residual tests, {c}'] = name
+    if d.chosen is not None:
+        plot_before_after(d, out.file('before_after.png'))
+        pictures['before and after'] = 'before_after.png'
+    params = d.chosen.params if d.chosen is not None and d.chosen.params else \
+        d.calibration.params
+    mapping = parameters_to_mapping(params, f'diagnose: verdict {d.verdict}')
+    out.write_text('parameters.yaml', yaml.safe_dump(mapping, sort_keys=False))
+    model = dict(mapping)
+    model['augmentations'] = ([{'name': d.chosen.augmentation.name,
+                                'parameters': d.chosen.augmentation.parameters_of(
+                                    d.chosen.values)}] if d.chosen is not None else [])
+    out.write_text('model.yaml', yaml.safe_dump(model, sort_keys=False))
+    document = diagnosis_document(d, 'model.yaml')
+    out.write_json('diagnosis.json', document)
+    out.write_text('report.md', report_markdown(d, document, pictures))
+    return document

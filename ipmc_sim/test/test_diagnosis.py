@@ -1,0 +1,108 @@
+"""diagnose on recordings of a strip with known parameters (Table 2.2 scaled by 0.8-1.25)
+and the rig's noise, the effect put in by code of its own here (not the library's
+formulas): nothing when nothing is there, the right name and size when it is."""
+import json
+
+from ipmc_recordings.csv_format import write_csv_recording
+from ipmc_recordings.recording import Recording
+import numpy as np
+import pytest
+
+from ipmc_common.geometry import Geometry
+from ipmc_sim.calibration.predictions import RecordingModel
+from ipmc_sim.calibration.synthetic import RigNoise, scaled_parameters, synthetic_recording
+from ipmc_sim.diagnosis.diagnose import block_mask, diagnose, noise_rms
+
+SAMPLE = Geometry(0.024, 0.005, 0.010, 0.0007)
+LASER_M = 0.017
+RATE_HZ, N = 100.0, 4000
+
+
+def recordings(params, rng, effect=lambda name, t, y: y):
+    """Free and blocked steps at 1-3 V, a +-3 V sine and a -2 V to +2 V step, 40 s each;
+    `effect` changes the clean laser reading of free recordings before the noise."""
+    t = np.arange(N) / RATE_HZ
+    inputs = {f'{c}_{v:g}V': (c, np.full(N, v)) for c in ('free', 'blocked')
+              for v in (1.0, 2.0, 3.0)}
+    inputs['free_sine'] = ('free', 3.0 * np.sin(2 * np.pi * 0.1 * t))
+    inputs['free_reverse'] = ('free', np.where(t < 20, -2.0, 2.0))
+    noise = RigNoise()
+    out = []
+    for name, (condition, v) in inputs.items():
+        clean = synthetic_recording(params, SAMPLE, LASER_M, v, RATE_HZ, condition, rng,
+                                    noise=RigNoise(0.0, 0.0, 0.0, 0.0))
+        y = clean.displacement_m if condition == 'blocked' else \
+            effect(name, t, clean.displacement_m)
+        laser = np.round((y + rng.normal(0, noise.laser_std_m, N)) / 3e-6) * 3e-6
+        signals = dict(voltage_v=v, current_a=clean.current_a
+                       + rng.normal(0, noise.current_std_a, N), displacement_m=laser)
+        if condition == 'blocked':
+            signals['force_n'] = clean.force_n + rng.normal(0, noise.force_std_n, N)
+        out.append(RecordingModel.of(name, Recording.of(t, clean.info, **signals)))
+    return out
+
+
+@pytest.fixture(scope='module')
+def strip(params):
+    return scaled_parameters(params, np.random.default_rng(21))
+
+
+def test_the_noise_estimate_and_the_split(params):
+    rng = np.random.default_rng(0)
+    t = np.arange(3000) / 100.0
+    smooth = 1e-3 * (1 - np.exp(-t / 3.0))
+    assert noise_rms(smooth + rng.normal(0, 2e-4 * 1e-3, t.size)) == pytest.approx(2e-7,
+                                                                                   rel=0.1)
+    train = block_mask(t, 10.0)
+    assert train[:1000].all() and not train[1000:2000].any() and train[2000:].all()
+
+
+def test_nothing_is_named_where_nothing_is_left_out(params, strip):
+    d = diagnose(recordings(strip, np.random.default_rng(1)), params)
+    assert (d.verdict, d.mismatch_found) == ('none', False)
+    assert all(c.score < 25 for c in d.candidates)
+
+
+def test_a_delayed_laser_is_named_and_its_delay_measured(params, strip):
+    # The laser reading 5 samples (50 ms) late, shifted sample by sample.
+    def late(name, t, y):
+        return np.concatenate([np.full(5, y[0]), y[:-5]])
+    d = diagnose(recordings(strip, np.random.default_rng(2), late), params)
+    assert d.verdict == 'sensor_delay'
+    assert d.chosen.values[0] == pytest.approx(0.05, abs=0.005)
+    assert d.heldout_nrmse_after['displacement_m'] < 0.5 * d.heldout_nrmse_before[
+        'displacement_m']
+
+
+def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path):
+    # Bending toward negative y is 20% weaker than the model says, applied to the
+    # displacement itself (the library scales the coupling input instead).
+    def weaker_down(name, t, y):
+        return np.where(y < 0, 0.8 * y, y)
+    models = recordings(strip, np.random.default_rng(3), weaker_down)
+    for m in models:
+        write_csv_recording(m.recording, tmp_path / m.name)
+    from ipmc_sim.cli import diagnose as cli
+    out = tmp_path / 'diagnosis'
+    args = sum((['--recording', str(tmp_path / m.name)] for m in models), [])
+    assert cli.main(args + ['--out', str(out)]) == 0
+    document = json.loads((out / 'diagnosis.json').read_text())
+    assert (document['verdict'], document['mismatch_found']) == ('direction_asymmetry', True)
+    effect = document['effects'][0]
+    ratio = effect['parameters']['gain_negative']['value'] / \
+        effect['parameters']['gain_positive']['value']
+    assert ratio == pytest.approx(0.8, abs=0.02)
+    assert effect['heldout_nrmse_after']['displacement_m'] < \
+        0.5 * effect['heldout_nrmse_before']['displacement_m']
+    assert not document['channels']['displacement_m']['before']['passes']
+    assert document['model_file'] == 'model.yaml' and (out / 'model.yaml').is_file()
+    for name in ('report.md', 'before_after.png', 'residual_displacement_m.png'):
+        assert (out / name).is_file(), name
+
+
+def test_bad_input_is_refused_before_anything_runs(tmp_path, capsys):
+    from ipmc_sim.cli import diagnose as cli
+    assert cli.main(['--recording', str(tmp_path / 'none'), '--out',
+                     str(tmp_path / 'out')]) == 2
+    assert 'is neither an experiment bag' in capsys.readouterr().err
+    assert not (tmp_path / 'out').exists()
