@@ -98,6 +98,12 @@ def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path):
     assert document['model_file'] == 'model.yaml' and (out / 'model.yaml').is_file()
     for name in ('report.md', 'before_after.png', 'residual_displacement_m.png'):
         assert (out / name).is_file(), name
+    # The model does not apply augmentations yet: it says so rather than drop them.
+    from ipmc_common.errors import ConfigError
+    from ipmc_sim.model.parameters import load_parameters
+    with pytest.raises(ConfigError, match="'augmentations' .* not applied"):
+        load_parameters(out / 'model.yaml')
+    assert load_parameters(out / 'parameters.yaml').identification_geometry == SAMPLE
 
 
 def test_bad_input_is_refused_before_anything_runs(tmp_path, capsys):
