@@ -32,7 +32,7 @@ def why_unusable(settings, normal: LoopRecord, last_good_cost_j: Optional[float]
     if normal.saturated_fraction > settings.max_saturated_fraction:
         return (f'output saturated {normal.saturated_fraction:.0%} of the time '
                 f'(bound {settings.max_saturated_fraction:.0%})')
-    cost = normal.cost_j
+    cost = settings.criterion(normal)
     if (settings.reject_cost_increase and last_good_cost_j is not None
             and cost > last_good_cost_j):
         return f'J rose to {cost:.4g} m^2 from {last_good_cost_j:.4g} m^2'

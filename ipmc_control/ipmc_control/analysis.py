@@ -27,6 +27,8 @@ from .loop_record import LoopRecord
 from .metrics import step_figures
 
 STEADY_FRACTION = 0.1
+CHATTER_JUMP_V = 1.0
+CHATTER_WINDOW = 5
 CONTINUOUS_FRACTION = 0.2     # a reference changing on more samples than this is continuous
 
 
@@ -62,6 +64,11 @@ class ExperimentAnalysis:
     energy_j: Optional[float]                # net electrical energy into the strip [J]
     energy_in_j: Optional[float]
     mean_power_w: Optional[float]
+    # Chatter of a closed loop (None in open loop): the fraction of samples at which the
+    # voltage jumps by more than CHATTER_JUMP_V, and the RMS of the displacement about its
+    # centred CHATTER_WINDOW-sample moving mean (sample-to-sample oscillation) [m].
+    voltage_jump_fraction: Optional[float] = None
+    oscillation_rms_m: Optional[float] = None
 
     def as_dict(self) -> dict:
         """JSON-ready: NaN and inf become None."""
@@ -132,6 +139,22 @@ def electrical_energy(recording: Recording):
                                                                       np.sum(dt[ok]))
 
 
+def chatter(loop: LoopRecord):
+    """(fraction of voltage jumps above CHATTER_JUMP_V, RMS of the displacement about its
+    centred moving mean [m]) of a closed loop's samples."""
+    u, y = loop.output_v, loop.measurement_m
+    du = np.abs(np.diff(u))
+    du = du[np.isfinite(du)]
+    jumps = float(np.mean(du > CHATTER_JUMP_V)) if du.size else math.nan
+    w = CHATTER_WINDOW
+    if y.size < w:
+        return jumps, math.nan
+    mean = np.convolve(y, np.ones(w) / w, mode='valid')      # centred on y[w//2 : -w//2]
+    wiggle = y[w // 2: y.size - w // 2] - mean
+    wiggle = wiggle[np.isfinite(wiggle)]
+    return jumps, float(np.sqrt(np.mean(wiggle ** 2))) if wiggle.size else math.nan
+
+
 def analyze_experiment(id_: str, recording: Recording, loop: Optional[LoopRecord],
                        metadata: dict = None) -> ExperimentAnalysis:
     cost, steps, segments = (closed_loop_figures(loop, metadata) if loop is not None
@@ -139,6 +162,7 @@ def analyze_experiment(id_: str, recording: Recording, loop: Optional[LoopRecord
     u = loop.output_v if loop is not None else recording.input_voltage_v
     u = u[np.isfinite(u)]
     energy, energy_in, power = electrical_energy(recording)
+    jumps, wiggle = chatter(loop) if loop is not None else (None, None)
     t = recording.time_s
     return ExperimentAnalysis(
         id=id_, samples=len(recording), duration_s=float(t[-1] - t[0]) if len(t) else 0.0,
@@ -146,4 +170,5 @@ def analyze_experiment(id_: str, recording: Recording, loop: Optional[LoopRecord
         voltage_rms_v=float(np.sqrt(np.mean(u ** 2))) if u.size else math.nan,
         voltage_peak_v=float(np.max(np.abs(u))) if u.size else math.nan,
         voltage_variation_v=float(np.sum(np.abs(np.diff(u)))) if u.size else math.nan,
-        energy_j=energy, energy_in_j=energy_in, mean_power_w=power)
+        energy_j=energy, energy_in_j=energy_in, mean_power_w=power,
+        voltage_jump_fraction=jumps, oscillation_rms_m=wiggle)

@@ -20,8 +20,9 @@ def _settling(value) -> str:
 
 def summary_table(analyses: List[ExperimentAnalysis], pictures: dict) -> List[str]:
     lines = ['| experiment | samples | J [m^2] | worst overshoot [%] | slowest settling [s] | '
-             'RMS u [V] | sum abs(du) [V] | energy [J] | plot |',
-             '|---|---:|---:|---:|---:|---:|---:|---:|---|']
+             'RMS u [V] | sum abs(du) [V] | jumps > 1 V [%] | oscillation [um] | energy [J] | '
+             'plot |',
+             '|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|']
     for a in analyses:
         overshoot = max((s.overshoot_percent for s in a.steps), default=None)
         settling = [s.settling_s for s in a.steps]
@@ -29,7 +30,9 @@ def summary_table(analyses: List[ExperimentAnalysis], pictures: dict) -> List[st
                    else _f(max(settling), '.1f') if settling else '-')
         lines.append(f'| {a.id} | {a.samples} | {_f(a.cost_j, ".3e")} | '
                      f'{_f(overshoot, ".1f")} | {slowest} | {_f(a.voltage_rms_v, ".3f")} | '
-                     f'{_f(a.voltage_variation_v, ".1f")} | {_f(a.energy_j, ".4g")} | '
+                     f'{_f(a.voltage_variation_v, ".1f")} | '
+                     f'{_f(a.voltage_jump_fraction, ".1f", 100.0)} | '
+                     f'{_f(a.oscillation_rms_m, ".1f", 1e6)} | {_f(a.energy_j, ".4g")} | '
                      f'![]({pictures.get(a.id, "")}) |')
     return lines
 
@@ -39,7 +42,12 @@ def experiment_section(a: ExperimentAnalysis) -> List[str]:
              f'{a.samples} samples over {a.duration_s:.1f} s; J = {_f(a.cost_j, ".4e")} m^2; '
              f'RMS voltage {_f(a.voltage_rms_v, ".3f")} V, peak {_f(a.voltage_peak_v, ".2f")} '
              f'V; electrical energy {_f(a.energy_j, ".4g")} J (in: '
-             f'{_f(a.energy_in_j, ".4g")} J), mean power {_f(a.mean_power_w, ".4g")} W.', '']
+             f'{_f(a.energy_in_j, ".4g")} J), mean power {_f(a.mean_power_w, ".4g")} W.'
+             + ('' if a.voltage_jump_fraction is None else
+                f' Chatter: the voltage jumps by more than 1 V on '
+                f'{_f(a.voltage_jump_fraction, ".1f", 100.0)}% of the samples; the '
+                f'displacement oscillates by {_f(a.oscillation_rms_m, ".1f", 1e6)} um rms '
+                'about its 5-sample moving mean.'), '']
     if a.steps:
         lines += ['| t [s] | from [mm] | to [mm] | overshoot [%] | settling [s] | '
                   'steady-state error [um] |', '|---:|---:|---:|---:|---:|---:|']

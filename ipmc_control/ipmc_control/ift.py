@@ -90,7 +90,8 @@ def output_sensitivity(gains: Gains, config: PidConfig, y_gradient: np.ndarray) 
 class IftStep:
     """One Gauss-Newton step. Units per parameter: J [m^2]; gradient [m^2 per gain unit]."""
 
-    cost_j: float                 # eq. 2.15 of the normal experiment [m^2]
+    cost_j: float                 # eq. 2.15 of the normal experiment [m^2] (plus
+                                  # lambda/(2N) sum u^2 with an effort weight)
     gradient: np.ndarray          # dJ/drho, eq. 2.16
     hessian: np.ndarray           # R, eq. 2.18
     proposed: np.ndarray          # -gamma R^-1 dJ/drho before the 100% rule
@@ -101,12 +102,20 @@ class IftStep:
 
 def gauss_newton_step(gains: Gains, config: PidConfig, error_normal: np.ndarray,
                       y_gradient: np.ndarray, step_sizes: StepSizes = StepSizes(),
-                      max_change: float = 1.0, use: np.ndarray = None) -> IftStep:
+                      max_change: float = 1.0, use: np.ndarray = None,
+                      effort_weight: float = 0.0, u_normal: np.ndarray = None,
+                      u_gradient: np.ndarray = None) -> IftStep:
     """rho_{i+1} from the normal experiment's control error e = r - y1 [m] and the gradient
     experiment's output y2 [m] (same length, same sample period as `config`).
 
     `use` (bool per sample, default all) selects the samples that enter J's gradient and R;
     the filters always run over the whole record so their states stay right.
+
+    `effort_weight` lambda [m^2/V^2] > 0 tunes for Hjalmarsson's criterion
+    J = 1/(2N) sum(e^2 + lambda u^2) instead of eq. 2.15 (lambda = 0, the chapter's): it
+    needs the normal experiment's voltage u1 and the gradient experiment's u2 [V], since
+    du/drho = (1/C) dC/drho u2 as dy/drho = (1/C) dC/drho y2 (u = C S r, u2 = C S^2 r). A
+    loop that chatters pays for it in J and IFT moves away from it.
 
     The 100% rule: the step is scaled down as a whole (keeping its direction) until no gain
     changes by more than max_change times its scale, where the scale is the gain itself,
@@ -128,6 +137,17 @@ def gauss_newton_step(gains: Gains, config: PidConfig, error_normal: np.ndarray,
     cost = tracking_cost(e)
     gradient = dy[:, mask] @ -e[mask] / n          # eq. 2.16: mean of y~ dy/drho, y~ = -e
     hessian = dy[:, mask] @ dy[:, mask].T / n
+    if effort_weight:
+        if effort_weight < 0 or u_normal is None or u_gradient is None:
+            raise IftError("'effort_weight' must be >= 0 and comes with both experiments' "
+                           'voltages')
+        u1, u2 = (np.asarray(x, dtype=float) for x in (u_normal, u_gradient))
+        if u1.shape != e.shape or u2.shape != e.shape:
+            raise IftError('the voltages must have one sample per error sample')
+        du = output_sensitivity(gains, config, u2)
+        cost += effort_weight * tracking_cost(u1)
+        gradient = gradient + effort_weight * (du[:, mask] @ u1[mask] / n)
+        hessian = hessian + effort_weight * (du[:, mask] @ du[:, mask].T / n)
     try:
         direction = np.linalg.solve(hessian, gradient)
     except np.linalg.LinAlgError as exc:

@@ -22,7 +22,7 @@ def reference_to_msg(reference: Reference, spec):
 
 _TUNE_FIELDS = ('target_m', 'duration_s', 'sample_rate_hz', 'iterations', 'max_change',
                 'gradient_experiment', 'perturbation', 'saturated_samples', 'error_bound_m',
-                'max_saturated_fraction', 'reject_cost_increase')
+                'max_saturated_fraction', 'reject_cost_increase', 'effort_weight')
 
 
 def tune_goal_from_spec(spec, goal):

@@ -71,14 +71,15 @@ def run_online(settings: TuningSettings, config: PidConfig, run: Callable[[Reque
             period = Period('gradient', gains, tracking_cost(r - grad.measurement_m))
             try:
                 taken = gauss_newton_step(gains, config, e, grad.measurement_m, steps,
-                                          s.max_change)
+                                          s.max_change, None, s.effort_weight,
+                                          last_normal.output_v, grad.output_v)
             except IftError as err:
                 raise TuningStopped(f'period {p}: {err}') from err
             gains, step, retries = taken.gains, taken.step, 0
             period.note = f'step to Kp {gains.kp:.0f} Ki {gains.ki:.0f} Kd {gains.kd:.0f}'
         else:
             normal = run(Request('normal', p, reference, gains, f'online_p{p}_normal'))
-            period = Period('normal', gains, normal.cost_j)
+            period = Period('normal', gains, s.criterion(normal))
             why = why_unusable(s, normal, good[1] if good else None)
             if why and good is None:
                 raise TuningStopped(f'the initial gains are unstable: {why}')
@@ -90,7 +91,7 @@ def run_online(settings: TuningSettings, config: PidConfig, run: Callable[[Reque
                 period.note = (f'{why}: back to the last good gains, '
                                + (f'{0.5 ** retries:g} of the step' if again else 'step dropped'))
             elif not why:
-                good, step, last_normal = (gains, normal.cost_j), None, normal
+                good, step, last_normal = (gains, s.criterion(normal)), None, normal
         out.periods.append(period)
         report(period)
     return out

@@ -21,6 +21,7 @@ from typing import Callable, List, Optional
 from ipmc_common.checks import check_range
 
 from .acceptance import TuningStopped, retry, why_unusable
+from .cost import tracking_cost
 from .errors import ConfigError
 from .ift import IftError, StepSizes, gauss_newton_step
 from .loop_record import LoopRecord
@@ -57,6 +58,9 @@ class TuningSettings:
     # the J history only falls (saturation and noise can make a Gauss-Newton step overshoot).
     reject_cost_increase: bool = True
     max_retries: int = 3
+    # Not in the chapter: lambda [m^2/V^2] of Hjalmarsson's J = 1/(2N) sum(e^2 + lambda u^2),
+    # which makes a chattering voltage cost; 0 (default): the chapter's eq. 2.15.
+    effort_weight: float = 0.0
 
     def __post_init__(self):
         check_range('target_m', self.target_m, 0.0, 0.05, 'm', low_open=True)
@@ -68,6 +72,7 @@ class TuningSettings:
         check_range('sample_rate_hz', self.sample_rate_hz, 1.0, 1000.0, 'Hz')
         check_range('perturbation', self.perturbation, 0.0, 1.0, '', low_open=True)
         check_range('error_bound_m', self.error_bound_m, 0.0, 0.05, 'm')
+        check_range('effort_weight', self.effort_weight, 0.0, 1e-3, 'm^2/V^2')
         check_range('max_saturated_fraction', self.max_saturated_fraction, 0.0, 1.0, '',
                     low_open=True)
         for name, allowed in (('gradient_experiment', GRADIENT_EXPERIMENTS),
@@ -79,6 +84,13 @@ class TuningSettings:
     @property
     def samples(self) -> int:
         return int(round(self.duration_s * self.sample_rate_hz))
+
+    def criterion(self, record: LoopRecord) -> float:
+        """What the session minimises over one experiment: J of eq. 2.15, plus
+        lambda/(2N) sum u^2 with an effort weight [m^2]."""
+        if not self.effort_weight:
+            return record.cost_j
+        return record.cost_j + self.effort_weight * tracking_cost(record.output_v)
 
     @property
     def normal_reference(self) -> Reference:
@@ -148,7 +160,7 @@ class Tuner:
             normal = self._run(run, Request('final' if final else 'normal', i,
                                             s.normal_reference, gains,
                                             f'ift_i{i}_{"final" if final else "normal"}'))
-            cost, last = normal.cost_j, st.last_good
+            cost, last = s.criterion(normal), st.last_good
             why = why_unusable(s, normal, last.cost_j if last else None)
             if why:
                 if last is None:
@@ -172,11 +184,12 @@ class Tuner:
                 report(Event(i, 'final', gains, cost, message='final J measured'))
                 break
             report(Event(i, 'normal', gains, cost))
-            gradient = self._gradient(run, i, gains, normal)
+            gradient, u_gradient = self._gradient(run, i, gains, normal)
             use = ~normal.saturated if s.saturated_samples == 'exclude' else None
             try:
                 step = gauss_newton_step(gains, self.config, normal.error_m, gradient,
-                                         st.step_sizes, s.max_change, use)
+                                         st.step_sizes, s.max_change, use, s.effort_weight,
+                                         normal.output_v, u_gradient)
             except IftError as err:
                 raise TuningStopped(f'iteration {i}: {err}') from err
             st.history.append(Iteration(
@@ -197,7 +210,8 @@ class Tuner:
         return record
 
     def _gradient(self, run, i, gains, normal: LoopRecord):
-        """Run the gradient experiment; returns y2 (eq. 2.20's T (r - y1))."""
+        """Run the gradient experiment; returns y2 (eq. 2.20's T (r - y1)) and its voltage
+        u2 (what the effort weight's gradient needs)."""
         s, e = self.settings, normal.error_m
         if s.gradient_experiment == 'standard':
             levels = e
@@ -206,8 +220,9 @@ class Tuner:
         reference = Reference('levels', hold_s=1.0 / s.sample_rate_hz, levels_m=tuple(levels))
         out = self._run(run, Request('gradient', i, reference, gains, f'ift_i{i}_gradient'))
         if s.gradient_experiment == 'perturbation':
-            return (out.measurement_m - normal.measurement_m) / s.perturbation
-        return out.measurement_m
+            return ((out.measurement_m - normal.measurement_m) / s.perturbation,
+                    (out.output_v - normal.output_v) / s.perturbation)
+        return out.measurement_m, out.output_v
 
     def table_row(self) -> dict:
         """Table 2.3's columns for this target (after the session is done)."""

@@ -84,3 +84,22 @@ def test_gaps_are_intervals_longer_than_one_and_a_half_periods():
     assert gaps_of(t, 2.0) == 0
     text = table_text([{'id': 'a', 'cost_j': None, 'kp': 1000.0}], ('id', 'cost_j', 'kp'))
     assert text.splitlines()[1].split() == ['a', '-', '1000']   # no NaN, no None
+
+
+def test_chatter_counts_voltage_jumps_and_the_wiggle_about_a_moving_mean():
+    # u alternates +-0.6 V about 1 V on every other sample (a jump of 1.2 V each time) for
+    # the first half, then is smooth; y carries a +-10 um alternation on a slow ramp.
+    n = 400
+    t = np.arange(n) / RATE
+    alternate = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+    u = 1.0 + np.where(np.arange(n) < 200, 0.6 * alternate, 0.0)
+    y = 1e-4 * t + 10e-6 * alternate
+    loop = LoopRecord(t, np.zeros(n), y, u, np.zeros(n, bool))
+    rec = Recording.of(t, voltage_v=u, current_a=np.zeros(n), displacement_m=y)
+    a = analyze_experiment('x', rec, loop)
+    # 199 of the 399 differences are 1.2 V jumps (the one into the smooth half is 0.6 V).
+    assert a.voltage_jump_fraction == pytest.approx(199 / 399)
+    # About a 5-sample mean the alternation leaves +-(10 - 2) um: the mean of five
+    # alternating samples is +-2 um, the ramp cancels.
+    assert a.oscillation_rms_m == pytest.approx(8e-6, rel=1e-6)
+    assert analyze_experiment('x', rec, None).voltage_jump_fraction is None

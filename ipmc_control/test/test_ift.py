@@ -53,6 +53,37 @@ def test_gradient_is_exact_on_a_linear_loop():
     assert step.cost_j == pytest.approx(cost(rig, [800.0, 400.0, 40.0], STAIRS), rel=1e-12)
 
 
+def test_the_effort_weighted_gradient_is_exact_on_a_linear_loop():
+    # J = 1/(2N) sum(e^2 + lambda u^2), its derivative by central differences of the
+    # criterion written out here; lambda chosen so that both terms weigh alike.
+    rig, gains = LinearRig(), Gains(800.0, 400.0, 40.0)
+    normal, gradient = experiments(rig, gains, STAIRS)
+    lam = float(np.mean(normal.error_m ** 2) / np.mean(normal.output_v ** 2))
+
+    def criterion(rho):
+        rig.reset()
+        record = run_loop(rig, Pid(Gains(*rho), CONFIG), STAIRS)
+        return 0.5 * np.mean((record.reference_m - record.measurement_m) ** 2
+                             + lam * record.output_v ** 2)
+    rho = np.array([800.0, 400.0, 40.0])
+    fd = []
+    for i in range(3):
+        up, down = rho.copy(), rho.copy()
+        up[i] += 1e-3 * rho[i]
+        down[i] -= 1e-3 * rho[i]
+        fd.append((criterion(up) - criterion(down)) / (2e-3 * rho[i]))
+    step = gauss_newton_step(gains, CONFIG, normal.error_m, gradient.measurement_m,
+                             effort_weight=lam, u_normal=normal.output_v,
+                             u_gradient=gradient.output_v)
+    assert step.gradient == pytest.approx(np.array(fd), rel=1e-4)
+    assert step.cost_j == pytest.approx(criterion(rho), rel=1e-12)
+    plain = gauss_newton_step(gains, CONFIG, normal.error_m, gradient.measurement_m)
+    assert not np.allclose(plain.gradient, step.gradient, rtol=1e-2, atol=0.0)
+    with pytest.raises(IftError, match='effort_weight'):
+        gauss_newton_step(gains, CONFIG, normal.error_m, gradient.measurement_m,
+                          effort_weight=lam)
+
+
 def test_sensitivity_is_the_derivative_of_the_closed_loop_output():
     rig, gains = LinearRig(), Gains(800.0, 400.0, 40.0)
     normal, gradient = experiments(rig, gains, STAIRS)

@@ -133,3 +133,22 @@ def test_settings_are_checked_with_their_ranges():
         TuningSettings(gradient_experiment='other')
     with pytest.raises(ConfigError, match='does not match'):
         Tuner(TuningSettings(sample_rate_hz=20.0), CONFIG)
+
+
+def test_an_effort_weight_tunes_for_less_voltage_and_reports_its_criterion():
+    # lambda weighs the mean u^2 as much as the mean e^2 of the initial experiment: the
+    # session then trades tracking for voltage, so its final voltage is gentler than the
+    # chapter's criterion gives, and every J it reports is the weighted one.
+    plain = Tuner(SETTINGS, CONFIG).run(runner())
+    first = plain.history[0].normal
+    lam = float(np.mean(first.error_m ** 2) / np.mean(first.output_v ** 2))
+    weighted = Tuner(replace(SETTINGS, effort_weight=lam), CONFIG).run(runner())
+    for h in weighted.history:
+        e, u = h.normal.reference_m - h.normal.measurement_m, h.normal.output_v
+        assert h.cost_j == pytest.approx(0.5 * np.mean(e ** 2 + lam * u ** 2))
+    costs = [h.cost_j for h in weighted.history] + [weighted.final.cost_j]
+    assert all(b <= a for a, b in zip(costs, costs[1:]))
+    rms = [np.sqrt(np.mean(s.final.normal.output_v ** 2)) for s in (plain, weighted)]
+    assert rms[1] < rms[0]
+    with pytest.raises(ConfigError, match="'effort_weight' must be in"):
+        TuningSettings(effort_weight=-1.0)
