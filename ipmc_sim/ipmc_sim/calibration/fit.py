@@ -18,7 +18,7 @@ optimistic.
 from dataclasses import dataclass, field
 import math
 import time
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -33,6 +33,20 @@ IDENTIFIABLE_STD = 0.5
 # this is not seen by the recordings.
 ZERO_COLUMN = 1e-6
 FAILED_RESIDUAL = 1e3       # residual of a parameter set the model cannot simulate
+
+
+@dataclass(frozen=True)
+class Extension:
+    """More physics fitted with Table 2.2 (diagnose's augmentations): its coordinates x with
+    start and bounds, the channel whose stage they join, and the predictions with it,
+    predict(model, params, x, channels) -> {channel: values at the recorded samples}."""
+
+    names: Tuple[str, ...]
+    x0: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    channel: str
+    predict: Callable
 
 
 @dataclass(frozen=True)
@@ -70,10 +84,13 @@ class Calibration:
     predictions: Dict[str, Dict[str, np.ndarray]] = field(default_factory=dict)
     initial_predictions: Dict[str, Dict[str, np.ndarray]] = field(default_factory=dict)
     wall_s: float = 0.0
+    extension_values: Optional[np.ndarray] = None    # x of the Extension, when one was fitted
 
     @property
     def names(self) -> List[str]:
-        return self.parametrization.names
+        return self.parametrization.names + list(self.extension_names)
+
+    extension_names: Tuple[str, ...] = ()
 
 
 def plan(models: Sequence[RecordingModel]) -> Tuple[List[Stage], Dict[str, str]]:
@@ -106,8 +123,9 @@ class Objective:
     free coordinates (the others held at theta0)."""
 
     def __init__(self, models, parametrization: Parametrization, theta0, free, channels,
-                 weights: Dict[tuple, float]):
+                 weights: Dict[tuple, float], extension: Optional[Extension] = None):
         self.models, self.parametrization = models, parametrization
+        self.extension = extension
         self.theta0, self.free = np.array(theta0, float), np.asarray(free, int)
         self.channels = tuple(channels)
         self.weights = weights
@@ -125,16 +143,25 @@ class Objective:
         theta[self.free] = x
         return theta
 
+    def predict(self, model, theta, channels):
+        """The channels of one recording at coordinates theta (Table 2.2's, then the
+        extension's)."""
+        n = len(self.parametrization.names)
+        params = self.parametrization.to_params(theta[:n])
+        if self.extension is None:
+            return model.predict(params, channels, self.tables.get(model.name))
+        return self.extension.predict(model, params, theta[n:], channels)
+
     def __call__(self, x) -> np.ndarray:
         self.evaluations += 1
-        params = self.parametrization.to_params(self.theta(x))
+        theta = self.theta(x)
         parts = []
         for model in self.models:
             channels = self._channels_of(model)
             if not channels:
                 continue
             try:
-                predicted = model.predict(params, channels, self.tables.get(model.name))
+                predicted = self.predict(model, theta, channels)
             except (ModelError, ValueError, FloatingPointError):
                 return np.full(self.size, FAILED_RESIDUAL)
             for c in channels:
@@ -192,8 +219,10 @@ def _statistics(J: np.ndarray, residual: np.ndarray):
 
 
 def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
-              holdout: Sequence[RecordingModel] = (), max_evaluations: int = 2000) -> Calibration:
-    """Fit Table 2.2 to `models`; predict `holdout` with the result."""
+              holdout: Sequence[RecordingModel] = (), max_evaluations: int = 2000,
+              extension: Optional[Extension] = None) -> Calibration:
+    """Fit Table 2.2 (and the extension's coordinates, with the stage of its channel) to
+    `models`; predict `holdout` with the result."""
     start = time.perf_counter()
     if not models:
         raise ValueError('calibrate needs at least one recording to fit')
@@ -206,41 +235,56 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
     max_v = max(m.max_voltage_v for m in models)
     par = Parametrization.around(initial, max_v)
     theta = par.clipped(par.to_theta(par.base))
-    theta_initial = theta.copy()
     low_all, high_all = par.bounds()
+    n_table = theta.size
+    names = list(par.names)
+    if extension is not None:
+        names += list(extension.names)
+        theta = np.concatenate([theta, extension.x0])
+        low_all = np.concatenate([low_all, extension.low])
+        high_all = np.concatenate([high_all, extension.high])
+    theta_initial = theta.copy()
     weights = spread_weights(models)
     stages = []
     reached = []
     planned, held = plan(models)
+    joined = False
     for stage in planned:
         free = par.indices(stage.entries)
+        if extension is not None and not joined and extension.channel in stage.channels:
+            free, joined = free + list(range(n_table, theta.size)), True
         reached += free
         t0 = time.perf_counter()
-        objective = Objective(models, par, theta, free, stage.channels, weights)
+        objective = Objective(models, par, theta, free, stage.channels, weights, extension)
         fit = _solve(objective, theta[free], (low_all[free], high_all[free]), max_evaluations)
         theta = objective.theta(fit.x)
-        stages.append(StageResult(stage.name, [par.names[i] for i in free],
+        stages.append(StageResult(stage.name, [names[i] for i in free],
                                   list(stage.channels), float(fit.cost),
                                   objective.evaluations, time.perf_counter() - t0))
+    if extension is not None and not joined:      # its channel has no stage: the joint
+        reached += list(range(n_table, theta.size))
 
     # Joint refinement, each channel weighted by its residual after the stages.
     channels = sorted({c for m in models for c in m.channels})
     try:
-        joint_weights = _residual_weights(models, par, theta, channels)
+        joint_weights = _residual_weights(models, theta, channels,
+                                          Objective(models, par, theta, [], channels, weights,
+                                                    extension))
     except ModelError:          # the stages ended where the exact model fails: keep theirs
         joint_weights = weights
     free = sorted(set(reached))
-    unidentifiable: Dict[int, str] = {i: held[par.entry_of(i)]
+    unidentifiable: Dict[int, str] = {i: held.get(par.entry_of(i), 'not reached')
+                                      if i < n_table else 'its channel was not recorded'
                                       for i in range(len(theta)) if i not in free}
     std_free, corr = np.array([]), np.zeros((0, 0))
     for _ in range(len(theta)):
         if not free:
             break
         t0 = time.perf_counter()
-        objective = Objective(models, par, theta, free, channels, joint_weights)
+        objective = Objective(models, par, theta, free, channels, joint_weights, extension)
         fit = _solve(objective, theta[free], (low_all[free], high_all[free]), max_evaluations)
         theta = objective.theta(fit.x)
-        stages.append(StageResult('joint', [par.names[i] for i in free], channels,
+        stages.append(StageResult('joint', [names[i] for i in free], channels,
                                   float(fit.cost), objective.evaluations,
                                   time.perf_counter() - t0))
         J = fit.jac
@@ -254,7 +298,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
             worst = int(np.argmax(std_free))
             if std_free[worst] <= IDENTIFIABLE_STD:
                 break
-            partner = _strongest_partner(corr, worst, free, par)
+            partner = _strongest_partner(corr, worst, free, names)
             unidentifiable[free[worst]] = (
                 f'standard error {std_free[worst]:.2g} in its coordinate'
                 + (f' (correlated with {partner})' if partner else ''))
@@ -267,17 +311,25 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
     if free:
         std[free] = std_free
         fitted[free] = True
-    params = par.holding(par.to_params(theta), fitted)
+    params = par.holding(par.to_params(theta[:n_table]), fitted[:n_table])
     result = Calibration(params, initial, par, theta, fitted, std, corr,
-                         {par.names[i]: why for i, why in sorted(unidentifiable.items())},
+                         {names[i]: why for i, why in sorted(unidentifiable.items())},
                          stages, {})
+    if extension is not None:
+        result.extension_values = theta[n_table:].copy()
+        result.extension_names = tuple(extension.names)
+
+    def predict(m):
+        if extension is None:
+            return m.predict(params)
+        return extension.predict(m, params, result.extension_values, m.channels)
     for m in models:
-        result.predictions[m.name] = m.predict(params)
+        result.predictions[m.name] = predict(m)
         result.initial_predictions[m.name] = m.predict(initial)
         result.fit_nrmse[m.name] = {c: nrmse(m.measured[c], result.predictions[m.name][c])
                                     for c in m.channels}
     for m in holdout:
-        result.predictions[m.name] = m.predict(params)
+        result.predictions[m.name] = predict(m)
         result.initial_predictions[m.name] = m.predict(initial)
         result.holdout_nrmse[m.name] = {c: nrmse(m.measured[c], result.predictions[m.name][c])
                                         for c in m.channels}
@@ -285,13 +337,12 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
     return result
 
 
-def _residual_weights(models, par, theta, channels) -> Dict[tuple, float]:
+def _residual_weights(models, theta, channels, objective: Objective) -> Dict[tuple, float]:
     """1 / RMS residual per recording and channel at theta (floored at 1e-9 of the spread,
     so that a perfect channel cannot take all the weight)."""
-    params = par.to_params(theta)
     out = {}
     for m in models:
-        predicted = m.predict(params, [c for c in m.channels if c in channels])
+        predicted = objective.predict(m, theta, [c for c in m.channels if c in channels])
         for c, p in predicted.items():
             y = m.measured[c]
             ok = np.isfinite(y)
@@ -301,12 +352,12 @@ def _residual_weights(models, par, theta, channels) -> Dict[tuple, float]:
     return out
 
 
-def _strongest_partner(corr, j, free, par) -> Optional[str]:
+def _strongest_partner(corr, j, free, names) -> Optional[str]:
     row = np.abs(corr[j]).copy()
     row[j] = 0.0
     if not row.size or row.max() < 0.9:
         return None
-    return par.names[free[int(np.argmax(row))]]
+    return names[free[int(np.argmax(row))]]
 
 
 def relative_errors(found: MaterialParameters, truth: MaterialParameters, names,

@@ -21,8 +21,7 @@ from typing import Dict, List, Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..calibration.fit import Calibration, _statistics, calibrate
-from ..calibration.parametrization import CIRCUIT, COUPLING, STIFFNESS
+from ..calibration.fit import Calibration, Extension, _statistics, calibrate
 from ..calibration.predictions import RecordingModel, nrmse
 from ..model.errors import ModelError
 from ..model.parameters import MaterialParameters
@@ -214,68 +213,55 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
                      before - after - k * math.log(max(n_held, 2)), predicted)
 
 
-# The entries of Table 2.2 a channel's augmentation trades off against: what the nominal
-# calibration may have bent to absorb the effect, and is refitted with it.
-TRADES_WITH = {'current_a': CIRCUIT, 'displacement_m': COUPLING + STIFFNESS,
-               'force_n': COUPLING}
+def extension_of(aug: Augmentation, start, offsets: Dict[str, float]) -> Extension:
+    """The augmentation as more physics for calibrate: its own coordinates (logs of the
+    positive ones), the overall gain held at 1 where K takes it over, joined to the stage
+    of its first channel."""
+    own = [j for j in range(len(aug.parameters)) if j != aug.overall_gain]
+    start = np.array(start, float)
+    if aug.overall_gain is not None:
+        start[list(aug.gains)] /= start[aug.overall_gain]
+    x_all = _to_x(aug, start)
+
+    def predict(model, params, x, channels):
+        values_x = x_all.copy()
+        values_x[own] = x
+        run = NominalRun(model, params, offsets[model.name])
+        out = dict(run.channels)
+        out.update(aug.apply(run, _from_x(aug, values_x)))
+        return {c: out[c] for c in channels}
+
+    low, high = _to_x(aug, aug.low)[own], _to_x(aug, aug.high)[own]
+    x0 = np.clip(x_all[own], low + 1e-6 * (high - low), high - 1e-6 * (high - low))
+    return Extension(tuple(aug.parameters[j] for j in own), x0, low, high, aug.channels[0],
+                     predict)
 
 
-def refit_with(candidate: Candidate, cal: Calibration, models, offsets, train, held,
-               noise, max_nfev: int = 40) -> Candidate:
-    """The candidate and the Table 2.2 entries its channels trade off against, refitted
-    together on the training blocks (the nominal calibration absorbed part of the effect:
-    a lower K for a strip that dries, a larger a for a current that splits water)."""
-    aug, par = candidate.augmentation, cal.parametrization
-    entries = sorted({e for c in aug.channels for e in TRADES_WITH[c]})
-    free = [i for i in par.indices(entries) if cal.fitted[i]]
+def refit_with(candidate: Candidate, initial: MaterialParameters, models, offsets, train,
+               held, noise) -> Candidate:
+    """The model with the candidate calibrated on the training blocks like the nominal one
+    (its parameters join the stage of its channel, then the joint fit): the nominal
+    calibration absorbed part of the effect (a lower K for a strip that dries, a larger a
+    for a current that splits water), so held fixed it cannot be undone."""
+    aug = candidate.augmentation
+    by_name = dict(zip([m.name for m in models], offsets))
+    extension = extension_of(aug, candidate.values, by_name)
+    cal = calibrate([_masked(m, train[m.name]) for m in models], initial, extension=extension)
     own = [j for j in range(len(aug.parameters)) if j != aug.overall_gain]
     start = np.array(candidate.values, float)
-    if aug.overall_gain is not None:          # K takes the overall gain over
+    if aug.overall_gain is not None:
         start[list(aug.gains)] /= start[aug.overall_gain]
-    low_t, high_t = par.bounds()
-    x_aug, lo_aug, hi_aug = _to_x(aug, start), _to_x(aug, aug.low), _to_x(aug, aug.high)
-    x0 = np.concatenate([cal.theta[free], x_aug[own]])
-    low = np.concatenate([low_t[free], lo_aug[own]])
-    high = np.concatenate([high_t[free], hi_aug[own]])
-    x0 = np.clip(x0, low + 1e-9 * (high - low), high - 1e-9 * (high - low))
-
-    def predictions_at(x):
-        theta = cal.theta.copy()
-        theta[free] = x[:len(free)]
-        params = par.to_params(theta)
-        x_all = x_aug.copy()
-        x_all[own] = x[len(free):]
-        values = _from_x(aug, x_all)
-        out = {}
-        for m, off in zip(models, offsets):
-            run = NominalRun(m, params, off)
-            out[m.name] = dict(run.channels)
-            out[m.name].update({c: v for c, v in aug.apply(run, values).items()
-                                if c in m.measured})
-        return out, params, values
-
-    def residuals(x):
-        try:
-            pred, _, _ = predictions_at(x)
-        except (ModelError, ValueError, FloatingPointError):
-            return np.full(size, 1e3)
-        parts = [(m.measured[c][ok] - pred[m.name][c][ok]) / noise[m.name, c]
-                 for m in models for c in m.measured
-                 for ok in [train[m.name] & np.isfinite(m.measured[c])]]
-        r = np.concatenate(parts)
-        return np.where(np.isfinite(r), r, 1e3)
-
-    size = int(sum(np.sum(train[m.name] & np.isfinite(y)) for m in models
-                   for y in m.measured.values()))
-    fit = least_squares(residuals, x0, bounds=(low, high), method='trf', max_nfev=max_nfev)
-    predicted, params, values = predictions_at(fit.x)
-    std_x, _ = _statistics(fit.jac, fit.fun)
-    std_aug = np.zeros(len(aug.parameters))           # the held overall gain: exact
-    std_aug[own] = std_x[len(free):]
-    std = np.array([s * v if lo > 0 else s for s, v, lo in zip(std_aug, values, aug.low)])
+    x_all = _to_x(aug, start)
+    x_all[own] = cal.extension_values
+    values = _from_x(aug, x_all)
+    n = len(cal.parametrization.names)
+    std_x = np.zeros(len(aug.parameters))
+    std_x[own] = np.nan_to_num(cal.std_error[n:], nan=np.inf)
+    std = np.array([s * v if lo > 0 else s for s, v, lo in zip(std_x, values, aug.low)])
+    predicted = {m.name: extension.predict(m, cal.params, cal.extension_values, m.channels)
+                 for m in models}
     return replace(candidate, values=values, std_error=std, predictions=predicted,
-                   chi2_train=float(2 * fit.cost),
-                   chi2_heldout=_chi2(models, predicted, held, noise), params=params)
+                   chi2_heldout=_chi2(models, predicted, held, noise), params=cal.params)
 
 
 def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
@@ -311,7 +297,7 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
                      for y in m.measured.values()))
     refitted = []
     for c in leaders[:MAX_REFITS]:
-        r = refit_with(c, cal, models, offsets, train, held, noise)
+        r = refit_with(c, initial, models, offsets, train, held, noise)
         r.score = before - r.chi2_heldout - len(r.augmentation.parameters) * math.log(n_held)
         refitted.append(r)
     refitted.sort(key=lambda c: -c.score)
