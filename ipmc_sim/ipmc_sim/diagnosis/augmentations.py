@@ -41,8 +41,11 @@ class Augmentation:
 
 def _dehydration(run: NominalRun, p) -> Dict[str, np.ndarray]:
     # Solvent loss lowers the ionic transport that bends the strip: the stress the current
-    # induces falls with operating time, g(t) = exp(-t / tau).
-    gain = p[1] * np.exp(-run.operating_time_s / p[0])
+    # induces falls with operating time at a rate r that fades over tau,
+    # g(t) = g0 - r tau (1 - exp(-t / tau)): a strip drying to a floor (tau short) and one
+    # losing gain steadily (tau long against the recordings: g0 - r t) are both in it.
+    rate, tau, g0 = p
+    gain = g0 - rate * tau * -np.expm1(-run.operating_time_s / tau)
     return run.channels_from_stress(run.result.stress_pa * gain)
 
 
@@ -115,9 +118,10 @@ LIBRARY = {a.key: a for a in (
                  'actuation gain falling with operating time (solvent loss, in air)',
                  'displacement and force residual of the sign of the response, growing in '
                  'magnitude with operating time; current unaffected',
-                 ('time_constant_s', 'gain_at_start'), (3600.0, 1.0), (10.0, 0.2), (1e7, 5.0),
-                 ('displacement_m', 'force_n'), _dehydration, gains=(1,),
-                 overall_gain=1),
+                 ('rate_per_s', 'time_constant_s', 'gain_at_start'), (1e-4, 3600.0, 1.0),
+                 (1e-9, 10.0, 0.2), (0.1, 1e9, 5.0),
+                 ('displacement_m', 'force_n'), _dehydration, gains=(1, 2),
+                 overall_gain=2),
     Augmentation('direction_asymmetry',
                  'different actuation gain for positive and negative voltage (the two '
                  'electrodes differ)',

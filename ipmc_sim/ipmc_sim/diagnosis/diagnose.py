@@ -32,8 +32,7 @@ from .residual_tests import ChannelTest, Segment, test_channel
 BLOCK_S = 10.0
 SCORE_MIN = 25.0           # BIC units: far beyond "very strong" (10)
 NOISE_RATIO = 1.3          # held-out residual RMS over noise that still counts as noise
-RIVAL_MARGIN = 0.5         # candidates scoring within this fraction of the best are refitted
-MAX_REFITS = 3
+MAX_REFITS = 3             # the best this many (scoring above SCORE_MIN) are refitted
 
 
 def noise_rms(values: np.ndarray) -> float:
@@ -286,12 +285,11 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
     for c in ('current_a', 'displacement_m', 'force_n'):
         if c in have:
             diagnosis.heldout_nrmse_before[c] = _channel_nrmse(models, nominal, held, c)
-    # The leaders (within RIVAL_MARGIN of the best, Table 2.2 held) are refitted with the
+    # The leaders (the MAX_REFITS best with Table 2.2 held) are calibrated with the
     # entries they trade off against, then ranked again: the calibration may have absorbed
     # part of an effect, and held fixed it favours whichever candidate best mimics what is
     # left (a laser delay looks like a slow beam mode once the coupling has taken the lag).
-    leaders = [c for c in candidates if c.score > SCORE_MIN
-               and c.score >= candidates[0].score - RIVAL_MARGIN * abs(candidates[0].score)]
+    leaders = [c for c in candidates if c.score > SCORE_MIN]
     before = _chi2(models, nominal, held, noise)
     n_held = int(sum(np.sum(held[m.name] & np.isfinite(y)) for m in models
                      for y in m.measured.values()))
