@@ -9,10 +9,12 @@
    regime-wise means, located windows (residual_tests).
 4. Fit each augmentation of the library that acts on a recorded channel, its own
    parameters only, on the training blocks; score it on the held-out blocks by the drop of
-   the chi-square it gives, less a BIC penalty k ln(N). Keep the best only when that score
-   exceeds SCORE_MIN and the held-out residual of the channels it changes becomes as noise
-   after (RMS within NOISE_RATIO of the noise). Otherwise `none`, or `unexplained` when the
-   nominal residual is not noise.
+   the chi-square it gives, less a BIC penalty k ln(N).
+5. Calibrate the MAX_REFITS best again with Table 2.2 (refit_with), as the nominal model
+   was, and rank them again. Keep the best only when its score exceeds SCORE_MIN and the
+   held-out residual of the channels it changes becomes as noise after (RMS within
+   NOISE_RATIO of the noise). Otherwise `none`, or `unexplained` when the nominal residual
+   is not noise.
 """
 from dataclasses import dataclass, field, replace
 import math
@@ -285,8 +287,8 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
     for c in ('current_a', 'displacement_m', 'force_n'):
         if c in have:
             diagnosis.heldout_nrmse_before[c] = _channel_nrmse(models, nominal, held, c)
-    # The leaders (the MAX_REFITS best with Table 2.2 held) are calibrated with the
-    # entries they trade off against, then ranked again: the calibration may have absorbed
+    # The leaders (the MAX_REFITS best with Table 2.2 held) are calibrated with Table 2.2,
+    # then ranked again: the nominal calibration may have absorbed
     # part of an effect, and held fixed it favours whichever candidate best mimics what is
     # left (a laser delay looks like a slow beam mode once the coupling has taken the lag).
     leaders = [c for c in candidates if c.score > SCORE_MIN]
