@@ -142,6 +142,17 @@ class Graph:
                 proc.wait()
 
 
+def record_stairs(tmp: pathlib.Path) -> dict:
+    """The chapter's 60 s, 1 mm PID stair step (config/pid_stairs_1mm.yaml) run by the live
+    graph in lockstep; returns the runner's result.json."""
+    import json
+    with Graph(REPO / 'config' / 'pid_stairs_1mm.yaml', tmp) as graph:
+        done = graph.run_experiment(tmp / 'out')
+        logs = graph.log_tails()
+    assert done.returncode == 0, done.stdout + done.stderr + logs
+    return json.loads((tmp / 'out' / 'result.json').read_text())
+
+
 def send_stairs_goal(node, duration_s: float, hold_s: float, label: str, on_feedback):
     """Send the chapter's PID stair step (1 mm, initial gains) to the experiment runner from
     a test's own rclpy node; returns the accepted goal handle."""

@@ -8,7 +8,7 @@ import signal
 import subprocess
 import time
 
-from graph import REPO, RUN, Graph, experiment_config, send_stairs_goal
+from graph import REPO, RUN, Graph, experiment_config, record_stairs, send_stairs_goal
 from ipmc_recordings.bags import read_experiment, recover
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -32,12 +32,7 @@ def raw_messages(bag):
 @pytest.fixture(scope='module')
 def stairs_run(tmp_path_factory):
     """One 60 s, 1 mm PID stair-step experiment (the chapter's reference) in lockstep."""
-    tmp = tmp_path_factory.mktemp('stairs')
-    with Graph(REPO / 'config' / 'pid_stairs_1mm.yaml', tmp) as graph:
-        done = graph.run_experiment(tmp / 'out')
-        logs = graph.log_tails()
-    assert done.returncode == 0, done.stdout + done.stderr + logs
-    result = json.loads((tmp / 'out' / 'result.json').read_text())
+    result = record_stairs(tmp_path_factory.mktemp('stairs'))
     return result, read_experiment(result['bag_path'])
 
 

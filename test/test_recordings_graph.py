@@ -7,7 +7,7 @@ import subprocess
 import threading
 import time
 
-from graph import REPO, RUN, Graph
+from graph import REPO, RUN, record_stairs
 from ipmc_recordings.bag_recording import read_bag_recording
 from ipmc_recordings.bags import read_experiment
 from ipmc_recordings.recording import SIGNALS
@@ -24,12 +24,7 @@ def run(package, exe, *args, timeout=120):
 def live_run(tmp_path_factory):
     """The chapter's 60 s, 1 mm PID stair step, recorded by the live graph."""
     tmp = tmp_path_factory.mktemp('live')
-    with Graph(REPO / 'config' / 'pid_stairs_1mm.yaml', tmp) as graph:
-        done = graph.run_experiment(tmp / 'out')
-        logs = graph.log_tails()
-    assert done.returncode == 0, done.stdout + done.stderr + logs
-    result = json.loads((tmp / 'out' / 'result.json').read_text())
-    return tmp, result
+    return tmp, record_stairs(tmp)
 
 
 def index_of(folder, out):

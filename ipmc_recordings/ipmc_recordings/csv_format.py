@@ -28,7 +28,7 @@ longer than 1.5 sample periods are returned as warnings (with where). Nothing is
 interpolated.
 """
 import csv
-from dataclasses import replace
+from dataclasses import asdict, replace
 import datetime
 import hashlib
 import math
@@ -235,11 +235,9 @@ def write_csv_recording(recording: Recording, path) -> Tuple[pathlib.Path, pathl
         writer.writerow(names)
         for row in zip(*columns):
             writer.writerow([_cell(v) for v in row])
-    g = info.geometry
     document = {'recording': {
         'format': FORMAT, 'csv': csv_path.name, 'sample_rate_hz': info.sample_rate_hz,
-        'geometry': {'length_total_m': g.length_total_m, 'length_clamped_m': g.length_clamped_m,
-                     'width_m': g.width_m, 'thickness_m': g.thickness_m},
+        'geometry': asdict(info.geometry),
         'laser_position_m': info.laser_position_m, 'condition': info.condition,
         'medium': info.medium}}
     if info.started_at:

@@ -104,8 +104,8 @@ class RecordingModel:
         if not np.all(np.isfinite(voltage[:-1])):
             bad = int(np.flatnonzero(~np.isfinite(voltage[:-1]))[0])
             raise ConfigError(f"recording '{name}': no voltage at sample {bad}")
-        voltage = np.where(np.isfinite(voltage), voltage, np.append(voltage[1:], 0.0))
-        voltage[-1] = voltage[-1] if math.isfinite(voltage[-1]) else voltage[-2]
+        if not math.isfinite(voltage[-1]):      # a live bag's last: held as the one before
+            voltage = np.append(voltage[:-1], voltage[-2])
         held = np.repeat(voltage, np.append(np.diff(k), 1))
         measured = {c: getattr(recording, c) for c in CHANNEL_OF_CONDITION[info.condition]
                     if recording.measured(c)}

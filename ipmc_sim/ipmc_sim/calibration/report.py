@@ -1,5 +1,6 @@
 """The files a calibration leaves: DIR/parameters.yaml (the material file the model loads),
 DIR/calibration.json (every number), DIR/report.md with a PNG per recording."""
+from dataclasses import asdict
 import math
 import pathlib
 from typing import Dict
@@ -16,7 +17,8 @@ FORMAT = 'ipmc-calibration-1'
 UNITS = {'current_a': (1e3, 'mA'), 'force_n': (1e3, 'mN'), 'displacement_m': (1e3, 'mm')}
 
 
-def _num(x):
+def json_number(x):
+    """A float for JSON, None for NaN and inf (JSON has neither)."""
     return None if x is None or not math.isfinite(float(x)) else float(x)
 
 
@@ -37,7 +39,7 @@ def parameter_table(cal: Calibration) -> Dict[str, dict]:
     for i, (key, field) in enumerate(SCALARS.items()):
         value = getattr(cal.params, field)
         out[key] = {'value': value,
-                    'std_error': _num(value * cal.std_error[i]) if cal.fitted[i] else None,
+                    'std_error': json_number(value * cal.std_error[i]) if cal.fitted[i] else None,
                     'initial': getattr(cal.initial, field),
                     'identifiable': bool(cal.fitted[i])}
     v_ref = par.reference_v
@@ -50,7 +52,7 @@ def parameter_table(cal: Calibration) -> Dict[str, dict]:
         block = cov[np.ix_([u, s], [u, s])]
         entry = {'slope': line.slope, 'intercept': line.intercept}
         for name, g in grads.items():
-            entry[f'{name}_std_error'] = (_num(math.sqrt(max(g @ block @ g, 0.0)))
+            entry[f'{name}_std_error'] = (json_number(math.sqrt(max(g @ block @ g, 0.0)))
                                           if cal.fitted[u] and cal.fitted[s] else None)
         first = getattr(cal.initial, field)
         entry['initial'] = {'slope': first.slope, 'intercept': first.intercept}
@@ -67,8 +69,8 @@ def calibration_document(cal: Calibration, models, holdout, initial_path) -> dic
         return {m.name: {'path': m.recording.info.source_file,
                          'condition': m.recording.info.condition,
                          'samples': len(m.recording),
-                         'channels': {c: {'nrmse': _num(nrmse[m.name][c]),
-                                          'nrmse_initial': _num(_initial_nrmse(cal, m, c))}
+                         'channels': {c: {'nrmse': json_number(nrmse[m.name][c]),
+                                          'nrmse_initial': json_number(_initial_nrmse(cal, m, c))}
                                       for c in m.channels}}
                 for m in group}
     return {
@@ -77,12 +79,12 @@ def calibration_document(cal: Calibration, models, holdout, initial_path) -> dic
         'parameters_file': 'parameters.yaml',
         'reference_voltage_v': par.reference_v,
         'identified_voltage_max_v': par.base.identified_voltage_max_v,
-        'recorded_geometries': {m.name: _geometry(m.recording.info.geometry)
+        'recorded_geometries': {m.name: asdict(m.recording.info.geometry)
                                 for m in list(models) + list(holdout)},
-        'identification_geometry': _geometry(par.base.identification_geometry),
+        'identification_geometry': asdict(par.base.identification_geometry),
         'parameters': parameter_table(cal),
         'coordinates': [{'name': n, 'value': float(cal.theta[i]),
-                         'std_error': _num(cal.std_error[i]), 'fitted': bool(cal.fitted[i]),
+                         'std_error': json_number(cal.std_error[i]), 'fitted': bool(cal.fitted[i]),
                          'unidentifiable': cal.unidentifiable.get(n)}
                         for i, n in enumerate(cal.names)],
         'correlation': {'names': fitted_names,
@@ -96,11 +98,6 @@ def calibration_document(cal: Calibration, models, holdout, initial_path) -> dic
                    for s in cal.stages],
         'wall_s': round(cal.wall_s, 3),
     }
-
-
-def _geometry(g) -> dict:
-    return {'length_total_m': g.length_total_m, 'length_clamped_m': g.length_clamped_m,
-            'width_m': g.width_m, 'thickness_m': g.thickness_m}
 
 
 def _initial_nrmse(cal, model, channel):

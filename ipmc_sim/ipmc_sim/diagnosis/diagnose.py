@@ -159,16 +159,39 @@ def _from_x(aug, x):
     return np.array([math.exp(v) if lo > 0 else v for v, lo in zip(x, aug.low)])
 
 
+def _physical_std(aug, values, std_x) -> np.ndarray:
+    """Standard errors of the parameters from those of their coordinates (a log
+    coordinate's is the relative error)."""
+    return np.array([s * v if lo > 0 else s for s, v, lo in zip(std_x, values, aug.low)])
+
+
+def _with_table(aug, values):
+    """(the coordinates fitted with Table 2.2, x of every parameter) from `values`: the
+    overall gain held at 1 where K takes it over, the other gains divided by it."""
+    own = [j for j in range(len(aug.parameters)) if j != aug.overall_gain]
+    start = np.array(values, float)
+    if aug.overall_gain is not None:
+        start[list(aug.gains)] /= start[aug.overall_gain]
+    return own, _to_x(aug, start)
+
+
+def _values_at(aug, own, x_all, x) -> np.ndarray:
+    full = x_all.copy()
+    full[own] = x
+    return _from_x(aug, full)
+
+
 def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) -> Candidate:
     """The augmentation's own parameters fitted on the training blocks, scored held out."""
     targets = [(m, run) for m, run in zip(models, runs)
                if set(aug.channels) & set(m.measured)]
+    acted_on = {m.name for m, _ in targets}
 
     def predictions_at(values):
         out = {}
         for m, run in zip(models, runs):
             out[m.name] = dict(nominal[m.name])
-            if (m, run) in [(a, b) for a, b in targets]:
+            if m.name in acted_on:
                 out[m.name].update({c: v for c, v in aug.apply(run, values).items()
                                     if c in m.measured})
         return out
@@ -201,9 +224,7 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
         if best is None or fit.cost < best.cost:
             best = fit
     values = _from_x(aug, best.x)
-    std_x, _ = _statistics(best.jac, best.fun)
-    # Back to physical units (log coordinates: relative error times the value).
-    std = np.array([s * v if lo > 0 else s for s, v, lo in zip(std_x, values, aug.low)])
+    std = _physical_std(aug, values, _statistics(best.jac, best.fun)[0])
     predicted = predictions_at(values)
     k = len(aug.parameters)
     n_held = int(sum(np.sum(held[m.name] & np.isfinite(y)) for m in models
@@ -218,18 +239,12 @@ def extension_of(aug: Augmentation, start, offsets: Dict[str, float]) -> Extensi
     """The augmentation as more physics for calibrate: its own coordinates (logs of the
     positive ones), the overall gain held at 1 where K takes it over, joined to the stage
     of its first channel."""
-    own = [j for j in range(len(aug.parameters)) if j != aug.overall_gain]
-    start = np.array(start, float)
-    if aug.overall_gain is not None:
-        start[list(aug.gains)] /= start[aug.overall_gain]
-    x_all = _to_x(aug, start)
+    own, x_all = _with_table(aug, start)
 
     def predict(model, params, x, channels):
-        values_x = x_all.copy()
-        values_x[own] = x
         run = NominalRun(model, params, offsets[model.name])
         out = dict(run.channels)
-        out.update(aug.apply(run, _from_x(aug, values_x)))
+        out.update(aug.apply(run, _values_at(aug, own, x_all, x)))
         return {c: out[c] for c in channels}
 
     low, high = _to_x(aug, aug.low)[own], _to_x(aug, aug.high)[own]
@@ -248,17 +263,11 @@ def refit_with(candidate: Candidate, initial: MaterialParameters, models, offset
     by_name = dict(zip([m.name for m in models], offsets))
     extension = extension_of(aug, candidate.values, by_name)
     cal = calibrate([_masked(m, train[m.name]) for m in models], initial, extension=extension)
-    own = [j for j in range(len(aug.parameters)) if j != aug.overall_gain]
-    start = np.array(candidate.values, float)
-    if aug.overall_gain is not None:
-        start[list(aug.gains)] /= start[aug.overall_gain]
-    x_all = _to_x(aug, start)
-    x_all[own] = cal.extension_values
-    values = _from_x(aug, x_all)
-    n = len(cal.parametrization.names)
-    std_x = np.zeros(len(aug.parameters))
-    std_x[own] = np.nan_to_num(cal.std_error[n:], nan=np.inf)
-    std = np.array([s * v if lo > 0 else s for s, v, lo in zip(std_x, values, aug.low)])
+    own, x_all = _with_table(aug, candidate.values)
+    values = _values_at(aug, own, x_all, cal.extension_values)
+    std_x = np.zeros(len(aug.parameters))          # the held overall gain: exact
+    std_x[own] = np.nan_to_num(cal.std_error[len(cal.parametrization.names):], nan=np.inf)
+    std = _physical_std(aug, values, std_x)
     predicted = {m.name: extension.predict(m, cal.params, cal.extension_values, m.channels)
                  for m in models}
     return replace(candidate, values=values, std_error=std, predictions=predicted,

@@ -1,20 +1,16 @@
 """The files a diagnosis leaves: DIR/diagnosis.json (the contract's schema, README),
 DIR/report.md, DIR/model.yaml and DIR/parameters.yaml, and the pictures."""
-import math
 from typing import Dict
 
 import numpy as np
 import yaml
 
+from ..calibration.report import json_number
 from ..model.parameters import parameters_to_mapping
 from .diagnose import Candidate, Diagnosis
 
 FORMAT = 'ipmc-diagnosis-1'
 UNITS = {'current_a': (1e3, 'mA'), 'force_n': (1e3, 'mN'), 'displacement_m': (1e6, 'um')}
-
-
-def _num(x):
-    return None if x is None or not math.isfinite(float(x)) else float(x)
 
 
 def _where(d: Diagnosis, candidate: Candidate) -> dict:
@@ -39,9 +35,9 @@ def effect_entry(d: Diagnosis, c: Candidate, chosen: bool) -> dict:
     return {'name': aug.name, 'variant': aug.variant, 'description': aug.description,
             'signature': aug.signature,
             'evidence': _evidence(d, c), 'where': _where(d, c),
-            'parameters': {name: {'value': float(v), 'std_error': _num(s)}
+            'parameters': {name: {'value': float(v), 'std_error': json_number(s)}
                            for name, v, s in zip(aug.parameters, c.values, c.std_error)},
-            'score': _num(c.score), 'chosen': chosen,
+            'score': json_number(c.score), 'chosen': chosen,
             'heldout_nrmse_before': d.heldout_nrmse_before,
             'heldout_nrmse_after': (d.heldout_nrmse_after if chosen else None)}
 
@@ -63,7 +59,7 @@ def diagnosis_document(d: Diagnosis, model_file: str) -> dict:
         'calibration': {'unidentifiable': cal.unidentifiable,
                         'fit_nrmse': cal.fit_nrmse,
                         'wall_s': round(cal.wall_s, 3)},
-        'noise': {f'{name}/{c}': _num(v) for (name, c), v in d.noise.items()},
+        'noise': {f'{name}/{c}': json_number(v) for (name, c), v in d.noise.items()},
         'model_file': model_file,
     }
 

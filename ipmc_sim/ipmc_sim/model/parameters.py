@@ -11,7 +11,7 @@ are made here, and only here:
   where a resistivity, permittivity or pole coefficient would reach zero (rho_s and rho_f do
   near 3.5 V).
 """
-from dataclasses import dataclass, fields
+from dataclasses import asdict, dataclass, fields
 import math
 
 import numpy as np
@@ -178,16 +178,13 @@ def parameters_from_mapping(data, source: str = 'parameters') -> MaterialParamet
 
 def parameters_to_mapping(params: MaterialParameters, description: str = '') -> dict:
     """The mapping of a parameter YAML (parameters_from_mapping reads it back exactly)."""
-    g = params.identification_geometry
     out = {'description': description or 'IPMC material parameters', 'units':
            'SI (ohm, A, V, F, Pa, s, m)'}
     out.update({key: float(getattr(params, field)) for key, field in _SCALARS.items()})
     out.update({key: {'slope': float(getattr(params, field).slope),
                       'intercept': float(getattr(params, field).intercept)}
                 for key, field in _LINEAR.items()})
-    out['identification_geometry'] = {'length_total_m': g.length_total_m,
-                                      'length_clamped_m': g.length_clamped_m,
-                                      'width_m': g.width_m, 'thickness_m': g.thickness_m}
+    out['identification_geometry'] = asdict(params.identification_geometry)
     return out
 
 
