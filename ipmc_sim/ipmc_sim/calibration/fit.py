@@ -129,7 +129,7 @@ class Objective:
         self.theta0, self.free = np.array(theta0, float), np.asarray(free, int)
         self.channels = tuple(channels)
         self.weights = weights
-        self.tables = {m.name: BlockedForceTable(m.recording.info.geometry) for m in models
+        self.tables = {m.name: BlockedForceTable.of(m.recording.info.geometry) for m in models
                        if 'force_n' in m.channels and 'force_n' in self.channels}
         self.evaluations = 0
         self.size = sum(int(np.isfinite(m.measured[c]).sum()) for m in models

@@ -33,7 +33,8 @@ CIRCUIT = ('R_S_ohm_per_square', 'a_A_per_V3', 'rho_s_ohm_m', 'rho_f_ohm_m', 'ep
            'eps_f_F_per_m')
 COUPLING = ('K', 'Z_per_s', 'P1_per_s', 'P2_per_s2')
 STIFFNESS = ('E_Pa',)
-POSITIVE_MARGIN = 0.02      # p stays above 2% of p_ref at the ends of [0, V_max]
+POSITIVE_MARGIN = 0.02      # p stays above 2% of p_ref at 0 V
+ZERO_CLEARANCE = 1e-4       # relative clearance of a falling line's zero beyond max_v / 0.98
 
 
 @dataclass(frozen=True)
@@ -97,16 +98,18 @@ class Parametrization:
         return replace(params, **held)
 
     def bounds(self) -> Tuple[np.ndarray, np.ndarray]:
-        """Lower and upper bounds of theta: logs free within 1e6 of the base, relative
-        slopes such that p > POSITIVE_MARGIN p_ref at 0 V and at max_v / 0.97 (so that the
-        model's extrapolation limit, 2% below where a line reaches zero, stays above
-        max_v)."""
+        """Lower and upper bounds of theta: logs free within 1e6 of the base; relative
+        slopes such that p > POSITIVE_MARGIN p_ref at 0 V and that a falling line reaches
+        zero beyond max_v / 0.98 (the model's extrapolation limit, 2% below that zero,
+        stays above max_v). Every material the model accepts over [0, max_v] is inside:
+        a tighter bound held a strip whose rho_s nearly vanishes at 3 V (Table 2.2's
+        slope times 1.2) away from its own values, and its current 35 noise RMS off."""
         centre = self.to_theta(self.base)
         low, high = centre - math.log(1e6), centre + math.log(1e6)
-        top = self.max_v / 0.97
+        zero_beyond = self.max_v / 0.98 * (1.0 + ZERO_CLEARANCE)
         for j in range(len(LINEAR)):
             i = 4 + 2 * j
-            low[i] = -(1.0 - POSITIVE_MARGIN) / (top - self.reference_v)
+            low[i] = -1.0 / (zero_beyond - self.reference_v)
             high[i] = (1.0 - POSITIVE_MARGIN) / self.reference_v
         return low, high
 

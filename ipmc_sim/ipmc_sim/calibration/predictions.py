@@ -10,6 +10,7 @@ next, from rest. Channels compared with the model:
 * `displacement_m`, free recordings: the laser reading at laser_position_m.
 """
 from dataclasses import dataclass
+import functools
 import math
 from typing import Dict, Tuple
 
@@ -54,6 +55,13 @@ class BlockedForceTable:
         ratio[nonzero] = (unit.blocked_force(moments[nonzero]) * self.length_m ** 2
                           / kappa[nonzero])
         self._ratio = CubicSpline(kappa, ratio)
+
+    @staticmethod
+    @functools.lru_cache(maxsize=32)
+    def of(geometry, segment_length_m: float = 1e-3) -> 'BlockedForceTable':
+        """The table of a geometry, made once per process: a fit builds a model of each
+        recording per evaluation, and the table costs some hundred beam solves."""
+        return BlockedForceTable(geometry, segment_length_m)
 
     def force_n(self, moment_nm: np.ndarray, beam: Beam) -> np.ndarray:
         EI = beam.flexural_rigidity

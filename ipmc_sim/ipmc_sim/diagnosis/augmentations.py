@@ -119,7 +119,7 @@ LIBRARY = {a.key: a for a in (
                  'displacement and force residual of the sign of the response, growing in '
                  'magnitude with operating time; current unaffected',
                  ('rate_per_s', 'time_constant_s', 'gain_at_start'), (1e-4, 3600.0, 1.0),
-                 (1e-9, 10.0, 0.2), (0.1, 1e9, 5.0),
+                 (1e-9, 10.0, 0.2), (0.1, 1e6, 5.0),
                  ('displacement_m', 'force_n'), _dehydration, gains=(1, 2),
                  overall_gain=2),
     Augmentation('direction_asymmetry',

@@ -11,13 +11,19 @@
    parameters only, on the training blocks; score it on the held-out blocks by the drop of
    the chi-square it gives, less a BIC penalty k ln(N).
 5. Calibrate the MAX_REFITS best again with Table 2.2 (refit_with), as the nominal model
-   was, and rank them again. Keep the best only when its score exceeds SCORE_MIN and the
-   held-out residual of the channels it changes becomes as noise after (RMS within
-   NOISE_RATIO of the noise). Otherwise `none`, or `unexplained` when the nominal residual
-   is not noise.
+   was but starting from its result, and rank them again. Keep the best only when its
+   score exceeds SCORE_MIN and the held-out residual of the channels it changes becomes
+   as noise after (RMS within NOISE_RATIO of the noise). Otherwise `none`, or
+   `unexplained` when the nominal residual is not noise.
+
+Steps 4 and 5 are independent fits, run on `workers` processes (each recording and the
+nominal result are sent to them; nothing is shared).
 """
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 import math
+import multiprocessing
+import os
 from typing import Dict, List, Sequence
 
 import numpy as np
@@ -235,6 +241,46 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
                      before - after - k * math.log(max(n_held, 2)), predicted)
 
 
+def _fit_job(aug: Augmentation, models, params, offsets, train, held, noise) -> Candidate:
+    """fit_candidate in a worker: the nominal runs made again there from the calibrated
+    parameters (cheaper to simulate than to send)."""
+    runs = [NominalRun(m, params, off) for m, off in zip(models, offsets)]
+    nominal = {m.name: run.channels for m, run in zip(models, runs)}
+    return fit_candidate(aug, models, runs, nominal, train, held, noise)
+
+
+class _Workers:
+    """map over a process pool, or in this process for one worker. forkserver: a fork of
+    a process that already runs BLAS threads can deadlock."""
+
+    def __init__(self, workers: int):
+        self.workers = max(1, int(workers))
+        self.pool = None
+
+    def __enter__(self):
+        if self.workers > 1:
+            self.pool = ProcessPoolExecutor(self.workers,
+                                            mp_context=multiprocessing.get_context('forkserver'))
+        return self
+
+    def __exit__(self, *exc):
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
+
+    def map(self, function, *columns):
+        if self.pool is None or len(columns[0]) <= 1:
+            return [function(*args) for args in zip(*columns)]
+        return list(self.pool.map(function, *columns))
+
+
+def default_workers() -> int:
+    """The cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:            # not on Linux
+        return os.cpu_count() or 1
+
+
 def extension_of(aug: Augmentation, start, offsets: Dict[str, float]) -> Extension:
     """The augmentation as more physics for calibrate: its own coordinates (logs of the
     positive ones), the overall gain held at 1 where K takes it over, joined to the stage
@@ -253,16 +299,17 @@ def extension_of(aug: Augmentation, start, offsets: Dict[str, float]) -> Extensi
                      predict)
 
 
-def refit_with(candidate: Candidate, initial: MaterialParameters, models, offsets, train,
+def refit_with(candidate: Candidate, start: MaterialParameters, models, offsets, train,
                held, noise) -> Candidate:
     """The model with the candidate calibrated on the training blocks like the nominal one
-    (its parameters join the stage of its channel, then the joint fit): the nominal
-    calibration absorbed part of the effect (a lower K for a strip that dries, a larger a
-    for a current that splits water), so held fixed it cannot be undone."""
+    (its parameters join the stage of its channel, then the joint fit), from `start` (the
+    nominal result: its stages are then short): the nominal calibration absorbed part of
+    the effect (a lower K for a strip that dries, a larger a for a current that splits
+    water), so held fixed it cannot be undone."""
     aug = candidate.augmentation
     by_name = dict(zip([m.name for m in models], offsets))
     extension = extension_of(aug, candidate.values, by_name)
-    cal = calibrate([_masked(m, train[m.name]) for m in models], initial, extension=extension)
+    cal = calibrate([_masked(m, train[m.name]) for m in models], start, extension=extension)
     own, x_all = _with_table(aug, candidate.values)
     values = _values_at(aug, own, x_all, cal.extension_values)
     std_x = np.zeros(len(aug.parameters))          # the held overall gain: exact
@@ -275,7 +322,8 @@ def refit_with(candidate: Candidate, initial: MaterialParameters, models, offset
 
 
 def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
-             block_s: float = BLOCK_S, library=LIBRARY) -> Diagnosis:
+             block_s: float = BLOCK_S, library=LIBRARY, workers: int = None) -> Diagnosis:
+    """`workers`: processes for the candidates' fits (default: the cores available)."""
     models = list(models)
     train = {m.name: block_mask(m.recording.time_s, block_s) for m in models}
     held = {m.name: ~train[m.name] for m in models}
@@ -286,30 +334,32 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
     noise = {(m.name, c): noise_rms(y) for m in models for c, y in m.measured.items()}
     tests_before = _tests(models, runs, nominal, held, noise)
     have = {c for m in models for c in m.measured}
-    candidates = []
-    for aug in library.values():
-        if set(aug.channels) & have:
-            candidates.append(fit_candidate(aug, models, runs, nominal, train, held, noise))
-    candidates.sort(key=lambda c: -c.score)
+    augmentations = [a for a in library.values() if set(a.channels) & have]
+    with _Workers(default_workers() if workers is None else workers) as pool:
+        def each(function, items, *shared):
+            return pool.map(function, items, *[[x] * len(items) for x in shared])
+        candidates = each(_fit_job, augmentations, models, cal.params, offsets, train, held,
+                          noise)
+        candidates.sort(key=lambda c: -c.score)
+        # The leaders (the MAX_REFITS best with Table 2.2 held) are calibrated with Table
+        # 2.2, then ranked again: the nominal calibration may have absorbed part of an
+        # effect, and held fixed it favours whichever candidate best mimics what is left
+        # (a laser delay looks like a slow beam mode once the coupling has taken the lag).
+        leaders = [c for c in candidates if c.score > SCORE_MIN][:MAX_REFITS]
+        refitted = each(refit_with, leaders, cal.params, models, offsets, train, held, noise)
     diagnosis = Diagnosis('none', False, cal, noise, nominal, tests_before, {}, candidates,
                           masks=train, models=models, runs=runs)
     for c in ('current_a', 'displacement_m', 'force_n'):
         if c in have:
             diagnosis.heldout_nrmse_before[c] = _channel_nrmse(models, nominal, held, c)
-    # The leaders (the MAX_REFITS best with Table 2.2 held) are calibrated with Table 2.2,
-    # then ranked again: the nominal calibration may have absorbed
-    # part of an effect, and held fixed it favours whichever candidate best mimics what is
-    # left (a laser delay looks like a slow beam mode once the coupling has taken the lag).
-    leaders = [c for c in candidates if c.score > SCORE_MIN]
     before = _chi2(models, nominal, held, noise)
     n_held = int(sum(np.sum(held[m.name] & np.isfinite(y)) for m in models
                      for y in m.measured.values()))
-    refitted = []
-    for c in leaders[:MAX_REFITS]:
-        r = refit_with(c, initial, models, offsets, train, held, noise)
+    for r in refitted:
         r.score = before - r.chi2_heldout - len(r.augmentation.parameters) * math.log(n_held)
-        refitted.append(r)
     refitted.sort(key=lambda c: -c.score)
+    refitted_ids = {id(c) for c in leaders}
+    diagnosis.candidates = refitted + [c for c in candidates if id(c) not in refitted_ids]
     for best in refitted[:1]:
         tests_after = _tests(models, runs, best.predictions, held, noise)
         explained = all(tests_after[c].rms <= NOISE_RATIO for c in best.augmentation.channels
@@ -317,7 +367,6 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         if best.score > SCORE_MIN and explained:
             diagnosis.verdict, diagnosis.mismatch_found = best.augmentation.name, True
             diagnosis.chosen, diagnosis.tests_after = best, tests_after
-            diagnosis.candidates = refitted + [c for c in candidates if c not in leaders]
             for c in diagnosis.heldout_nrmse_before:
                 diagnosis.heldout_nrmse_after[c] = _channel_nrmse(models, best.predictions,
                                                                   held, c)

@@ -42,7 +42,7 @@ class NominalRun:
 
     @cached_property
     def force_table(self):
-        return BlockedForceTable(self.model.recording.info.geometry)
+        return BlockedForceTable.of(self.model.recording.info.geometry)
 
     @property
     def time_s(self) -> np.ndarray:
