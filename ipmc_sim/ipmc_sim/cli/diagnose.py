@@ -1,7 +1,7 @@
 """diagnose: where the model and recordings of one strip differ, and which physics it left out.
 
     diagnose --recording PATH [--recording PATH ...] --out DIR [--parameters PARAMS.yaml]
-             [--block-s S]
+             [--block-s S] [--workers N]
 
 PATH: a bag or a CSV recording (NAME); all of one strip. The recordings are split in time
 (blocks of S seconds, even ones to train, odd ones held out), the model calibrated on the
@@ -9,7 +9,8 @@ training blocks, its held-out residual tested, every augmentation of the library
 and scored held out (ipmc_sim.diagnosis). Writes DIR/diagnosis.json, DIR/report.md,
 DIR/model.yaml (the calibrated parameters and the chosen augmentation),
 DIR/parameters.yaml (the calibrated parameters alone) and PNGs, all at once. Exit 0 on any
-verdict, 2 on bad input (nothing written), 1 on an internal failure.
+verdict, 2 on bad input (nothing written), 1 on an internal failure. The candidates are
+fitted on N processes (default: the cores available).
 """
 import argparse
 import sys
@@ -20,7 +21,7 @@ from ipmc_recordings.bags import BagError
 from ipmc_common.errors import IpmcError
 from ipmc_common.output import output_folder, writes_reported
 
-from ..diagnosis.diagnose import BLOCK_S, diagnose
+from ..diagnosis.diagnose import BLOCK_S, default_workers, diagnose
 from ..diagnosis.report import write_diagnosis
 from ..model.parameters import load_parameters
 from ..report import OutputFolder
@@ -36,11 +37,16 @@ def _main(argv) -> int:
     parser.add_argument('--block-s', type=float, default=BLOCK_S,
                         help=f'train/held-out block length [s], in [1, 3600] '
                              f'(default {BLOCK_S:g})')
+    parser.add_argument('--workers', type=int, default=None,
+                        help='processes fitting the candidates, in [1, 64] (default: the '
+                             'cores available)')
     parser.add_argument('--out', required=True, help='output folder (created)')
     args = parser.parse_args(argv)
     try:
         if not 1.0 <= args.block_s <= 3600.0:
             raise BagError(f"'--block-s' must be in [1, 3600] s, got {args.block_s:g}")
+        if args.workers is not None and not 1 <= args.workers <= 64:
+            raise BagError(f"'--workers' must be in [1, 64], got {args.workers}")
         initial = load_parameters(args.parameters)
         models = _models(args.recording, set())
         output_folder(args.out, check_only=True)
@@ -48,7 +54,8 @@ def _main(argv) -> int:
         print(f'diagnose: {err}', file=sys.stderr)
         return 2
     try:
-        result = diagnose(models, initial, block_s=args.block_s)
+        workers = default_workers() if args.workers is None else args.workers
+        result = diagnose(models, initial, block_s=args.block_s, workers=workers)
         out = OutputFolder(args.out)
         try:
             write_diagnosis(result, out)

@@ -323,7 +323,9 @@ def refit_with(candidate: Candidate, start: MaterialParameters, models, offsets,
 
 def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
              block_s: float = BLOCK_S, library=LIBRARY, workers: int = None) -> Diagnosis:
-    """`workers`: processes for the candidates' fits (default: the cores available)."""
+    """`workers`: processes for the candidates' fits (default: the cores available). They
+    start by forkserver and import the caller's main module: a script calling diagnose
+    with more than one needs the usual `if __name__ == '__main__':` guard."""
     models = list(models)
     train = {m.name: block_mask(m.recording.time_s, block_s) for m in models}
     held = {m.name: ~train[m.name] for m in models}
