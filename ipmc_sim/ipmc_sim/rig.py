@@ -15,9 +15,9 @@ from ipmc_common.errors import ConfigError
 from ipmc_common.geometry import Geometry
 from ipmc_common.settings import Setting, check_settings, defaults
 
+from .model.augmented import SampleAugmentations, load_model
 from .model.driver import VoltageDriver
 from .model.dynamics import MEDIA, BeamMode, ReadingPath, first_mode
-from .model.parameters import load_parameters
 from .model.plant import Plant, PlantState
 from .model.sensor import LaserSensor
 from .model.stepper import step
@@ -31,7 +31,7 @@ BEAM_DYNAMICS = ('quasi_static', 'first_mode')
 RIG_SETTINGS = {
     'parameters_file': Setting('config/materials/nafion_pt_table_2_2.yaml',
                                'material parameter YAML (Table 2.2), relative to the working '
-                               'directory'),
+                               "directory; a diagnose model.yaml's augmentations are applied"),
     'length_total_m': Setting(0.035, 'total IPMC length L_T [m]', 1e-4, 0.5),
     'length_clamped_m': Setting(0.005, 'clamped length L_C [m]', 0.0, 0.5),
     'width_m': Setting(0.010, 'width w [m]', 1e-4, 0.2),
@@ -59,8 +59,8 @@ RIG_SETTINGS = {
                                   '0.2, air 0.02)', 0.0, 10.0),
     'strip_density_kg_per_m3': Setting(2000.0, 'density of the strip, for the computed mode '
                                        '[kg/m^3]', 100.0, 30000.0),
-    'sensor_delay_s': Setting(0.0, 'delay of the laser reading, whole sample periods [s]',
-                              0.0, 10.0),
+    'sensor_delay_s': Setting(0.0, 'delay of the laser reading (between samples: linear) '
+                              '[s]', 0.0, 10.0),
     'sensor_filter_s': Setting(0.0, 'time constant of the laser averaging, 0: none [s]',
                                0.0, 100.0),
 }
@@ -92,24 +92,32 @@ class RigSample:
 
 
 class SimulatedRig:
-    """A plant with a laser, stepped sample by sample with a zero-order-held voltage."""
+    """A plant with a laser, stepped sample by sample with a zero-order-held voltage, and
+    the physics a diagnosis added to it (model/augmented.py; none by default)."""
 
-    def __init__(self, plant: Plant, sample_period_s: float, path: ReadingPath = None):
+    def __init__(self, plant: Plant, sample_period_s: float, path: ReadingPath = None,
+                 augmentations: SampleAugmentations = None):
         if plant.sensor is None:
             raise ValueError('the simulated rig needs a plant with a laser sensor')
         self.plant = plant
         self.sample_period_s = float(sample_period_s)
-        # Beam mode, delay and laser filter (none: the chapter's quasi-static reading).
-        self.path = path or ReadingPath(BeamMode(), 0.0, 0.0, self.sample_period_s)
+        self.augmentations = augmentations or SampleAugmentations()
+        # Beam mode, delay and laser filter: a given path holds them all (rig_from_settings
+        # merges the settings' and the augmentations'); else the augmentations' alone
+        # (none: the chapter's quasi-static reading).
+        self.path = path or ReadingPath(self.augmentations.beam_mode or BeamMode(),
+                                        self.augmentations.sensor_delay_s, 0.0,
+                                        self.sample_period_s)
         self.sequence = 0
         self.resets = -1
         self.reset()
 
     def reset(self):
-        """Back to rest at 0 V; the sequence keeps counting so that samples stay unique.
-        The n-th reset draws the laser noise from stream n of the seed: experiments after
-        each other get independent noise (IFT's two experiments must), and the same seed
-        replays the same series of experiments exactly."""
+        """Back to rest at 0 V; the sequence keeps counting so that samples stay unique
+        (and a drying strip keeps drying). The n-th reset draws the laser noise from stream
+        n of the seed: experiments after each other get independent noise (IFT's two
+        experiments must), and the same seed replays the same series of experiments
+        exactly."""
         self._state = PlantState()
         self.resets += 1
         self._rng = np.random.default_rng([self.plant.sensor.seed, self.resets])
@@ -124,14 +132,19 @@ class SimulatedRig:
         """Hold `voltage_v` over [t_k, t_k+1), then read the rig at t_k+1."""
         if not math.isfinite(voltage_v):
             raise ValueError(f"'voltage' must be finite, got {voltage_v!r}")
-        held = step(self.plant, self._state, voltage_v, self.sample_period_s)
+        held = step(self.plant, self._state, voltage_v, self.sample_period_s,
+                    self.augmentations.input_gain(voltage_v))
         self._state = held.state
         self.sequence += 1
         self._sample = self._reading(held)
         return self._sample
 
     def _reading(self, held, at_rest=False) -> RigSample:
-        curve = self.plant.beam.shape(np.array([held.moment_nm]))
+        extra = self.augmentations
+        moment = held.moment_nm * extra.stress_gain(held.stress_pa,
+                                                    self.sequence * self.sample_period_s,
+                                                    self.plant.params.youngs_modulus_pa)
+        curve = self.plant.beam.shape(np.array([moment]))
         quasi_static = float(curve.displacement_at_x(self.plant.sensor.position_m)[0])
         if at_rest:
             self.path.reset(quasi_static)
@@ -139,8 +152,9 @@ class SimulatedRig:
         else:
             seen = self.path.advance(quasi_static)
         reading = self.plant.sensor.observe(np.array([seen]), self._rng)
+        current = held.current_a + extra.extra_current_a(held.voltage_v)
         return RigSample(self.sequence, self.sequence * self.sample_period_s, held.voltage_v,
-                         held.current_a, float(reading[0]), float(curve.tip_angle[0]))
+                         current, float(reading[0]), float(curve.tip_angle[0]))
 
 
 def rig_from_settings(settings: dict) -> SimulatedRig:
@@ -149,15 +163,27 @@ def rig_from_settings(settings: dict) -> SimulatedRig:
     s = check_settings(RIG_SETTINGS, settings, 'rig')
     geometry = Geometry(s['length_total_m'], s['length_clamped_m'], s['width_m'],
                         s['thickness_m'])
-    params = load_parameters(s['parameters_file'])
+    params, augmentations = load_model(s['parameters_file'])
+    extra = SampleAugmentations(augmentations)
     plant = Plant(geometry, params, s['segment_length_m'], VoltageDriver(s['driver_limit_v']),
                   LaserSensor(s['laser_position_m'], s['laser_resolution_m'],
                               s['laser_noise_m'], s['seed']),
                   s['allow_extrapolation'])
     period = 1.0 / s['sample_rate_hz']
-    path = ReadingPath(beam_mode(s, geometry, params), s['sensor_delay_s'], s['sensor_filter_s'],
-                       period)
-    return SimulatedRig(plant, period, path)
+    mode, delay = beam_mode(s, geometry, params), s['sensor_delay_s']
+    # The diagnosed mode and delay take the settings' place; both at once is ambiguous.
+    if extra.beam_mode is not None:
+        if mode.frequency_hz > 0:
+            raise ConfigError(f"{s['parameters_file']}: its beam_inertia augmentation and "
+                              "'beam_dynamics: first_mode' both set the first mode: keep one")
+        mode = extra.beam_mode
+    if extra.sensor_delay_s > 0:
+        if delay > 0:
+            raise ConfigError(f"{s['parameters_file']}: its sensor_delay augmentation and "
+                              "'sensor_delay_s' both set the laser delay: keep one")
+        delay = extra.sensor_delay_s
+    return SimulatedRig(plant, period, ReadingPath(mode, delay, s['sensor_filter_s'], period),
+                        extra)
 
 
 def beam_mode(s: dict, geometry: Geometry, params) -> BeamMode:

@@ -98,12 +98,23 @@ def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path):
     assert document['model_file'] == 'model.yaml' and (out / 'model.yaml').is_file()
     for name in ('report.md', 'before_after.png', 'residual_displacement_m.png'):
         assert (out / name).is_file(), name
-    # The model does not apply augmentations yet: it says so rather than drop them.
-    from ipmc_common.errors import ConfigError
+    # The model file carries it with its uncertainty; the rig built on it bends 20% less
+    # toward -y (a user re-tunes on that rig), and the material alone is beside it.
+    from ipmc_sim.model.augmented import load_model
     from ipmc_sim.model.parameters import load_parameters
-    with pytest.raises(ConfigError, match="'augmentations' .* not applied"):
-        load_parameters(out / 'model.yaml')
-    assert load_parameters(out / 'parameters.yaml').identification_geometry == SAMPLE
+    from ipmc_sim.rig import rig_from_settings
+    params_file, (entry,) = load_model(out / 'model.yaml')
+    assert (entry.name, entry.variant) == (effect['name'], effect['variant'])
+    assert entry.std_error['gain_negative'] == pytest.approx(
+        effect['parameters']['gain_negative']['std_error'])
+    rig = rig_from_settings({'parameters_file': str(out / 'model.yaml'), 'length_total_m':
+                             SAMPLE.length_total_m, 'thickness_m': SAMPLE.thickness_m,
+                             'laser_position_m': LASER_M})
+    up = [rig.advance(1.0).displacement_m for _ in range(200)][-1]
+    rig.reset()
+    down = [rig.advance(-1.0).displacement_m for _ in range(200)][-1]
+    assert -down / up == pytest.approx(0.8, abs=0.03)
+    assert load_parameters(out / 'parameters.yaml') == params_file
 
 
 def test_bad_input_is_refused_before_anything_runs(tmp_path, capsys):

@@ -72,9 +72,18 @@ def test_no_reading_passes_as_nan_and_the_mode_holds():
     assert path.advance(1e-3) == pytest.approx(1e-3, abs=1e-12)      # still at rest
 
 
+def test_a_delay_between_samples_is_linear_between_them():
+    # A ramp delayed by 2.3 periods is the same ramp 2.3 periods later, exactly.
+    path = ReadingPath(BeamMode(), 2.3 * T, 0.0, T)
+    path.reset(0.0)
+    out = np.array([path.advance(k * 1e-3) for k in range(1, 11)])
+    np.testing.assert_allclose(out, np.clip((np.arange(1, 11) - 2.3) * 1e-3, 0.0, None),
+                               rtol=1e-12, atol=1e-18)
+
+
 def test_bad_settings_name_the_field():
-    with pytest.raises(ConfigError, match="'sensor_delay_s' must be a whole number"):
-        ReadingPath(BeamMode(), 0.05, 0.0, T)
+    with pytest.raises(ConfigError, match=r"'sensor_delay_s' must be in \[0, 10\] s"):
+        ReadingPath(BeamMode(), -0.05, 0.0, T)
     with pytest.raises(ConfigError, match="'mode_damping_ratio' must be in"):
         BeamMode(2.0, 0.0)
     with pytest.raises(ConfigError, match="'sensor_filter_s' must be in"):

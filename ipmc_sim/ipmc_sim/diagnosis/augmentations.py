@@ -64,6 +64,18 @@ def _bend_asymmetry(run: NominalRun, p) -> Dict[str, np.ndarray]:
     return run.channels_from_stress(np.where(stress >= 0, p[0], p[1]) * stress)
 
 
+def _electrode_strain(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # Platinum electrodes crack as the strip bends: their sheet resistance rises with the
+    # surface strain, less of the current reaches the strip's far part, and the stress
+    # falls. The strain the induced stress asks for is eps = sigma / E (at the surface,
+    # t/2 from the middle, of the curvature M / EI); the stress becomes
+    # sigma / (1 + beta |eps|), beta the electrodes' strain sensitivity.
+    beta = p[0]
+    stress = run.result.stress_pa
+    strain = np.abs(stress) / run.params.youngs_modulus_pa
+    return run.channels_from_stress(stress / (1.0 + beta * strain))
+
+
 def _electrolysis(run: NominalRun, p) -> Dict[str, np.ndarray]:
     # Faradaic current of water splitting, which bends nothing: a branch across the strip
     # that conducts once |V| exceeds its decomposition voltage (1.23 V plus the electrodes'
@@ -139,6 +151,14 @@ LIBRARY = {a.key: a for a in (
                  ('gain_positive', 'gain_negative'), (1.0, 1.0), (0.1, 0.1), (10.0, 10.0),
                  ('displacement_m', 'force_n'), _bend_asymmetry, gains=(0, 1),
                  overall_gain=0, variant='by bending direction'),
+    Augmentation('electrode_resistance_strain',
+                 'electrode resistance rising with curvature (cracking platinum), so less '
+                 'actuation at large deflection',
+                 'displacement and force residual against the response, growing faster than '
+                 'its size and the same both ways (largest at the largest deflection, '
+                 'whatever the voltage that made it); current nearly unaffected',
+                 ('strain_sensitivity',), (10.0,), (1e-2,), (1e5,),
+                 ('displacement_m', 'force_n'), _electrode_strain),
     Augmentation('electrolysis_current',
                  'extra Faradaic current above about 1.23 V (water splitting) that makes no '
                  'bending',
@@ -164,7 +184,7 @@ LIBRARY = {a.key: a for a in (
                  ('displacement_m',), _sensor_delay),
 )}
 
-# In the library's list, not yet in code: electrode_resistance_strain (needs the circuit
-# to take a per-sample electrode resistance), driver_current_limit (the driver in the
-# loop of the circuit), mechanism_friction (needs the stepper and joint).
-PLANNED = ('electrode_resistance_strain', 'driver_current_limit', 'mechanism_friction')
+# In the library's list, not yet in code: driver_current_limit (the driver in the loop of
+# the circuit), mechanism_friction (needs the stepper and joint). electrode_resistance_
+# strain acts on the stress, not yet through the circuit (the current it lowers).
+PLANNED = ('driver_current_limit', 'mechanism_friction')

@@ -41,6 +41,10 @@ BLOCK_S = 10.0
 SCORE_MIN = 25.0           # BIC units: far beyond "very strong" (10)
 NOISE_RATIO = 1.3          # held-out residual RMS over noise that still counts as noise
 MAX_REFITS = 3             # the best this many (scoring above SCORE_MIN) are refitted
+# Model evaluations per calibration stage. A strip the nominal model fits converges in a
+# few hundred; one with an effect the model lacks wanders up to calibrate's 2000 (76 s of a
+# 108 s case with an electrolysis current) for a fit the refit redoes anyway.
+STAGE_EVALUATIONS = 800
 
 
 def noise_rms(values: np.ndarray) -> float:
@@ -128,7 +132,7 @@ def _segments(model, run, residual, keep, noise) -> List[Segment]:
         chunk = chunk[keep[chunk] & np.isfinite(residual[chunk])]
         if chunk.size > 2:
             out.append(Segment(t[chunk], residual[chunk] / noise, v[chunk],
-                               {k: r[chunk] for k, r in regimes.items()}))
+                               {k: r[chunk] for k, r in regimes.items()}, model.name))
     return out
 
 
@@ -309,7 +313,8 @@ def refit_with(candidate: Candidate, start: MaterialParameters, models, offsets,
     aug = candidate.augmentation
     by_name = dict(zip([m.name for m in models], offsets))
     extension = extension_of(aug, candidate.values, by_name)
-    cal = calibrate([_masked(m, train[m.name]) for m in models], start, extension=extension)
+    cal = calibrate([_masked(m, train[m.name]) for m in models], start,
+                    max_evaluations=STAGE_EVALUATIONS, extension=extension)
     own, x_all = _with_table(aug, candidate.values)
     values = _values_at(aug, own, x_all, cal.extension_values)
     std_x = np.zeros(len(aug.parameters))          # the held overall gain: exact
@@ -329,7 +334,8 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
     models = list(models)
     train = {m.name: block_mask(m.recording.time_s, block_s) for m in models}
     held = {m.name: ~train[m.name] for m in models}
-    cal = calibrate([_masked(m, train[m.name]) for m in models], initial)
+    cal = calibrate([_masked(m, train[m.name]) for m in models], initial,
+                    max_evaluations=STAGE_EVALUATIONS)
     offsets = operating_offsets(models)
     runs = [NominalRun(m, cal.params, off) for m, off in zip(models, offsets)]
     nominal = {m.name: run.channels for m, run in zip(models, runs)}

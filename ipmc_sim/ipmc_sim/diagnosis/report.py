@@ -8,13 +8,14 @@ import yaml
 from ..calibration.report import json_number
 from ..model.parameters import parameters_to_mapping
 from .diagnose import Candidate, Diagnosis
+from .residual_tests import window_list
 
 FORMAT = 'ipmc-diagnosis-1'
 UNITS = {'current_a': (1e3, 'mA'), 'force_n': (1e3, 'mN'), 'displacement_m': (1e6, 'um')}
 
 
 def _where(d: Diagnosis, candidate: Candidate) -> dict:
-    return {c: {'windows_s': d.tests_before[c].windows[:20],
+    return {c: {'windows': window_list(d.tests_before[c].windows[:20]),
                 'regimes': d.tests_before[c].structured_regimes}
             for c in candidate.augmentation.channels if c in d.tests_before}
 
@@ -70,33 +71,44 @@ def plot_channel_tests(d: Diagnosis, channel: str, path):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5))
+    test = d.tests_before[channel]
+    bins = [(f'{name} {b["bin"]}', b['t']) for name, bs in test.regimes.items() for b in bs]
+    fig, axes = plt.subplots(2, 2, figsize=(12, max(6.5, 3.5 + 0.2 * len(bins))),
+                             gridspec_kw={'width_ratios': (1.3, 1.0)})
     ax = axes[0, 0]
     offset = 0.0
+    windows = {}
+    for name, start, end in test.windows:
+        windows.setdefault(name, []).append((start, end))
     for m in d.models:
         if channel not in m.measured:
             continue
         t = m.recording.time_s - m.recording.time_s[0]
         held = ~d.masks[m.name]
         r = (m.measured[channel] - d.nominal[m.name][channel]) / d.noise[m.name, channel]
-        ax.plot(offset + t[held], r[held], '.', ms=1.0, label=m.name)
+        line, = ax.plot(offset + t[held], r[held], '.', ms=1.0, label=m.name)
+        for start, end in windows.get(m.name, ()):
+            ax.axvspan(offset + start, offset + end, color=line.get_color(), alpha=0.15, lw=0)
+        after = d.tests_after.get(channel)
+        if d.chosen is not None and after is not None:
+            ra = (m.measured[channel] - d.chosen.predictions[m.name][channel]) \
+                / d.noise[m.name, channel]
+            ax.plot(offset + t[held], ra[held], '.', ms=0.6, color='k')
         offset += t[-1] + 5.0
-    ax.set_title(f'{channel}: held-out residual / noise, recordings end to end')
+    ax.set_title(f'{channel}: held-out residual / noise, recordings end to end\n'
+                 '(shaded: located windows' + ('; black: after' if d.chosen else '') + ')',
+                 fontsize=10)
     ax.set_xlabel('time [s]')
     ax.grid(alpha=0.3)
-    test = d.tests_before[channel]
     ax = axes[0, 1]
-    labels, values = [], []
-    for name, bins in test.regimes.items():
-        for b in bins:
-            labels.append(f'{name}\n{b["bin"]}')
-            values.append(b['t'])
+    values = [t for _, t in bins]
     ax.barh(range(len(values)), values, color=['tab:red' if abs(v) > 4 else '0.6'
                                                  for v in values])
-    ax.set_yticks(range(len(values)), labels, fontsize=6)
+    ax.set_yticks(range(len(values)), [label for label, _ in bins], fontsize=7)
+    ax.invert_yaxis()
     ax.axvline(4, color='k', lw=0.5, ls='--')
     ax.axvline(-4, color='k', lw=0.5, ls='--')
-    ax.set_title('mean residual per regime (t statistic; |t| > 4 marked)')
+    ax.set_title('mean residual per regime (t statistic; |t| > 4 marked)', fontsize=10)
     for ax, series, name in ((axes[1, 0], test.autocorrelation, 'autocorrelation'),
                              (axes[1, 1], test.cross_correlation,
                               'cross-correlation with the input')):
@@ -194,6 +206,18 @@ def report_markdown(d: Diagnosis, document: dict, pictures: Dict[str, str]) -> s
     return '\n'.join(lines) + '\n'
 
 
+def augmentation_entry(chosen) -> dict:
+    """The chosen augmentation as model.yaml's entry (model/augmented.py reads it)."""
+    aug = chosen.augmentation
+    entry = {'name': aug.name}
+    if aug.variant:
+        entry['variant'] = aug.variant
+    entry['parameters'] = aug.parameters_of(chosen.values)
+    entry['std_error'] = {k: json_number(float(v)) for k, v in zip(aug.parameters,
+                                                                     chosen.std_error)}
+    return entry
+
+
 def write_diagnosis(d: Diagnosis, out) -> dict:
     """Every file into `out` (an ipmc_sim.report.OutputFolder)."""
     pictures = {}
@@ -209,9 +233,7 @@ def write_diagnosis(d: Diagnosis, out) -> dict:
     mapping = parameters_to_mapping(params, f'diagnose: verdict {d.verdict}')
     out.write_text('parameters.yaml', yaml.safe_dump(mapping, sort_keys=False))
     model = dict(mapping)
-    model['augmentations'] = ([{'name': d.chosen.augmentation.name,
-                                'parameters': d.chosen.augmentation.parameters_of(
-                                    d.chosen.values)}] if d.chosen is not None else [])
+    model['augmentations'] = [augmentation_entry(d.chosen)] if d.chosen is not None else []
     out.write_text('model.yaml', yaml.safe_dump(model, sort_keys=False))
     document = diagnosis_document(d, 'model.yaml')
     out.write_json('diagnosis.json', document)

@@ -32,6 +32,7 @@ class Segment:
     residual: np.ndarray      # measured - predicted, in the channel's unit
     input_v: np.ndarray       # the voltage applied at each sample [V]
     regimes: Dict[str, np.ndarray] = field(default_factory=dict)   # regime -> value per sample
+    recording: str = ''       # its name, to say where a window lies
 
 
 @dataclass
@@ -48,7 +49,7 @@ class ChannelTest:
     cross_box: float
     cross_box_limit: float
     regimes: Dict[str, List[dict]]       # regime -> [{bin, samples, mean, t}]
-    windows: List[Tuple[float, float]]   # (start, end) [s] of located windows
+    windows: List[Tuple[str, float, float]]   # (recording, start, end [s]) located
 
     @property
     def white(self) -> bool:
@@ -79,7 +80,13 @@ class ChannelTest:
                 'cross_correlation': [clean(x) for x in self.cross_correlation],
                 'structured_regimes': self.structured_regimes,
                 'regimes': self.regimes,
-                'windows': [list(w) for w in self.windows]}
+                'windows': window_list(self.windows)}
+
+
+def window_list(windows) -> List[dict]:
+    """Located windows for JSON: recording, start_s and end_s (its own time) each."""
+    return [{'recording': name, 'start_s': start, 'end_s': end}
+            for name, start, end in windows]
 
 
 def _correlations(segments: Sequence[Segment], max_lag: int):
@@ -132,7 +139,8 @@ def _regimes(segments: Sequence[Segment], noise_rms: float) -> Dict[str, List[di
 
 
 def _windows(segments: Sequence[Segment], noise_rms: float, window_s: float):
-    """(start, end) of windows whose residual RMS exceeds WINDOW_RMS noise RMS, merged."""
+    """(recording, start, end) of windows whose residual RMS exceeds WINDOW_RMS noise RMS,
+    merged within a recording."""
     found = []
     for s in segments:
         if s.time_s.size < 2 or noise_rms <= 0:
@@ -145,10 +153,10 @@ def _windows(segments: Sequence[Segment], noise_rms: float, window_s: float):
         loud = np.flatnonzero(np.sqrt(power) > WINDOW_RMS * noise_rms)
         for i in loud:
             start, end = float(s.time_s[i]), float(s.time_s[i + width - 1])
-            if found and start <= found[-1][1] + period:
-                found[-1] = (found[-1][0], max(found[-1][1], end))
+            if found and found[-1][0] == s.recording and start <= found[-1][2] + period:
+                found[-1] = (s.recording, found[-1][1], max(found[-1][2], end))
             else:
-                found.append((start, end))
+                found.append((s.recording, start, end))
     return found
 
 

@@ -6,7 +6,7 @@ electronics average and delay. `ReadingPath` applies, per sample, in this order:
   1. BeamMode: y'' + 2 z w y' + w^2 y = w^2 y_qs(t), the displacement at the laser driven
      by the quasi-static one, y_qs taken linear between samples (first-order hold) and
      discretised exactly for it; off when frequency_hz = 0;
-  2. a delay of whole sample periods;
+  2. a delay, linear between samples when it is not a whole number of periods;
   3. a first-order low-pass of the samples, y_f,k = a y_f,k-1 + (1 - a) y_k, a = exp(-T/tau)
      (the laser's averaging); off when tau = 0.
 Noise and quantisation come after it, in LaserSensor.observe.
@@ -85,27 +85,32 @@ class ReadingPath:
     """Mode, delay and filter between the quasi-static displacement and the laser."""
 
     def __init__(self, mode: BeamMode, delay_s: float, filter_s: float, period_s: float):
-        samples = delay_s / period_s
-        if not (math.isfinite(delay_s) and 0.0 <= delay_s <= 10.0
-                and abs(samples - round(samples)) < 1e-6):
-            raise ConfigError(f"'sensor_delay_s' must be a whole number of sample periods "
-                              f"({period_s:g} s) in [0, 10] s, got {delay_s!r}")
+        if not (math.isfinite(delay_s) and 0.0 <= delay_s <= 10.0):
+            raise ConfigError(f"'sensor_delay_s' must be in [0, 10] s, got {delay_s!r}")
         if not (math.isfinite(filter_s) and 0.0 <= filter_s <= 100.0):
             raise ConfigError(f"'sensor_filter_s' must be in [0, 100] s, got {filter_s!r}")
-        self.mode, self.delay = mode, int(round(samples))
+        samples = delay_s / period_s
+        whole = round(samples)
+        if abs(samples - whole) < 1e-6:        # a whole number of periods: exact
+            self.delay, self.fraction = int(whole), 0.0
+        else:
+            self.delay, self.fraction = int(math.floor(samples)), samples - math.floor(samples)
+        self.mode = mode
         self.step = mode.discretise(period_s) if mode.frequency_hz > 0 else None
         self.keep = math.exp(-period_s / filter_s) if filter_s > 0 else 0.0
         self.reset(0.0)
 
     @property
     def passes_through(self) -> bool:
-        return self.step is None and self.delay == 0 and self.keep == 0.0
+        return self.step is None and self.delay == 0 and self.fraction == 0.0 \
+            and self.keep == 0.0
 
     def reset(self, displacement_m: float):
         """At rest at `displacement_m` (the quasi-static value)."""
         self.x = np.array([displacement_m, 0.0])
         self.last_input = displacement_m
-        self.queue = deque([displacement_m] * self.delay)
+        # The last delay + 2 values, newest last: y_k ... y_k-delay-1.
+        self.history = deque([displacement_m] * (self.delay + 2), maxlen=self.delay + 2)
         self.filtered = displacement_m
 
     def advance(self, displacement_m: float) -> float:
@@ -121,9 +126,12 @@ class ReadingPath:
             self.x = phi @ self.x + g0 * self.last_input + g1 * u1
             self.last_input = u1
             value = float(self.x[0]) if math.isfinite(displacement_m) else math.nan
-        if self.delay:
-            self.queue.append(value)
-            value = self.queue.popleft()
+        if self.delay or self.fraction:
+            self.history.append(value)
+            value = self.history[-1 - self.delay]
+            if self.fraction:           # y(t - (n + f) T) between y_k-n and y_k-n-1
+                value = (1.0 - self.fraction) * value \
+                    + self.fraction * self.history[-2 - self.delay]
         if self.keep:
             if math.isfinite(value):
                 self.filtered = self.keep * self.filtered + (1.0 - self.keep) * value

@@ -91,8 +91,11 @@ def _coupling(coupling: Coupling, v, u, q, h):
     return q_h, q_h[0] + q_h[1]
 
 
-def step(plant: Plant, state: PlantState, command_v: float, h: float) -> StepResult:
-    """Hold `command_v` [V] for h [s] >= 0 from `state`; the plant at the end of it."""
+def step(plant: Plant, state: PlantState, command_v: float, h: float,
+         input_gain: float = 1.0) -> StepResult:
+    """Hold `command_v` [V] for h [s] >= 0 from `state`; the plant at the end of it.
+    `input_gain` scales the coupling input over the sample (an electrode that gives more
+    one way than the other, model/augmented.py)."""
     if not (math.isfinite(h) and h >= 0):
         raise ConfigError(f"'sample_period_s' must be in [0, inf) s, got {h!r}")
     applied, _ = plant.driver.apply(np.array([command_v]))
@@ -103,7 +106,8 @@ def step(plant: Plant, state: PlantState, command_v: float, h: float) -> StepRes
     c, a0, a1, r0, r1 = beam_current
     u = coupling_input(ExponentialSegments(c, np.array([a0, a1]), np.array([r0, r1])),
                        plant.geometry)
-    u = (float(u.constant), float(u.amplitude[0]), float(u.amplitude[1]), r0, r1)
+    u = (input_gain * float(u.constant), input_gain * float(u.amplitude[0]),
+         input_gain * float(u.amplitude[1]), r0, r1)
     q, stress = _coupling(plant.coupling, v, u, state.coupling, h)
     moment = float(plant.beam.moment_from_stress(stress))
     return StepResult(PlantState(np.array(xc), np.array(xb), np.array(q)), v,

@@ -1,0 +1,166 @@
+"""Physics a diagnosis added to the chapter's model, sample by sample (pure).
+
+`diagnose` writes a model file: the calibrated Table 2.2 entries and an `augmentations:`
+list, each `{name, variant, parameters, std_error}`. The simulated rig (plant_sim, the
+device emulator, the offline studies) applies them here, with the same equations as the
+diagnosis library fits (ipmc_sim/diagnosis/augmentations.py, which works on whole
+recordings; tests hold the two equal):
+
+* dehydration_drift: the stress times g(t) = g0 - r tau (1 - exp(-t / tau)), t the rig's
+  operating time since it was made (it keeps running across resets);
+* direction_asymmetry, by voltage sign: the coupling input times g+ (V >= 0) or g-;
+  by bending direction: the stress times g+ (stress >= 0) or g-;
+* electrode_resistance_strain: the stress divided by 1 + beta |sigma / E| (cracking
+  electrodes at the surface strain sigma / E);
+* electrolysis_current: the current plus G_F sign(V) max(|V| - V_d, 0), bending nothing;
+* beam_inertia: the first bending mode (frequency, damping) before the laser;
+* sensor_delay: the laser reading delayed by delay_s.
+"""
+from dataclasses import dataclass, field
+import math
+from typing import Dict, Optional, Tuple
+
+from ipmc_common.parameter_files import read_yaml_file
+
+from .dynamics import BeamMode
+from .errors import ConfigError
+from .parameters import MaterialParameters, parameters_from_mapping
+
+# name -> {parameter: (low, high)}: the ranges the diagnosis library fits within.
+PARAMETERS = {
+    'dehydration_drift': {'rate_per_s': (0.0, 10.0), 'time_constant_s': (0.1, 1e9),
+                          'gain_at_start': (0.0, 10.0)},
+    'direction_asymmetry': {'gain_positive': (0.0, 10.0), 'gain_negative': (0.0, 10.0)},
+    'electrode_resistance_strain': {'strain_sensitivity': (0.0, 1e6)},
+    'electrolysis_current': {'conductance_s': (0.0, 10.0),
+                             'decomposition_voltage_v': (0.0, 10.0)},
+    'beam_inertia': {'frequency_hz': (0.01, 1e4), 'damping_ratio': (1e-3, 10.0)},
+    'sensor_delay': {'delay_s': (0.0, 10.0)},
+}
+VARIANTS = {'direction_asymmetry': ('by voltage sign', 'by bending direction')}
+
+
+@dataclass(frozen=True)
+class AugmentationEntry:
+    """One entry of a model file's `augmentations:` list."""
+
+    name: str
+    values: Dict[str, float]
+    variant: str = ''
+    std_error: Dict[str, float] = field(default_factory=dict)
+
+    def __getitem__(self, key: str) -> float:
+        return self.values[key]
+
+
+def augmentation_from_mapping(entry, where: str) -> AugmentationEntry:
+    """An entry, every key and value checked (the field and the accepted range named)."""
+    if not isinstance(entry, dict) or 'name' not in entry:
+        raise ConfigError(f"{where}: must be a mapping with 'name' and 'parameters'")
+    name = entry['name']
+    if name not in PARAMETERS:
+        raise ConfigError(f"{where}.name: unknown augmentation {name!r}; accepted: "
+                          f"{', '.join(PARAMETERS)}")
+    unknown = sorted(set(entry) - {'name', 'variant', 'parameters', 'std_error'})
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {unknown}; accepted: name, variant, "
+                          'parameters, std_error')
+    variant = entry.get('variant') or ''
+    if name in VARIANTS and variant not in VARIANTS[name]:
+        raise ConfigError(f"{where}.variant: {name} needs one of "
+                          f"{', '.join(repr(v) for v in VARIANTS[name])}, got {variant!r}")
+    ranges = PARAMETERS[name]
+    given = entry.get('parameters')
+    if not isinstance(given, dict) or set(given) != set(ranges):
+        raise ConfigError(f"{where}.parameters: {name} takes exactly {sorted(ranges)}, got "
+                          f"{sorted(given) if isinstance(given, dict) else given!r}")
+    values = {}
+    for key, (low, high) in ranges.items():
+        value = given[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not (math.isfinite(value) and low <= value <= high):
+            raise ConfigError(f"{where}.parameters.{key} must be in [{low:g}, {high:g}], "
+                              f'got {value!r}')
+        values[key] = float(value)
+    errors = entry.get('std_error') or {}
+    if not isinstance(errors, dict):
+        raise ConfigError(f"{where}.std_error must be a mapping, got {errors!r}")
+    return AugmentationEntry(name, values, variant,
+                        {k: math.nan if v is None else float(v) for k, v in errors.items()
+                         if k in ranges})
+
+
+def augmentations_from_list(data, source: str) -> Tuple[AugmentationEntry, ...]:
+    if data is None:
+        return ()
+    if not isinstance(data, list):
+        raise ConfigError(f"{source}: 'augmentations' must be a list, got {data!r}")
+    out = tuple(augmentation_from_mapping(e, f'{source}: augmentations[{i}]')
+                for i, e in enumerate(data))
+    names = [a.name for a in out]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ConfigError(f"{source}: augmentation(s) {twice} given more than once")
+    return out
+
+
+def load_model(path) -> Tuple[MaterialParameters, Tuple[AugmentationEntry, ...]]:
+    """A parameter file and its augmentations (none for a plain material file)."""
+    data = read_yaml_file(path, 'parameter file')
+    if not isinstance(data, dict):
+        raise ConfigError(f'{path}: must be a mapping, got {type(data).__name__}')
+    data = dict(data)
+    augmentations = augmentations_from_list(data.pop('augmentations', None), str(path))
+    return parameters_from_mapping(data, source=str(path)), augmentations
+
+
+class SampleAugmentations:
+    """What the augmentations do to one held sample of the rig (none: nothing)."""
+
+    def __init__(self, augmentations: Tuple[AugmentationEntry, ...] = ()):
+        self.by_name = {a.name: a for a in augmentations}
+
+    def _get(self, name: str) -> Optional[AugmentationEntry]:
+        return self.by_name.get(name)
+
+    def input_gain(self, voltage_v: float) -> float:
+        """Factor on the coupling input while `voltage_v` is held."""
+        a = self._get('direction_asymmetry')
+        if a is None or a.variant != 'by voltage sign':
+            return 1.0
+        return a['gain_positive'] if voltage_v >= 0 else a['gain_negative']
+
+    def stress_gain(self, stress_pa: float, operating_time_s: float,
+                    youngs_modulus_pa: float) -> float:
+        """Factor on the stress (so on the moment) at `operating_time_s` [s]."""
+        gain = 1.0
+        a = self._get('direction_asymmetry')
+        if a is not None and a.variant == 'by bending direction':
+            gain *= a['gain_positive'] if stress_pa >= 0 else a['gain_negative']
+        c = self._get('electrode_resistance_strain')
+        if c is not None:
+            gain /= 1.0 + c['strain_sensitivity'] * abs(stress_pa) / youngs_modulus_pa
+        d = self._get('dehydration_drift')
+        if d is not None:
+            tau = d['time_constant_s']
+            gain *= d['gain_at_start'] - d['rate_per_s'] * tau * -math.expm1(
+                -operating_time_s / tau)
+        return gain
+
+    def extra_current_a(self, voltage_v: float) -> float:
+        """Faradaic current at the held voltage [A]."""
+        e = self._get('electrolysis_current')
+        if e is None:
+            return 0.0
+        over = abs(voltage_v) - e['decomposition_voltage_v']
+        return math.copysign(e['conductance_s'] * over, voltage_v) if over > 0 else 0.0
+
+    @property
+    def beam_mode(self) -> Optional[BeamMode]:
+        b = self._get('beam_inertia')
+        return None if b is None else BeamMode(b['frequency_hz'], b['damping_ratio'])
+
+    @property
+    def sensor_delay_s(self) -> float:
+        s = self._get('sensor_delay')
+        return 0.0 if s is None else s['delay_s']

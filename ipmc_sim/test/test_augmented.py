@@ -1,0 +1,136 @@
+"""The augmentations of a diagnosed model file, applied sample by sample by the simulated rig
+(model/augmented.py), against the diagnosis library's own whole-recording forms
+(diagnosis/augmentations.py): two implementations of each equation, which must agree."""
+import math
+import pathlib
+
+from ipmc_recordings.recording import Recording, RecordingInfo
+import numpy as np
+import pytest
+import yaml
+
+from ipmc_common.errors import ConfigError
+from ipmc_common.geometry import Geometry
+from ipmc_sim import inputs
+from ipmc_sim.calibration.predictions import RecordingModel
+from ipmc_sim.diagnosis.augmentations import LIBRARY
+from ipmc_sim.diagnosis.nominal import NominalRun
+from ipmc_sim.model.augmented import (
+    AugmentationEntry,
+    SampleAugmentations,
+    augmentations_from_list,
+    load_model,
+)
+from ipmc_sim.model.parameters import load_parameters, parameters_to_mapping
+from ipmc_sim.model.plant import Plant
+from ipmc_sim.model.sensor import LaserSensor
+from ipmc_sim.rig import SimulatedRig, rig_from_settings
+
+CONFIG = pathlib.Path(__file__).resolve().parents[2] / 'config'
+GEOMETRY = Geometry(0.024, 0.005, 0.010, 0.0007)
+LASER_M, PERIOD = 0.017, 0.1
+CASES = {   # library key -> parameter values
+    'dehydration_drift': (2e-3, 20.0, 1.1),
+    'direction_asymmetry/by voltage sign': (1.0, 0.6),
+    'direction_asymmetry/by bending direction': (1.2, 0.7),
+    'electrode_resistance_strain': (300.0,),
+    'electrolysis_current': (0.01, 1.5),
+    'beam_inertia': (0.8, 0.3),
+    'sensor_delay': (0.25,),
+}
+
+
+def _rig_recording(params, entries):
+    """A stair step with both signs, driven through the rig, as a recording."""
+    v = inputs.Stairs((2.0, -2.5, 3.0, 0.0, -1.0), 6.0).sample(30.0, 1.0 / PERIOD)
+    rig = SimulatedRig(Plant(GEOMETRY, params, sensor=LaserSensor(LASER_M, 0.0)), PERIOD,
+                       augmentations=SampleAugmentations(entries))
+    samples = [rig.sample] + [rig.advance(vk) for vk in v[:-1]]
+    info = RecordingInfo(condition='free', sample_rate_hz=1.0 / PERIOD, geometry=GEOMETRY,
+                         laser_position_m=LASER_M, current_sampled='before_switch')
+    recording = Recording.of(np.arange(v.size) * PERIOD, info, voltage_v=v,
+                             current_a=np.array([s.current_a for s in samples]),
+                             displacement_m=np.array([s.displacement_m for s in samples]))
+    return v, RecordingModel.of('rig', recording)
+
+
+@pytest.mark.parametrize('key', CASES)
+def test_the_rig_applies_each_augmentation_as_the_diagnosis_fits_it(params, key):
+    aug = LIBRARY[key]
+    values = CASES[key]
+    entry = AugmentationEntry(aug.name, aug.parameters_of(values), aug.variant)
+    v, with_it = _rig_recording(params, (entry,))
+    _, without = _rig_recording(params, ())
+    run = NominalRun(with_it, params, 0.0)
+    expected = dict(run.channels)
+    expected.update(aug.apply(run, np.array(values)))
+    for channel in aug.channels:
+        if channel not in with_it.measured:
+            continue
+        got = with_it.measured[channel]
+        np.testing.assert_allclose(got, expected[channel], rtol=1e-6,
+                                   atol=1e-9 * np.max(np.abs(got)), err_msg=channel)
+        # and it changed the reading, by more than a rounding error
+        change = np.max(np.abs(got - without.measured[channel]))
+        assert change > 0.01 * np.max(np.abs(got)), channel
+
+
+def test_no_augmentation_leaves_the_rig_as_it_was(params):
+    plant = Plant(GEOMETRY, params, sensor=LaserSensor(LASER_M, 0.0))
+    a, b = SimulatedRig(plant, PERIOD), SimulatedRig(plant, PERIOD, augmentations=None)
+    for vk in (1.0, 2.0, -3.0, 0.5):
+        assert a.advance(vk) == b.advance(vk)
+
+
+def _model_file(tmp_path, params, entries, name='model.yaml'):
+    mapping = parameters_to_mapping(params, 'test')
+    mapping['augmentations'] = entries
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(mapping, sort_keys=False))
+    return path
+
+
+def test_a_model_file_drives_the_rig_and_only_the_rig(params, tmp_path):
+    path = _model_file(tmp_path, params, [
+        {'name': 'direction_asymmetry', 'variant': 'by bending direction',
+         'parameters': {'gain_positive': 1.0, 'gain_negative': 0.5},
+         'std_error': {'gain_positive': 0.0, 'gain_negative': None}}])
+    loaded, entries = load_model(path)
+    assert loaded == params and entries[0].variant == 'by bending direction'
+    assert math.isnan(entries[0].std_error['gain_negative'])
+    rig = rig_from_settings({'parameters_file': str(path)})
+    up = [rig.advance(1.0).displacement_m for _ in range(100)][-1]
+    rig.reset()
+    down = [rig.advance(-1.0).displacement_m for _ in range(100)][-1]
+    assert down / up == pytest.approx(-0.5, rel=0.02)       # 3 um laser steps on ~1 mm
+    with pytest.raises(ConfigError, match='applied by the simulated rig only'):
+        load_parameters(path)
+    # A mode or a delay set twice (by the file and by the rig's settings) is refused.
+    both = _model_file(tmp_path, params, [{'name': 'beam_inertia', 'parameters': {
+        'frequency_hz': 2.0, 'damping_ratio': 0.2}}], 'mode.yaml')
+    with pytest.raises(ConfigError, match="beam_inertia augmentation and 'beam_dynamics"):
+        rig_from_settings({'parameters_file': str(both), 'beam_dynamics': 'first_mode'})
+
+
+@pytest.mark.parametrize('entries, message', [
+    ([{'name': 'magic', 'parameters': {}}], r"augmentations\[0\].name: unknown augmentation "
+                                            r"'magic'; accepted: dehydration_drift"),
+    ([{'name': 'direction_asymmetry', 'parameters': {'gain_positive': 1, 'gain_negative': 1}}],
+     r"augmentations\[0\].variant: direction_asymmetry needs one of 'by voltage sign'"),
+    ([{'name': 'sensor_delay', 'parameters': {'delay_s': -0.1}}],
+     r"augmentations\[0\].parameters.delay_s must be in \[0, 10\], got -0.1"),
+    ([{'name': 'sensor_delay', 'parameters': {'delay': 0.1}}],
+     r"augmentations\[0\].parameters: sensor_delay takes exactly \['delay_s'\]"),
+    ([{'name': 'sensor_delay', 'parameters': {'delay_s': 0.1}}] * 2,
+     r"\['sensor_delay'\] given more than once"),
+    ({'name': 'sensor_delay'}, "'augmentations' must be a list"),
+])
+def test_bad_augmentations_are_named(entries, message):
+    with pytest.raises(ConfigError, match=message):
+        augmentations_from_list(entries, 'model.yaml')
+
+
+def test_a_plain_material_file_has_no_augmentations():
+    params, entries = load_model(CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml')
+    assert entries == () and params == load_parameters(
+        CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml')
