@@ -42,9 +42,9 @@ def test_a_bad_variant_setting_stops_before_any_tuning():
     assert plan.variants['mode_water']['beam_dynamics'] == 'first_mode'
     assert plan.overrides['mode_water'] == {'beam_dynamics': 'first_mode'}
     assert plan.controller.derivative_on == 'error' and plan.tuning.iterations == 5
-    doc['rig_study']['ros__parameters']['mode_water']['sensor_delay_s'] = 0.05
-    with pytest.raises(ConfigError, match="variant 'mode_water': 'sensor_delay_s' must be a "
-                       'whole'):
+    doc['rig_study']['ros__parameters']['mode_water']['sensor_delay_s'] = 20.0
+    with pytest.raises(ConfigError, match="variant 'mode_water': .*'sensor_delay_s' must be "
+                       r'in \[0, 10\]'):
         load_study(doc)
 
 

@@ -12,9 +12,10 @@
    the chi-square it gives, less a BIC penalty k ln(N).
 5. Calibrate the MAX_REFITS best again with Table 2.2 (refit_with), as the nominal model
    was but starting from its result, and rank them again. Keep the best only when its
-   score exceeds SCORE_MIN and the held-out residual of the channels it changes becomes
-   as noise after (RMS within NOISE_RATIO of the noise). Otherwise `none`, or
-   `unexplained` when the nominal residual is not noise.
+   score exceeds SCORE_MIN and the held-out residual of each channel it changes becomes
+   as noise after (RMS within NOISE_RATIO of the noise), or keeps at most EXCESS_LEFT of
+   what it had above the noise. Otherwise `none`, or `unexplained` when the nominal
+   residual is not noise.
 
 Steps 4 and 5 are independent fits, run on `workers` processes (each recording and the
 nominal result are sent to them; nothing is shared).
@@ -40,6 +41,10 @@ from .residual_tests import ChannelTest, Segment, test_channel
 BLOCK_S = 10.0
 SCORE_MIN = 25.0           # BIC units: far beyond "very strong" (10)
 NOISE_RATIO = 1.3          # held-out residual RMS over noise that still counts as noise
+# A plain effect seen at a few hundred noise RMS leaves, after a form of the right physics
+# that is not the strip's very own (a rational for an exponential loss), a residual of a
+# few noise RMS: explained all the same when at most this part of its excess is left.
+EXCESS_LEFT = 0.02
 MAX_REFITS = 3             # the best this many (scoring above SCORE_MIN) are refitted
 # Model evaluations per calibration stage. A strip the nominal model fits converges in a
 # few hundred; one with an effect the model lacks wanders up to calibrate's 2000 (76 s of a
@@ -370,8 +375,8 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
     diagnosis.candidates = refitted + [c for c in candidates if id(c) not in refitted_ids]
     for best in refitted[:1]:
         tests_after = _tests(models, runs, best.predictions, held, noise)
-        explained = all(tests_after[c].rms <= NOISE_RATIO for c in best.augmentation.channels
-                        if c in tests_after)
+        explained = all(_explained(tests_before[c].rms, tests_after[c].rms)
+                        for c in best.augmentation.channels if c in tests_after)
         if best.score > SCORE_MIN and explained:
             diagnosis.verdict, diagnosis.mismatch_found = best.augmentation.name, True
             diagnosis.chosen, diagnosis.tests_after = best, tests_after
@@ -384,6 +389,12 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
     diagnosis.tests_after = tests_before
     diagnosis.heldout_nrmse_after = dict(diagnosis.heldout_nrmse_before)
     return diagnosis
+
+
+def _explained(rms_before: float, rms_after: float) -> bool:
+    """The residual of a channel (RMS in noise units) is noise after, or nearly all of
+    what it had beyond the noise is gone."""
+    return rms_after <= NOISE_RATIO or rms_after - 1.0 <= EXCESS_LEFT * (rms_before - 1.0)
 
 
 def _channel_nrmse(models, predictions, keep, channel) -> float:
