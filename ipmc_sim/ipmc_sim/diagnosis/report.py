@@ -196,12 +196,13 @@ def report_markdown(d: Diagnosis, document: dict, pictures: Dict[str, str]) -> s
         lines.append(f"| {c} | {t.rms:.3g} | {'yes' if t.white else 'no'} | "
                      f"{'yes' if t.uncorrelated_with_input else 'no'} | "
                      f"{', '.join(t.structured_regimes[:4]) or '-'} | {after.rms:.3g} |")
-    lines += ['', '## Candidates (ranked, Table 2.2 held)', '',
-              '| augmentation | score (BIC) | parameters |', '|---|---|---|']
+    lines += ['', '## Candidates (ranked)', '',
+              '| augmentation | fitted with | score (BIC) | parameters |', '|---|---|---|---|']
     for c in d.candidates:
         values = ', '.join(f'{n} {v:.4g}' for n, v in zip(c.augmentation.parameters,
                                                           c.values))
-        lines.append(f'| {c.augmentation.key} | {c.score:.4g} | {values} |')
+        how = 'Table 2.2 refitted' if c.params is not None else 'Table 2.2 held'
+        lines.append(f'| {c.augmentation.key} | {how} | {c.score:.4g} | {values} |')
     lines += ['', '## Pictures', ''] + [f'![{k}]({v})' for k, v in pictures.items()]
     return '\n'.join(lines) + '\n'
 
