@@ -18,6 +18,7 @@ from ipmc_sim.diagnosis.nominal import NominalRun
 from ipmc_sim.model.augmented import (
     AugmentationEntry,
     SampleAugmentations,
+    augmentation_from_mapping,
     augmentations_from_list,
     load_model,
 )
@@ -73,6 +74,16 @@ def test_the_rig_applies_each_augmentation_as_the_diagnosis_fits_it(params, key)
         # and it changed the reading, by more than a rounding error
         change = np.max(np.abs(got - without.measured[channel]))
         assert change > 0.01 * np.max(np.abs(got)), channel
+
+
+@pytest.mark.parametrize('key', LIBRARY)
+def test_whatever_diagnose_can_fit_a_model_file_accepts(key):
+    # Every library member at both ends of its fitting range loads as a model file entry.
+    aug = LIBRARY[key]
+    for values in (aug.low, aug.high):
+        entry = augmentation_from_mapping({'name': aug.name, 'variant': aug.variant,
+                                           'parameters': aug.parameters_of(values)}, key)
+        assert entry.values == aug.parameters_of(values)
 
 
 def test_no_augmentation_leaves_the_rig_as_it_was(params):
