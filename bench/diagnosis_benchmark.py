@@ -77,9 +77,13 @@ CHANNEL = {'sensor_delay': 'displacement_m', 'beam_inertia': 'displacement_m',
 
 
 class Effect:
-    """What the strip gives, changed sample by sample: start() at each recording, then
-    __call__(t_op, v, y, i, f) with the operating time [s], the voltage that drove the
-    current [V], displacement [m], current [A] and blocked force [N]."""
+    """What the strip gives, changed sample by sample: start_strip() once per case,
+    start() at each recording, then __call__(t_op, v, y, i, f) with the operating time
+    [s], the voltage that drove the current [V], displacement [m], current [A] and
+    blocked force [N]."""
+
+    def start_strip(self, params):
+        pass
 
     def start(self, y0, period_s):
         pass
@@ -252,8 +256,7 @@ def closed_loop(params, rng, effect, operating):
 
 
 def case(params, rng, effect, with_loop=True):
-    if hasattr(effect, 'start_strip'):
-        effect.start_strip(params)
+    effect.start_strip(params)
     models, operating = open_loop(params, rng, effect, 0.0)
     if with_loop:
         models.append(closed_loop(params, rng, effect, operating))

@@ -85,12 +85,11 @@ class Calibration:
     initial_predictions: Dict[str, Dict[str, np.ndarray]] = field(default_factory=dict)
     wall_s: float = 0.0
     extension_values: Optional[np.ndarray] = None    # x of the Extension, when one was fitted
+    extension_names: Tuple[str, ...] = ()
 
     @property
     def names(self) -> List[str]:
         return self.parametrization.names + list(self.extension_names)
-
-    extension_names: Tuple[str, ...] = ()
 
 
 def plan(models: Sequence[RecordingModel]) -> Tuple[List[Stage], Dict[str, str]]:

@@ -21,7 +21,7 @@ from ipmc_recordings.bags import BagError
 from ipmc_common.errors import IpmcError
 from ipmc_common.output import output_folder, writes_reported
 
-from ..diagnosis.diagnose import BLOCK_S, default_workers, diagnose
+from ..diagnosis.diagnose import BLOCK_S, diagnose
 from ..diagnosis.report import write_diagnosis
 from ..model.parameters import load_parameters
 from ..report import OutputFolder
@@ -54,8 +54,7 @@ def _main(argv) -> int:
         print(f'diagnose: {err}', file=sys.stderr)
         return 2
     try:
-        workers = default_workers() if args.workers is None else args.workers
-        result = diagnose(models, initial, block_s=args.block_s, workers=workers)
+        result = diagnose(models, initial, block_s=args.block_s, workers=args.workers)
         out = OutputFolder(args.out)
         try:
             write_diagnosis(result, out)
