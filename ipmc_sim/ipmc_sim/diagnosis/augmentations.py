@@ -132,7 +132,7 @@ LIBRARY = {a.key: a for a in (
                  'magnitude with operating time; current unaffected',
                  ('rate_per_s', 'time_constant_s', 'gain_at_start'), (1e-4, 3600.0, 1.0),
                  (1e-9, 10.0, 0.2), (0.1, 1e6, 5.0),
-                 ('displacement_m', 'force_n'), _dehydration, gains=(1, 2),
+                 ('displacement_m', 'force_n'), _dehydration, gains=(0, 2),
                  overall_gain=2),
     Augmentation('direction_asymmetry',
                  'different actuation gain for positive and negative voltage (the two '
