@@ -2,16 +2,20 @@
 # (`rig: base_files: [simulated_rig.yaml]`). The chapter's IFT sample (35 x 10 x 0.2 mm,
 # 5 mm clamped) in water, the laser as on the rig, the 1-DOF PID of Fig. 2.20 at 10 Hz,
 # lockstep. An experiment file sets only what differs, and its job's section.
+# The strip and the noise are those the chapter's own closed-loop J point to (issue 11,
+# docs/chapter-case.md): Table 2.2 with C_EM 2.7 times faster on this 0.2 mm strip, and the
+# 58 um noise floor of its sensor and electronics. The chapter's model as scaled by its own
+# laws, with a 2 um laser: parameters_file nafion_pt_table_2_2.yaml, laser_noise_m 2.0e-6.
 plant_sim:
   ros__parameters:
-    parameters_file: config/materials/nafion_pt_table_2_2.yaml
+    parameters_file: config/materials/nafion_pt_chapter_rig.yaml
     length_total_m: 0.035
     length_clamped_m: 0.005
     width_m: 0.010
     thickness_m: 0.0002
     laser_position_m: 0.028      # m from the clamp edge
     laser_resolution_m: 3.0e-6   # Banner LG10A65PU
-    laser_noise_m: 2.0e-6        # standard deviation
+    laser_noise_m: 5.8e-5        # m, standard deviation (fitted to the chapter's J)
     seed: 1
     medium: water
     driver_limit_v: 3.0

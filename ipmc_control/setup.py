@@ -27,6 +27,7 @@ setup(
         'sweep = ipmc_control.cli.sweep:main',
         'compare = ipmc_control.cli.compare:main',
         'rig_study = ipmc_control.cli.rig_study:main',
+        'chapter_case = ipmc_control.cli.chapter_case:main',
         'check_config = ipmc_control.cli.check_config:main',
         'index = ipmc_control.cli.index:main',
         'analyze = ipmc_control.cli.analyze:main',

@@ -15,8 +15,10 @@ from .pid import Pid, PidConfig
 from .tuning import Request
 
 
-def run_loop(rig, pid: Pid, reference_m: np.ndarray) -> LoopRecord:
-    """Close the loop for len(reference_m) samples from the rig's present state."""
+def run_loop(rig, pid: Pid, reference_m: np.ndarray, schedule=None) -> LoopRecord:
+    """Close the loop for len(reference_m) samples from the rig's present state. With a
+    `schedule` (schedule.LogGainSchedule) the gains follow the reference sample by sample,
+    as the controller node's gain_scheduled mode does."""
     r = np.asarray(reference_m, dtype=float)
     y = np.empty_like(r)
     u = np.empty_like(r)
@@ -25,6 +27,10 @@ def run_loop(rig, pid: Pid, reference_m: np.ndarray) -> LoopRecord:
     sample = rig.sample
     for k in range(r.size):
         y[k] = sample.displacement_m
+        if schedule is not None:
+            gains = schedule.gains(r[k])
+            if gains != pid.gains:
+                pid.set_gains(gains)
         # The voltage the rig applied of the previous output, where the rig reports one
         # (the controller node does the same with ActuatorState.applied_voltage).
         applied = getattr(sample, 'applied_voltage_v', math.nan) if k else math.nan

@@ -158,3 +158,27 @@ def plot_overlay(runs, png_path, title: str = '') -> pathlib.Path:
     ax.legend(loc='best', fontsize=7)
     ax.grid(True, alpha=0.3)
     return _save(fig, png_path)
+
+
+def plot_chapter_case(results, png_path) -> pathlib.Path:
+    """J simulated / J chapter per chapter experiment, one marker per variant, log scale,
+    with the 30% band: where each variant departs from the chapter's rig."""
+    names = list(results)
+    rows = results[names[0]]['rows']
+    fig, ax = plt.subplots(figsize=(11, 5))
+    x = np.arange(len(rows))
+    ax.axhspan(1 / 1.3, 1.3, color='g', alpha=0.12, label='within 30%')
+    ax.axhline(1.0, color='g', lw=0.8)
+    for k, name in enumerate(names):
+        ratios = [r['ratio'] for r in results[name]['rows']]
+        ax.semilogy(x + 0.08 * (k - len(names) / 2), ratios, 'o', ms=4, label=name)
+    ax.axvline(sum(r['table'] == 'table_2_3' for r in rows) - 0.5, color='k', lw=0.6)
+    ax.set_xticks(x)
+    ax.set_xticklabels([r['name'].replace('table_2_3 ', '') for r in rows], rotation=70,
+                       ha='right', fontsize=7)
+    ax.set_ylabel('J simulated / J chapter')
+    ax.set_title('The chapter\'s closed-loop J against the simulated rig (left: Table 2.3, '
+                 'fitted on; right: section 2.4.6, held out)', fontsize=9)
+    ax.grid(True, which='both', axis='y', alpha=0.3)
+    ax.legend(fontsize=7, loc='upper left')
+    return _save(fig, png_path)

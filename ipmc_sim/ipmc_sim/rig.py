@@ -157,13 +157,16 @@ class SimulatedRig:
                          current, float(reading[0]), float(curve.tip_angle[0]))
 
 
-def rig_from_settings(settings: dict) -> SimulatedRig:
+def rig_from_settings(settings: dict, params=None) -> SimulatedRig:
     """Build the rig from RIG_SETTINGS' keys (missing ones take the defaults); every value
-    is checked against the table, and the combinations by the model's components."""
+    is checked against the table, and the combinations by the model's components. `params`
+    (MaterialParameters) replaces the parameter file's own (its augmentations still apply):
+    for studies that vary the material."""
     s = check_settings(RIG_SETTINGS, settings, 'rig')
     geometry = Geometry(s['length_total_m'], s['length_clamped_m'], s['width_m'],
                         s['thickness_m'])
-    params, augmentations = load_model(s['parameters_file'])
+    file_params, augmentations = load_model(s['parameters_file'])
+    params = params or file_params
     extra = SampleAugmentations(augmentations)
     plant = Plant(geometry, params, s['segment_length_m'], VoltageDriver(s['driver_limit_v']),
                   LaserSensor(s['laser_position_m'], s['laser_resolution_m'],
@@ -201,10 +204,11 @@ def beam_mode(s: dict, geometry: Geometry, params) -> BeamMode:
     return mode
 
 
-def rig_from_plant_section(section: dict) -> SimulatedRig:
+def rig_from_plant_section(section: dict, params=None) -> SimulatedRig:
     """The rig of a parameter file's plant_sim section (the node's own clock and frame
-    settings are checked and set aside): what the device emulator and the studies run."""
+    settings are checked and set aside): what the device emulator and the studies run.
+    `params` as for rig_from_settings."""
     section = dict(section or {})
     node_only = {k: section.pop(k) for k in list(section) if k in PLANT_NODE_SETTINGS}
     check_settings(PLANT_NODE_SETTINGS, node_only, 'plant_sim')
-    return rig_from_settings(section)
+    return rig_from_settings(section, params)

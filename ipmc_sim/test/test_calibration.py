@@ -229,3 +229,19 @@ def test_standard_errors_survive_columns_of_very_different_size():
     assert corr[1, 2] == pytest.approx(-b / math.sqrt(a * c), abs=1e-6)
     # numpy's pinv on the unscaled matrix cuts that block off (the error this avoids).
     assert math.sqrt(np.linalg.pinv(J.T @ J)[1, 1]) < 0.1 * std[1]
+
+
+def test_statistics_stay_those_of_the_coordinates_still_fitted(known, params, monkeypatch):
+    # Every coordinate reported unidentifiable one after the other (a standard error far
+    # above IDENTIFIABLE_STD each time) until none is left: the correlations must then be
+    # those of no coordinate, not of the last one set aside (the report multiplies them by
+    # the fitted coordinates' standard errors).
+    from ipmc_sim.calibration import fit
+    _, recordings, _, _ = known
+    blocked = {k: r for k, r in recordings.items() if k == 'blocked_1V'}
+    real = fit._statistics
+    monkeypatch.setattr(fit, '_statistics',
+                        lambda J, r: (np.full(J.shape[1], 1e3), real(J, r)[1]))
+    cal = calibrate(models_of(blocked), params, max_evaluations=40)
+    n = int(cal.fitted.sum())
+    assert n == 0 and cal.correlation.shape == (n, n)

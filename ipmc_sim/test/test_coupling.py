@@ -41,3 +41,12 @@ def test_exponential_input_matches_ode(params):
     sol = solve_ivp(rhs, (0, t[-1]), [0, 0], t_eval=t, method='Radau', rtol=1e-11, atol=1e-14)
     expected = K * (Z * sol.y[0] + sol.y[1])
     np.testing.assert_allclose(stress, expected, rtol=1e-7, atol=1e-9 * abs(expected).max())
+
+
+def test_time_scale_runs_the_step_response_faster_at_the_same_static_gain(params):
+    # C_EM(s / a): its step response at t is C_EM's at a t (the time-scaling theorem).
+    v, u0, h, n, a = 2.0, 3.7, 0.05, 800, 2.9
+    u = ExponentialSegments(np.array([u0]), np.zeros((0, 1)), np.zeros((0, 1)))
+    _, fast = Coupling(params, a).respond(Runs.of(np.full(n, v), h), u, np.zeros(2))
+    _, slow = Coupling(params).respond(Runs.of(np.full(n, v), a * h), u, np.zeros(2))
+    np.testing.assert_allclose(fast, slow, rtol=1e-9, atol=1e-9 * abs(slow).max())

@@ -8,7 +8,11 @@ import yaml
 
 from ipmc_common.geometry import Geometry
 from ipmc_sim.model.errors import ConfigError
-from ipmc_sim.model.parameters import load_parameters, parameters_from_mapping
+from ipmc_sim.model.parameters import (
+    load_parameters,
+    parameters_from_mapping,
+    parameters_to_mapping,
+)
 
 CONFIG = pathlib.Path(__file__).resolve().parents[2] / 'config'
 
@@ -102,3 +106,17 @@ def test_voltage_validation_messages(params):
     with pytest.raises(ConfigError, match=r"'voltage' must be finite, got nan at sample 1"):
         params.check_voltage(np.array([0.0, np.nan]))
     assert params.check_voltage(np.array([3.0, -3.0])).tolist() == [False, False]
+
+
+def test_transport_thickness_exponent_scales_the_coupling_by_the_thickness_ratio():
+    data = yaml.safe_load(PARAMETER_FILE.read_text())
+    chapter = parameters_from_mapping(data)
+    assert chapter.transport_thickness_exponent == 0.0     # absent: the chapter's model
+    thin = parameters_from_mapping({**data, 'transport_thickness_exponent': 0.85})
+    strip = Geometry(0.035, 0.005, 0.010, 0.0002)
+    assert chapter.coupling_time_scale(strip) == 1.0
+    assert thin.coupling_time_scale(strip) == pytest.approx((0.7 / 0.2) ** 0.85, rel=1e-12)
+    assert parameters_from_mapping(parameters_to_mapping(thin)) == thin
+    assert 'transport_thickness_exponent' not in parameters_to_mapping(chapter)
+    with pytest.raises(ConfigError, match=r"'transport_thickness_exponent' must be in \[0, 3\]"):
+        parameters_from_mapping({**data, 'transport_thickness_exponent': 4})

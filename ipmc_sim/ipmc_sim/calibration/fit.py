@@ -275,7 +275,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
     unidentifiable: Dict[int, str] = {i: held.get(par.entry_of(i), 'not reached')
                                       if i < n_table else 'its channel was not recorded'
                                       for i in range(len(theta)) if i not in free}
-    std_free, corr = np.array([]), np.zeros((0, 0))
+    std_free, corr, stats_of = np.array([]), np.zeros((0, 0)), []
     for _ in range(len(theta)):
         if not free:
             break
@@ -290,6 +290,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
         norms = np.linalg.norm(J, axis=0)
         unseen = [free[j] for j in np.flatnonzero(norms <= ZERO_COLUMN)]
         std_free, corr = _statistics(J, fit.fun)
+        stats_of = list(free)
         if unseen:
             for i in unseen:
                 unidentifiable[i] = 'the recordings do not depend on it'
@@ -305,6 +306,13 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
         for i in unseen:
             theta[i] = theta_initial[i]
         free = [i for i in free if i not in unseen]
+    if free and free != stats_of:
+        # The loop ran out with the last coordinates set aside after their statistics:
+        # keep the statistics of those still fitted.
+        keep = [stats_of.index(i) for i in free]
+        std_free, corr = std_free[keep], corr[np.ix_(keep, keep)]
+    elif not free:
+        corr = np.zeros((0, 0))
     std = np.full(theta.size, np.nan)
     fitted = np.zeros(theta.size, bool)
     if free:

@@ -45,15 +45,19 @@ def modal(K, Z, P1, P2):
 
 
 class Coupling:
-    """C_EM with voltage-dependent K, Z, P1, P2 (Table 2.2)."""
+    """C_EM with voltage-dependent K, Z, P1, P2 (Table 2.2), run `time_scale` a times faster:
+    C_EM(s / a) = K a (s + Z a) / (s^2 + P1 a s + P2 a^2), whose step response at t is
+    C_EM's at a t, with the same static gain K Z / P2 (MaterialParameters.
+    coupling_time_scale; a = 1: the chapter's)."""
 
-    def __init__(self, params: MaterialParameters):
+    def __init__(self, params: MaterialParameters, time_scale: float = 1.0):
         self.params = params
+        self.time_scale = float(time_scale)
 
     def coefficients(self, voltage_abs: np.ndarray):
-        p = self.params
-        return (p.coupling_gain_k(voltage_abs), p.coupling_zero_z_per_s(voltage_abs),
-                p.coupling_p1_per_s(voltage_abs), p.coupling_p2_per_s2(voltage_abs))
+        p, a = self.params, self.time_scale
+        return (p.coupling_gain_k(voltage_abs) * a, p.coupling_zero_z_per_s(voltage_abs) * a,
+                p.coupling_p1_per_s(voltage_abs) * a, p.coupling_p2_per_s2(voltage_abs) * a * a)
 
     def modes(self, voltage_abs):
         """Poles of C_EM, the slow one first (m_s > m_f), and their residues

@@ -10,12 +10,22 @@ are made here, and only here:
 * Outside the identified range the parameters are extrapolated only on request, and never
   where a resistivity, permittivity or pole coefficient would reach zero (rho_s and rho_f do
   near 3.5 V).
+
+One scaling law beyond the chapter's is optional: `transport_thickness_exponent` n. The
+chapter scales every circuit element with the geometry so that the time constants R C do
+not depend on it, and keeps C_EM's poles and zero fixed: a strip of any thickness bends as
+fast as the 0.7 mm sample. Ion and water transport through the membrane is faster in a
+thinner one (a time ~ t for a charging interface, ~ t^2 for diffusion), so with n > 0 C_EM
+runs (t_id / t)^n times faster at the same static gain (`coupling_time_scale`). n = 0, the
+default, is the chapter's model; docs/chapter-case.md has the evidence for n on the
+chapter's own 0.2 mm rig.
 """
 from dataclasses import asdict, dataclass, fields
 import math
 
 import numpy as np
 
+from ipmc_common.checks import check_range
 from ipmc_common.geometry import Geometry
 from ipmc_common.parameter_files import read_yaml_file
 
@@ -50,6 +60,13 @@ class MaterialParameters:
     youngs_modulus_pa: float                 # E [Pa]
     identification_geometry: Geometry        # the sample Table 2.2 was identified on
     identified_voltage_max_v: float          # |V| up to which Table 2.2 holds [V]
+    transport_thickness_exponent: float = 0.0   # n: C_EM (t_id / t)^n times faster [-]
+
+    def coupling_time_scale(self, geometry: Geometry) -> float:
+        """How many times faster C_EM runs on `geometry` than on the identification
+        sample: (t_id / t)^n (1 for the chapter's n = 0)."""
+        ratio = self.identification_geometry.thickness_m / geometry.thickness_m
+        return ratio ** self.transport_thickness_exponent
 
     def voltage_dependent(self):
         """Name and function of every voltage-dependent parameter."""
@@ -112,7 +129,8 @@ _LINEAR = {
     'P1_per_s': 'coupling_p1_per_s',
     'P2_per_s2': 'coupling_p2_per_s2',
 }
-_OTHER = {'identification_geometry', 'description', 'units'}
+_OPTIONAL = {'transport_thickness_exponent': ('transport_thickness_exponent', 0.0, 3.0)}
+_OTHER = {'identification_geometry', 'description', 'units'} | set(_OPTIONAL)
 
 
 def _number(where: str, value) -> float:
@@ -163,6 +181,9 @@ def parameters_from_mapping(data, source: str = 'parameters') -> MaterialParamet
                                         _number(f'{key}.intercept', entry['intercept']))
     values['identification_geometry'] = geometry_from_mapping(
         'identification_geometry', data['identification_geometry'])
+    for key, (field, low, high) in _OPTIONAL.items():
+        if key in data:
+            values[field] = check_range(key, _number(key, data[key]), low, high, '')
     params = MaterialParameters(**values)
     for key in ('R_S_ohm_per_square', 'a_A_per_V3', 'E_Pa', 'identified_voltage_max_V'):
         if values[_SCALARS[key]] <= 0:
@@ -186,6 +207,9 @@ def parameters_to_mapping(params: MaterialParameters, description: str = '') -> 
                       'intercept': float(getattr(params, field).intercept)}
                 for key, field in _LINEAR.items()})
     out['identification_geometry'] = asdict(params.identification_geometry)
+    for key, (field, _, _) in _OPTIONAL.items():
+        if getattr(params, field) != 0.0:     # absent: the chapter's model
+            out[key] = float(getattr(params, field))
     return out
 
 

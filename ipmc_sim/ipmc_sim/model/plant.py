@@ -92,7 +92,7 @@ class Plant:
         self.params = params
         self.driver = driver or VoltageDriver()
         self.circuit = Circuit(geometry, params)
-        self.coupling = Coupling(params)
+        self.coupling = Coupling(params, params.coupling_time_scale(geometry))
         self.beam = Beam(geometry, params.youngs_modulus_pa, segment_length_m)
         self.sensor = sensor
         self.allow_extrapolation = allow_extrapolation

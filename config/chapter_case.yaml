@@ -1,0 +1,34 @@
+# The chapter's rig as the measured data (issue 11): the 24 J the chapter reports (Table 2.3:
+# IFT stair step at 0.3-3 mm, initial and tuned gains; section 2.4.6: PID and GS on a random
+# stair step and four sines) replayed on variants of the simulated rig. A value [low, high]
+# is fitted to Table 2.3's 14 J; section 2.4.6's 10 are held out.
+#   ros2_ws/run.sh ipmc_control chapter_case --config config/chapter_case.yaml --out out/chapter_case
+rig:
+  ros__parameters:
+    base_files: [simulated_rig.yaml]
+chapter_case:
+  ros__parameters:
+    max_evaluations: 40          # per fitted variant (about 2 s each on 2 cores)
+    # The report's "before" is the first variant, its "after" the last.
+    variants: [chapter_model, noise_floor, thin_membrane, thin_membrane_noise_floor,
+               electrode_resistance_noise_floor, simulated_rig]
+    # Table 2.2 scaled by the chapter's laws (times independent of thickness), laser 2 um.
+    chapter_model: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
+                    laser_noise_m: 2.0e-6}
+    # The sensor and electronics noise the chapter names at 100-500 um [m].
+    noise_floor: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
+                  laser_noise_m: [1.0e-6, 1.0e-4]}
+    # Ion transport through a thinner membrane: C_EM (0.7 / 0.2)^n times faster.
+    thin_membrane: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
+                    laser_noise_m: 2.0e-6, transport_thickness_exponent: [0.0, 2.5]}
+    thin_membrane_noise_floor: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
+                                laser_noise_m: [1.0e-6, 1.0e-4],
+                                transport_thickness_exponent: [0.0, 2.5]}
+    # The rival: the strip's electrodes conduct better than Table 2.2's R_S [ohm/square]
+    # (the thin strip's current is limited by its electrodes: R_e = 63 ohm against 3-10 ohm
+    # through the polymer), with the same noise floor.
+    electrode_resistance_noise_floor: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
+                                       laser_noise_m: [1.0e-6, 1.0e-4],
+                                       R_S_ohm_per_square: [2.0, 40.0]}
+    # The default rig of config/simulated_rig.yaml (the fit above, rounded): n 0.79, 58 um.
+    simulated_rig: {}
