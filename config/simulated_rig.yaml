@@ -47,6 +47,9 @@ experiment_runner:
   ros__parameters:
     bag_root: bags
     plant_reset_service: plant_sim/reset
+    # A real rig (rig.sh --hardware, --emulate) is not reset but waited on until still: with
+    # the 58 um noise the means of two 2.5 s halves differ by 16 um rms, so 50 um (3 sigma).
+    rest_tolerance_m: 5.0e-5
 ift_supervisor:
   ros__parameters:
     experiment_timeout_s: 600.0

@@ -76,7 +76,12 @@ def test_live_bag_index_analyze_export_import_give_the_same_numbers(live_run, tm
     for kind in ('steps', 'segments'):
         assert len(again[kind]) == len(analysis[kind])
         for a, b in zip(again[kind], analysis[kind]):
-            assert a == pytest.approx(b, rel=1e-12, abs=1e-6), kind
+            assert a.keys() == b.keys(), kind
+            for key in a:           # None: a figure the run never reached (never settled)
+                if b[key] is None:
+                    assert a[key] is None, (kind, key)
+                else:
+                    assert a[key] == pytest.approx(b[key], rel=1e-12, abs=1e-6), (kind, key)
 
     # The samples themselves, not only their figures, came through: the same Recording
     # (imported bags hold it in its own convention, the voltage held from t_k on).
@@ -149,19 +154,27 @@ def test_replay_refuses_a_missing_bag_and_says_which_parameter(tmp_path):
 
 
 def test_a_live_closed_loop_bag_calibrates_with_what_it_cannot_tell_named(live_run, tmp_path):
-    # plant_sim's strip (35 mm, Table 2.2) under PID: the model's input is the recorded
-    # voltage, the current read before each command as plant_sim reads it. Free
-    # displacement alone cannot separate K from E: E is named, not invented.
+    # plant_sim's strip (35 mm, its material nafion_pt_chapter_rig.yaml) under PID: the
+    # model's input is the recorded voltage, the current read before each command as
+    # plant_sim reads it. Free displacement alone cannot separate K from E: E is named, not
+    # invented.
     _, result = live_run
+    material = REPO / 'config' / 'materials' / 'nafion_pt_chapter_rig.yaml'
     done = run('ipmc_sim', 'calibrate', '--recording', result['bag_path'], '--out',
-               str(tmp_path / 'cal'))
+               str(tmp_path / 'cal'), '--initial', str(material))
     assert done.returncode == 0, done.stderr
     document = json.loads((tmp_path / 'cal' / 'calibration.json').read_text())
     [fit] = document['recordings']['fit'].values()
-    # The laser's 2 um noise and 3 um steps on a 1 mm stair give an NRMSE floor of ~0.004.
-    assert fit['channels']['displacement_m']['nrmse'] < 0.01
+    # The laser's noise (58 um, 3 um steps) sets the floor: NRMSE = noise / spread of y.
+    y = read_bag_recording(result['bag_path']).displacement_m
+    floor = 5.8e-5 / np.nanstd(y)
+    assert fit['channels']['displacement_m']['nrmse'] < 1.1 * floor
     assert fit['channels']['current_a']['nrmse'] < 0.01
-    assert list(document['unidentifiable']) == ['E_Pa']
+    # E for K / E; besides it only C_EM's pole coefficients may be left out: a 1 mm stair
+    # under 58 um of noise does not pin the slow pole.
+    named = document['unidentifiable']
+    assert 'K / E' in named['E_Pa']
+    assert {k.split('@')[0].split('.')[0] for k in named} <= {'E_Pa', 'P1_per_s', 'P2_per_s2'}
     # The material file keeps Table 2.2's identification sample; the strip is recorded.
     assert document['identification_geometry']['length_total_m'] == 0.024
     assert [g['length_total_m'] for g in document['recorded_geometries'].values()] == [0.035]

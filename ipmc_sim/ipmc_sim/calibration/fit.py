@@ -217,6 +217,15 @@ def _statistics(J: np.ndarray, residual: np.ndarray):
     return std, np.nan_to_num(np.clip(corr, -1.0, 1.0))
 
 
+def _simulates(models, params) -> bool:
+    try:
+        for m in models:
+            m.predict(params)
+    except ModelError:
+        return False
+    return True
+
+
 def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
               holdout: Sequence[RecordingModel] = (), max_evaluations: int = 2000,
               extension: Optional[Extension] = None) -> Calibration:
@@ -276,6 +285,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
                                       if i < n_table else 'its channel was not recorded'
                                       for i in range(len(theta)) if i not in free}
     std_free, corr, stats_of = np.array([]), np.zeros((0, 0)), []
+    kept_fitted = set()          # set aside, but held at the fitted value (see below)
     for _ in range(len(theta)):
         if not free:
             break
@@ -304,7 +314,14 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
                 + (f' (correlated with {partner})' if partner else ''))
             unseen = [free[worst]]
         for i in unseen:
-            theta[i] = theta_initial[i]
+            fitted_value, theta[i] = theta[i], theta_initial[i]
+            if i < n_table and not _simulates(models, par.to_params(theta[:n_table])):
+                # Back at its initial value beside the others' fitted ones the strip cannot
+                # be simulated (C_EM's poles turn complex): it keeps its fitted value.
+                theta[i] = fitted_value
+                kept_fitted.add(i)
+                unidentifiable[i] += ' (held at its fitted value: the initial one cannot ' \
+                    'be simulated with the others)'
         free = [i for i in free if i not in unseen]
     if free and free != stats_of:
         # The loop ran out with the last coordinates set aside after their statistics:
@@ -318,7 +335,9 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
     if free:
         std[free] = std_free
         fitted[free] = True
-    params = par.holding(par.to_params(theta[:n_table]), fitted[:n_table])
+    moved = fitted.copy()
+    moved[list(kept_fitted)] = True
+    params = par.holding(par.to_params(theta[:n_table]), moved[:n_table])
     result = Calibration(params, initial, par, theta, fitted, std, corr,
                          {names[i]: why for i, why in sorted(unidentifiable.items())},
                          stages, {})
