@@ -65,6 +65,13 @@ def test_bad_variants_stop_before_any_run():
     params['thin_membrane']['transport_thickness_exponent'] = 4.0
     with pytest.raises(ConfigError, match=r"must be in \[0, 3\]"):
         load_case(doc)
+    params['thin_membrane']['transport_thickness_exponent'] = [0.0, 4.0]   # a fit reaches 4
+    with pytest.raises(ConfigError, match=r"must be in \[0, 3\]"):
+        load_case(doc)
+    params['noise_floor']['laser_noise_m'] = [1e-6, 1e-2]
+    with pytest.raises(ConfigError, match=r"'noise_floor.laser_noise_m' must be in"):
+        load_case(doc)
+    params['noise_floor']['laser_noise_m'] = [1e-6, 1e-4]
     params['thin_membrane'] = {'laser_noise': 1e-5}
     with pytest.raises(ConfigError, match="'thin_membrane.laser_noise' is neither a plant_sim"):
         load_case(doc)

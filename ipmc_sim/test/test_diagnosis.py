@@ -11,7 +11,7 @@ import pytest
 from ipmc_common.geometry import Geometry
 from ipmc_sim.calibration.predictions import RecordingModel
 from ipmc_sim.calibration.synthetic import RigNoise, scaled_parameters, synthetic_recording
-from ipmc_sim.diagnosis.diagnose import block_mask, diagnose, noise_rms
+from ipmc_sim.diagnosis.diagnose import better_of, block_mask, diagnose, noise_rms
 
 SAMPLE = Geometry(0.024, 0.005, 0.010, 0.0007)
 LASER_M = 0.017
@@ -55,6 +55,15 @@ def test_the_noise_estimate_and_the_split(params):
                                                                                    rel=0.1)
     train = block_mask(t, 10.0)
     assert train[:1000].all() and not train[1000:2000].any() and train[2000:].all()
+
+
+def test_a_refit_that_scores_worse_held_out_gives_way_to_the_held_fit():
+    class Fit:
+        def __init__(self, name, score):
+            self.name, self.score = name, score
+    held = [Fit('drying held', 80.0), Fit('delay held', 40.0)]
+    refits = [Fit('drying refit', -5e10), Fit('delay refit', 60.0)]   # the first wandered off
+    assert [f.name for f in better_of(held, refits)] == ['drying held', 'delay refit']
 
 
 def test_nothing_is_named_where_nothing_is_left_out(params, strip):

@@ -31,7 +31,7 @@ from scipy.optimize import minimize
 from ipmc_common.checks import check_range
 from ipmc_common.parameter_files import section
 from ipmc_sim.model.augmented import load_model
-from ipmc_sim.rig import RIG_DEFAULTS, rig_from_plant_section
+from ipmc_sim.rig import RIG_DEFAULTS, RIG_SETTINGS, rig_from_plant_section
 
 from ..chapter import GS_VS_PID, TABLE_2_3
 from ..closed_loop import run_loop
@@ -106,11 +106,16 @@ class Variant:
     def with_values(self, values: Dict[str, float]) -> 'Variant':
         plant, material = dict(self.plant), dict(self.material)
         for key, value in values.items():
-            if key in MATERIAL_KEYS:
-                material[MATERIAL_KEYS[key][0]] = value
-            else:
-                plant[key] = value
+            _place(key, value, plant, material)
         return replace(self, plant=plant, material=material, free={})
+
+
+def _place(key: str, value, plant: dict, material: dict):
+    """A variant's value where it acts: on the material (by field) or the plant_sim settings."""
+    if key in MATERIAL_KEYS:
+        material[MATERIAL_KEYS[key][0]] = value
+    else:
+        plant[key] = value
 
 
 @dataclass(frozen=True)
@@ -133,19 +138,18 @@ def load_case(document) -> CasePlan:
             raise ConfigError(f"'{name}' must be a mapping of plant_sim settings")
         plant, material, free = dict(base), {}, {}
         for key, value in entry.items():
-            if key not in RIG_DEFAULTS and key not in MATERIAL_KEYS:
+            if key not in RIG_SETTINGS and key not in MATERIAL_KEYS:
                 raise ConfigError(f"'{name}.{key}' is neither a plant_sim setting nor one of "
                                   f'{sorted(MATERIAL_KEYS)}')
             if isinstance(value, list):
-                free[key] = _bounds(f'{name}.{key}', value)
-                value = math.sqrt(free[key][0] * free[key][1]) if free[key][0] > 0 else \
-                    0.5 * sum(free[key])
-            elif key in MATERIAL_KEYS:
-                value = check_range(f'{name}.{key}', value, *MATERIAL_KEYS[key][1:], '')
-            if key in MATERIAL_KEYS:
-                material[MATERIAL_KEYS[key][0]] = value
-            else:
-                plant[key] = value
+                free[key] = low, high = _bounds(f'{name}.{key}', value)
+                value = math.sqrt(low * high) if low > 0 else 0.5 * (low + high)
+            for v in free.get(key, (value,)):      # both bounds: a fit reaches them
+                if key in MATERIAL_KEYS:
+                    check_range(f'{name}.{key}', v, *MATERIAL_KEYS[key][1:], '')
+                else:
+                    RIG_SETTINGS[key].check(f'{name}.{key}', v)
+            _place(key, value, plant, material)
         variant = Variant(name, plant, material, free)
         try:
             build_rig(variant)

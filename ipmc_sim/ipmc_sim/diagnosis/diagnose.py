@@ -11,7 +11,8 @@
    parameters only, on the training blocks; score it on the held-out blocks by the drop of
    the chi-square it gives, less a BIC penalty k ln(N).
 5. Calibrate the MAX_REFITS best again with Table 2.2 (refit_with), as the nominal model
-   was but starting from its result, and rank them again. Keep the best only when its
+   was but starting from its result (the held fit stays where the refit scores worse),
+   and rank them again. Keep the best only when its
    score exceeds SCORE_MIN and the held-out residual of each channel it changes becomes
    as noise after (RMS within NOISE_RATIO of the noise), or keeps at most EXCESS_LEFT of
    what it had above the noise. Otherwise `none`, or `unexplained` when the nominal
@@ -370,6 +371,7 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
                      for y in m.measured.values()))
     for r in refitted:
         r.score = before - r.chi2_heldout - len(r.augmentation.parameters) * math.log(n_held)
+    refitted = better_of(leaders, refitted)
     refitted.sort(key=lambda c: -c.score)
     refitted_ids = {id(c) for c in leaders}
     diagnosis.candidates = refitted + [c for c in candidates if id(c) not in refitted_ids]
@@ -389,6 +391,14 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
     diagnosis.tests_after = tests_before
     diagnosis.heldout_nrmse_after = dict(diagnosis.heldout_nrmse_before)
     return diagnosis
+
+
+def better_of(held_fits, refits):
+    """Per leader, its refit, or its fit with Table 2.2 held where the refit scores worse
+    held out (both scores against the same nominal model): a refit starts from the good
+    held fit but can wander off (a drying rate run to its bound), and should not hide the
+    name the held fit had found."""
+    return [r if r.score >= h.score else h for h, r in zip(held_fits, refits)]
 
 
 def _explained(rms_before: float, rms_after: float) -> bool:
