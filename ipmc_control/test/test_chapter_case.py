@@ -1,5 +1,6 @@
 """The chapter-case study: its experiments against the chapter's transcription, the regime
 summary, the config checks, and a fit that recovers a known material (pure, offline)."""
+from dataclasses import replace
 import math
 import pathlib
 
@@ -88,8 +89,7 @@ def test_the_fit_recovers_a_known_thickness_exponent_from_j_alone():
     runs = [r for r in chapter_runs()
             if r.table == 'table_2_3' and r.size_m in (1e-3, 3e-3)]
     made = run_all(truth, CONFIG, runs=runs)
-    runs = [type(r)(**{**r.__dict__, 'chapter_j': m['simulated_j']})
-            for r, m in zip(runs, made)]
+    runs = [replace(r, chapter_j=m['simulated_j']) for r, m in zip(runs, made)]
     start = Variant('fit', plant, {}, {'transport_thickness_exponent': (0.0, 2.0)})
     fitted, record = fit_variant(start, CONFIG, 30, runs=runs)
     assert fitted.material['transport_thickness_exponent'] == pytest.approx(0.8, abs=0.05)

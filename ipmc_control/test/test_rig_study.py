@@ -40,7 +40,9 @@ def test_a_bad_variant_setting_stops_before_any_tuning():
     plan = load_study(doc)
     assert 'mode_water' in plan.variants and len(plan.targets_m) == 9
     assert plan.variants['mode_water']['beam_dynamics'] == 'first_mode'
-    assert plan.overrides['mode_water']['beam_dynamics'] == 'first_mode'
+    assert plan.overrides['mode_water'] == {
+        'parameters_file': 'config/materials/nafion_pt_table_2_2.yaml', 'laser_noise_m': 2e-6,
+        'beam_dynamics': 'first_mode'}
     assert plan.controller.derivative_on == 'error' and plan.tuning.iterations == 5
     doc['rig_study']['ros__parameters']['mode_water']['sensor_delay_s'] = 20.0
     with pytest.raises(ConfigError, match="variant 'mode_water': .*'sensor_delay_s' must be "

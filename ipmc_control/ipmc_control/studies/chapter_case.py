@@ -31,6 +31,7 @@ from scipy.optimize import minimize
 from ipmc_common.checks import check_range
 from ipmc_common.parameter_files import section
 from ipmc_sim.model.augmented import load_model
+from ipmc_sim.model.parameters import TRANSPORT_EXPONENT_RANGE
 from ipmc_sim.rig import RIG_DEFAULTS, RIG_SETTINGS, rig_from_plant_section
 
 from ..chapter import GS_VS_PID, TABLE_2_3
@@ -44,7 +45,8 @@ from ..schedule import LogGainSchedule
 
 SECTION = 'chapter_case'
 # Material keys a variant may set (parameter-file key: field, accepted range).
-MATERIAL_KEYS = {'transport_thickness_exponent': ('transport_thickness_exponent', 0.0, 3.0),
+MATERIAL_KEYS = {'transport_thickness_exponent': ('transport_thickness_exponent',
+                                                  *TRANSPORT_EXPONENT_RANGE),
                  'R_S_ohm_per_square': ('sheet_resistance_ohm_per_square', 0.1, 1000.0)}
 WITHIN = 1.3                     # the goal: J within 30% of the chapter's
 MICRO_M = 0.5e-3                 # targets up to here are micro (the chapter's word)
@@ -282,7 +284,7 @@ def run_case(plan: CasePlan, jobs: int = 2, on_step=None) -> dict:
                     (lambda v, j, name=variant.name: on_step(name, v, j)) if on_step else None)
             rows = run_all(variant, plan.controller, pool)
             results[variant.name] = {'fit': fit, 'material': variant.material,
-                                     'settings': {k: v for k, v in variant.plant.items()},
+                                     'settings': dict(variant.plant),
                                      'rows': rows, 'summary': summary(rows),
                                      'regimes': regimes(rows)}
     return results

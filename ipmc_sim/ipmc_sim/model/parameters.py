@@ -129,7 +129,9 @@ _LINEAR = {
     'P1_per_s': 'coupling_p1_per_s',
     'P2_per_s2': 'coupling_p2_per_s2',
 }
-_OPTIONAL = {'transport_thickness_exponent': ('transport_thickness_exponent', 0.0, 3.0)}
+TRANSPORT_EXPONENT_RANGE = (0.0, 3.0)      # accepted transport_thickness_exponent [-]
+_OPTIONAL = {'transport_thickness_exponent': ('transport_thickness_exponent',
+                                              *TRANSPORT_EXPONENT_RANGE)}
 _OTHER = {'identification_geometry', 'description', 'units'} | set(_OPTIONAL)
 
 
