@@ -245,3 +245,34 @@ def test_statistics_stay_those_of_the_coordinates_still_fitted(known, params, mo
     cal = calibrate(models_of(blocked), params, max_evaluations=40)
     n = int(cal.fitted.sum())
     assert n == 0 and cal.correlation.shape == (n, n)
+
+
+def test_a_stage_keeps_c_em_simulable_at_every_voltage_any_recording_visits(params):
+    # A stage fitted on blocked steps sees |V| = 2 V only; the free sine of the next stage
+    # passes through 0 V. A P1 line falling to 0.8 1/s at 0 V keeps C_EM's poles real at
+    # 2 V (the step simulates) and makes them complex at 0 V (the sine cannot): the stage
+    # must count it a failed simulation, not a good fit of the step.
+    from ipmc_sim.calibration.fit import FAILED_RESIDUAL, Objective, spread_weights
+    from ipmc_sim.calibration.parametrization import COUPLING
+    from ipmc_sim.model.errors import ModelError
+    rng = np.random.default_rng(4)
+    t = np.arange(1000) / 100.0
+    models = [RecordingModel.of('blocked_2V', synthetic_recording(
+        params, SAMPLE, LASER_M, np.full(t.size, 2.0), 100.0, 'blocked', rng)),
+        RecordingModel.of('free_sine', synthetic_recording(
+            params, SAMPLE, LASER_M, 3.0 * np.sin(2 * np.pi * 0.1 * t), 100.0, 'free', rng))]
+    par = Parametrization.around(params, 3.0)
+    theta = par.to_theta(par.base)
+    p1_slope = par.names.index('P1_per_s.relative_slope_per_V')
+    theta[p1_slope] = 0.47                     # P1(0) = P1(2 V) (1 - 2 0.47) = 0.06 P1(2 V)
+    bent = par.to_params(theta)
+    models[0].predict(bent)
+    with pytest.raises(ModelError, match='poles not real'):
+        models[1].predict(bent)
+    coupling = par.indices(COUPLING)
+    weights = spread_weights(models)
+    stage = Objective(models, par, theta, coupling, ('force_n',), weights)
+    assert np.all(stage(theta[coupling]) == FAILED_RESIDUAL)
+    good = par.to_theta(par.base)
+    assert np.all(np.abs(Objective(models, par, good, coupling, ('force_n',), weights)(
+        good[coupling])) < FAILED_RESIDUAL)

@@ -11,16 +11,23 @@ import pytest
 from ipmc_common.geometry import Geometry
 from ipmc_sim.calibration.predictions import RecordingModel
 from ipmc_sim.calibration.synthetic import RigNoise, scaled_parameters, synthetic_recording
-from ipmc_sim.diagnosis.diagnose import better_of, block_mask, diagnose, noise_rms
+from ipmc_sim.diagnosis.diagnose import (
+    _channel_nrmse,
+    better_of,
+    block_mask,
+    diagnose,
+    noise_rms,
+)
 
 SAMPLE = Geometry(0.024, 0.005, 0.010, 0.0007)
 LASER_M = 0.017
 RATE_HZ, N = 100.0, 4000
 
 
-def recordings(params, rng, effect=lambda name, t, y: y):
+def recordings(params, rng, effect=lambda name, t, y: y, on_force=lambda name, t, f: f):
     """Free and blocked steps at 1-3 V, a +-3 V sine and a -2 V to +2 V step, 40 s each;
-    `effect` changes the clean laser reading of free recordings before the noise."""
+    `effect` changes the clean laser reading of free recordings before the noise,
+    `on_force` the clean force of blocked ones."""
     t = np.arange(N) / RATE_HZ
     inputs = {f'{c}_{v:g}V': (c, np.full(N, v)) for c in ('free', 'blocked')
               for v in (1.0, 2.0, 3.0)}
@@ -37,7 +44,8 @@ def recordings(params, rng, effect=lambda name, t, y: y):
         signals = dict(voltage_v=v, current_a=clean.current_a
                        + rng.normal(0, noise.current_std_a, N), displacement_m=laser)
         if condition == 'blocked':
-            signals['force_n'] = clean.force_n + rng.normal(0, noise.force_std_n, N)
+            signals['force_n'] = on_force(name, t, clean.force_n) + rng.normal(
+                0, noise.force_std_n, N)
         out.append(RecordingModel.of(name, Recording.of(t, clean.info, **signals)))
     return out
 
@@ -132,3 +140,35 @@ def test_bad_input_is_refused_before_anything_runs(tmp_path, capsys):
                      str(tmp_path / 'out')]) == 2
     assert 'is neither an experiment bag' in capsys.readouterr().err
     assert not (tmp_path / 'out').exists()
+
+
+def test_cracking_electrodes_hidden_by_the_calibration_are_found_again(params, strip):
+    # The response times exp(-eps / 2%), eps the surface strain: (t / 2) kappa with the
+    # free reading's curvature at the laser, kappa = 2 y / (x^2 + y^2) (an arc through the
+    # clamp), and (t / 2) M / EI with M = 2 F L_B / 3 from the blocked force. In steady steps
+    # that is a K falling with voltage, which the nominal calibration takes: with it held,
+    # neither strain form scores; calibrated with Table 2.2 from the initial parameters (the
+    # second round of diagnose) the exponential one ranks first, its sensitivity near
+    # 1 / 2%, and the held-out NRMSE of both channels falls by more than half (the
+    # benchmark's goal). Named or not: the force keeps about 4 noise RMS of 34, more than
+    # the criterion lets pass (the free reading's strain and the model's sigma / E differ
+    # by a percent or so at 3 V).
+    half, critical = SAMPLE.thickness_m / 2.0, 0.02
+    rigidity = strip.youngs_modulus_pa * SAMPLE.second_moment_m4
+
+    def free(name, t, y):
+        return y * np.exp(-half * 2.0 * np.abs(y) / (LASER_M ** 2 + y ** 2) / critical)
+
+    def blocked(name, t, f):
+        moment = 2.0 * np.abs(f) * SAMPLE.length_beam_m / 3.0
+        return f * np.exp(-half * moment / rigidity / critical)
+    d = diagnose(recordings(strip, np.random.default_rng(5), free, blocked), params)
+    best = d.candidates[0]
+    assert best.augmentation.key == \
+        'electrode_resistance_strain/paths lost exponentially with strain'
+    assert best.params is not None and best.values[0] == pytest.approx(1.0 / critical, rel=0.1)
+    held = {m.name: ~d.masks[m.name] for m in d.models}
+    for channel in ('displacement_m', 'force_n'):
+        before = d.heldout_nrmse_before[channel]
+        assert _channel_nrmse(d.models, best.predictions, held, channel) < 0.5 * before
+    assert d.verdict in ('electrode_resistance_strain', 'unexplained')

@@ -23,6 +23,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 from scipy.optimize import least_squares
 
+from ..model.coupling import Coupling
 from ..model.errors import ConfigError, ModelError
 from ..model.parameters import MaterialParameters
 from .parametrization import CIRCUIT, COUPLING, STIFFNESS, Parametrization
@@ -38,14 +39,16 @@ FAILED_RESIDUAL = 1e3       # residual of a parameter set the model cannot simul
 @dataclass(frozen=True)
 class Extension:
     """More physics fitted with Table 2.2 (diagnose's augmentations): its coordinates x with
-    start and bounds, the channel whose stage they join, and the predictions with it,
-    predict(model, params, x, channels) -> {channel: values at the recorded samples}."""
+    start and bounds, the channels it changes (it joins the first stage that compares one of
+    them: fitted with the entries it trades with, before a later stage builds on them), and
+    the predictions with it, predict(model, params, x, channels) -> {channel: values at the
+    recorded samples}."""
 
     names: Tuple[str, ...]
     x0: np.ndarray
     low: np.ndarray
     high: np.ndarray
-    channel: str
+    channels: Tuple[str, ...]
     predict: Callable
 
 
@@ -130,6 +133,11 @@ class Objective:
         self.weights = weights
         self.tables = {m.name: BlockedForceTable.of(m.recording.info.geometry) for m in models
                        if 'force_n' in m.channels and 'force_n' in self.channels}
+        # Every |V| any recording visits, those outside this stage's channels included: a
+        # stage fitted on 1-3 V blocked steps can otherwise move C_EM's voltage slopes to
+        # where its poles turn complex near 0 V, and the sine and the loop, fitted in the
+        # next stages, cannot be simulated any more.
+        self.levels_v = np.unique(np.concatenate([np.abs(m.input_v) for m in models]))
         self.evaluations = 0
         self.size = sum(int(np.isfinite(m.measured[c]).sum()) for m in models
                         for c in self._channels_of(m))
@@ -154,6 +162,11 @@ class Objective:
     def __call__(self, x) -> np.ndarray:
         self.evaluations += 1
         theta = self.theta(x)
+        try:
+            Coupling(self.parametrization.to_params(theta[:len(self.parametrization.names)])
+                     ).modes(self.levels_v)
+        except (ModelError, ValueError, FloatingPointError):
+            return np.full(self.size, FAILED_RESIDUAL)
         parts = []
         for model in self.models:
             channels = self._channels_of(model)
@@ -259,7 +272,8 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
     joined = False
     for stage in planned:
         free = par.indices(stage.entries)
-        if extension is not None and not joined and extension.channel in stage.channels:
+        if extension is not None and not joined and \
+                set(extension.channels) & set(stage.channels):
             free, joined = free + list(range(n_table, theta.size)), True
         reached += free
         t0 = time.perf_counter()

@@ -30,6 +30,12 @@ class Augmentation:
     gains: Tuple[int, ...] = ()
     overall_gain: Optional[int] = None
     variant: str = ''                    # one of several forms of the same physics
+    # A calibration can take up its effect (a loss with strain is, in steady steps, nearly
+    # a loss with |V|, which the voltage-dependent K takes; a loss with operating time in
+    # recordings made in order of rising voltage, too): with the nominal model held it
+    # scores little or nothing, so diagnose also calibrates it with Table 2.2 from the
+    # initial parameters when no leader explains the residual.
+    absorbed: bool = False
 
     @property
     def key(self) -> str:
@@ -64,16 +70,24 @@ def _bend_asymmetry(run: NominalRun, p) -> Dict[str, np.ndarray]:
     return run.channels_from_stress(np.where(stress >= 0, p[0], p[1]) * stress)
 
 
+def _surface_strain(run: NominalRun) -> np.ndarray:
+    """|eps| = |sigma| / E: the surface strain the induced stress asks for (at t/2 from the
+    middle, of the curvature M / EI)."""
+    return np.abs(run.result.stress_pa) / run.params.youngs_modulus_pa
+
+
 def _electrode_strain(run: NominalRun, p) -> Dict[str, np.ndarray]:
     # Platinum electrodes crack as the strip bends: their sheet resistance rises with the
     # surface strain, less of the current reaches the strip's far part, and the stress
-    # falls. The strain the induced stress asks for is eps = sigma / E (at the surface,
-    # t/2 from the middle, of the curvature M / EI); the stress becomes
-    # sigma / (1 + beta |eps|), beta the electrodes' strain sensitivity.
-    beta = p[0]
-    stress = run.result.stress_pa
-    strain = np.abs(stress) / run.params.youngs_modulus_pa
-    return run.channels_from_stress(stress / (1.0 + beta * strain))
+    # falls. Resistance rising in proportion to the strain, R (1 + beta |eps|), passes a
+    # current (so a stress) divided by the same factor.
+    return run.channels_from_stress(run.result.stress_pa / (1.0 + p[0] * _surface_strain(run)))
+
+
+def _electrode_cracks(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # The same physics when each increment of strain opens cracks across a fixed share of
+    # the conducting paths left (a film breaking up): the stress times exp(-beta |eps|).
+    return run.channels_from_stress(run.result.stress_pa * np.exp(-p[0] * _surface_strain(run)))
 
 
 def _electrolysis(run: NominalRun, p) -> Dict[str, np.ndarray]:
@@ -125,6 +139,11 @@ def _sensor_delay(run: NominalRun, p) -> Dict[str, np.ndarray]:
     return {'displacement_m': np.interp(t - d, t, y, left=y[0])}
 
 
+STRAIN_SIGNATURE = ('displacement and force residual against the response, growing faster '
+                    'than its size and the same both ways (largest at the largest '
+                    'deflection, whatever the voltage that made it); current nearly '
+                    'unaffected')
+
 LIBRARY = {a.key: a for a in (
     Augmentation('dehydration_drift',
                  'actuation gain falling with operating time (solvent loss, in air)',
@@ -133,7 +152,7 @@ LIBRARY = {a.key: a for a in (
                  ('rate_per_s', 'time_constant_s', 'gain_at_start'), (1e-4, 3600.0, 1.0),
                  (1e-9, 10.0, 0.2), (0.1, 1e6, 5.0),
                  ('displacement_m', 'force_n'), _dehydration, gains=(0, 2),
-                 overall_gain=2),
+                 overall_gain=2, absorbed=True),
     Augmentation('direction_asymmetry',
                  'different actuation gain for positive and negative voltage (the two '
                  'electrodes differ)',
@@ -154,11 +173,15 @@ LIBRARY = {a.key: a for a in (
     Augmentation('electrode_resistance_strain',
                  'electrode resistance rising with curvature (cracking platinum), so less '
                  'actuation at large deflection',
-                 'displacement and force residual against the response, growing faster than '
-                 'its size and the same both ways (largest at the largest deflection, '
-                 'whatever the voltage that made it); current nearly unaffected',
-                 ('strain_sensitivity',), (10.0,), (1e-2,), (1e5,),
-                 ('displacement_m', 'force_n'), _electrode_strain),
+                 STRAIN_SIGNATURE, ('strain_sensitivity',), (30.0,), (1e-2,), (1e5,),
+                 ('displacement_m', 'force_n'), _electrode_strain,
+                 variant='resistance in proportion to strain', absorbed=True),
+    Augmentation('electrode_resistance_strain',
+                 'electrode resistance rising with curvature (cracks opening across the '
+                 'platinum film), so less actuation at large deflection',
+                 STRAIN_SIGNATURE, ('strain_sensitivity',), (30.0,), (1e-2,), (1e5,),
+                 ('displacement_m', 'force_n'), _electrode_cracks,
+                 variant='paths lost exponentially with strain', absorbed=True),
     Augmentation('electrolysis_current',
                  'extra Faradaic current above about 1.23 V (water splitting) that makes no '
                  'bending',

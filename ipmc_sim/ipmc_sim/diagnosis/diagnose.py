@@ -15,7 +15,9 @@
    and rank them again. Keep the best only when its
    score exceeds SCORE_MIN and the held-out residual of each channel it changes becomes
    as noise after (RMS within NOISE_RATIO of the noise), or keeps at most EXCESS_LEFT of
-   what it had above the noise. Otherwise `none`, or `unexplained` when the nominal
+   what it had above the noise. When no leader is kept, the candidates a calibration can
+   hide (Augmentation.absorbed) are calibrated with Table 2.2 from the initial parameters,
+   and all refitted ones ranked again. Otherwise `none`, or `unexplained` when the nominal
    residual is not noise.
 
 Steps 4 and 5 are independent fits, run on `workers` processes (each recording and the
@@ -293,8 +295,8 @@ def default_workers() -> int:
 
 def extension_of(aug: Augmentation, start, offsets: Dict[str, float]) -> Extension:
     """The augmentation as more physics for calibrate: its own coordinates (logs of the
-    positive ones), the overall gain held at 1 where K takes it over, joined to the stage
-    of its first channel."""
+    positive ones), the overall gain held at 1 where K takes it over, joining the first
+    stage that compares one of its channels."""
     own, x_all = _with_table(aug, start)
 
     def predict(model, params, x, channels):
@@ -305,17 +307,18 @@ def extension_of(aug: Augmentation, start, offsets: Dict[str, float]) -> Extensi
 
     low, high = _to_x(aug, aug.low)[own], _to_x(aug, aug.high)[own]
     x0 = np.clip(x_all[own], low + 1e-6 * (high - low), high - 1e-6 * (high - low))
-    return Extension(tuple(aug.parameters[j] for j in own), x0, low, high, aug.channels[0],
+    return Extension(tuple(aug.parameters[j] for j in own), x0, low, high, aug.channels,
                      predict)
 
 
 def refit_with(candidate: Candidate, start: MaterialParameters, models, offsets, train,
                held, noise) -> Candidate:
     """The model with the candidate calibrated on the training blocks like the nominal one
-    (its parameters join the stage of its channel, then the joint fit), from `start` (the
-    nominal result: its stages are then short): the nominal calibration absorbed part of
-    the effect (a lower K for a strip that dries, a larger a for a current that splits
-    water), so held fixed it cannot be undone."""
+    (its parameters join the stage of its channel, then the joint fit), from `start`: the
+    nominal calibration absorbed part of the effect (a lower K for a strip that dries, a
+    larger a for a current that splits water), so held fixed it cannot be undone. `start`
+    is the nominal result (its stages are then short) or, for a candidate the nominal
+    entries absorbed whole, the initial parameters."""
     aug = candidate.augmentation
     by_name = dict(zip([m.name for m in models], offsets))
     extension = extension_of(aug, candidate.values, by_name)
@@ -360,37 +363,72 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         # effect, and held fixed it favours whichever candidate best mimics what is left
         # (a laser delay looks like a slow beam mode once the coupling has taken the lag).
         leaders = [c for c in candidates if c.score > SCORE_MIN][:MAX_REFITS]
-        refitted = each(refit_with, leaders, cal.params, models, offsets, train, held, noise)
-    diagnosis = Diagnosis('none', False, cal, noise, nominal, tests_before, {}, candidates,
-                          masks=train, models=models, runs=runs)
-    for c in ('current_a', 'displacement_m', 'force_n'):
-        if c in have:
-            diagnosis.heldout_nrmse_before[c] = _channel_nrmse(models, nominal, held, c)
-    before = _chi2(models, nominal, held, noise)
-    n_held = int(sum(np.sum(held[m.name] & np.isfinite(y)) for m in models
-                     for y in m.measured.values()))
-    for r in refitted:
-        r.score = before - r.chi2_heldout - len(r.augmentation.parameters) * math.log(n_held)
-    refitted = better_of(leaders, refitted)
-    refitted.sort(key=lambda c: -c.score)
-    refitted_ids = {id(c) for c in leaders}
-    diagnosis.candidates = refitted + [c for c in candidates if id(c) not in refitted_ids]
+        diagnosis = Diagnosis('none', False, cal, noise, nominal, tests_before, {},
+                              candidates, masks=train, models=models, runs=runs)
+        for c in ('current_a', 'displacement_m', 'force_n'):
+            if c in have:
+                diagnosis.heldout_nrmse_before[c] = _channel_nrmse(models, nominal, held, c)
+        before = _chi2(models, nominal, held, noise)
+        n_held = int(sum(np.sum(held[m.name] & np.isfinite(y)) for m in models
+                         for y in m.measured.values()))
+        def scored(refits):
+            for r in refits:
+                r.score = before - r.chi2_heldout - len(r.augmentation.parameters) * math.log(
+                    n_held)
+            return refits
+        refitted = better_of(leaders, scored(each(refit_with, leaders, cal.params, models,
+                                                  offsets, train, held, noise)))
+        if not _choose(diagnosis, refitted, candidates):
+            # None of the leaders explains it: the candidates a calibration can hide (the
+            # nominal entries took part or all of their effect, so their held fits score
+            # little or nothing, and a refit from there can stay in that valley) are
+            # calibrated with Table 2.2 from where nothing was taken, the initial file.
+            failing = {c for c, t in tests_before.items() if t.rms > NOISE_RATIO}
+            hidden = [replace(c, values=np.array(c.augmentation.initial, float))
+                      for c in candidates if c.augmentation.absorbed
+                      and set(c.augmentation.channels) & failing]
+            more = scored(each(refit_with, hidden, initial, models, offsets, train, held,
+                               noise))
+            _choose(diagnosis, _best_per_key(refitted + more), candidates)
+    if not diagnosis.mismatch_found and any(t.rms > NOISE_RATIO for t in tests_before.values()):
+        diagnosis.verdict, diagnosis.mismatch_found = 'unexplained', True
+    if diagnosis.chosen is None:
+        diagnosis.tests_after = tests_before
+        diagnosis.heldout_nrmse_after = dict(diagnosis.heldout_nrmse_before)
+    return diagnosis
+
+
+def _best_per_key(refits: List[Candidate]) -> List[Candidate]:
+    """One refit per library member: the better scoring of its two starts."""
+    best = {}
+    for r in refits:
+        key = r.augmentation.key
+        if key not in best or r.score > best[key].score:
+            best[key] = r
+    return list(best.values())
+
+
+def _choose(diagnosis: Diagnosis, refitted: List[Candidate], candidates) -> bool:
+    """Rank the refitted candidates first (then the others, by their held scores) and keep
+    the best when it is significant and explains the residual of every channel it changes."""
+    refitted = sorted(refitted, key=lambda c: -c.score)
+    keys = {c.augmentation.key for c in refitted}
+    diagnosis.candidates = refitted + [c for c in candidates if c.augmentation.key not in keys]
     for best in refitted[:1]:
-        tests_after = _tests(models, runs, best.predictions, held, noise)
-        explained = all(_explained(tests_before[c].rms, tests_after[c].rms)
+        tests_after = _tests(diagnosis.models, diagnosis.runs, best.predictions,
+                             {m.name: ~diagnosis.masks[m.name] for m in diagnosis.models},
+                             diagnosis.noise)
+        explained = all(_explained(diagnosis.tests_before[c].rms, tests_after[c].rms)
                         for c in best.augmentation.channels if c in tests_after)
         if best.score > SCORE_MIN and explained:
             diagnosis.verdict, diagnosis.mismatch_found = best.augmentation.name, True
             diagnosis.chosen, diagnosis.tests_after = best, tests_after
+            held = {m.name: ~diagnosis.masks[m.name] for m in diagnosis.models}
             for c in diagnosis.heldout_nrmse_before:
-                diagnosis.heldout_nrmse_after[c] = _channel_nrmse(models, best.predictions,
-                                                                  held, c)
-            return diagnosis
-    if any(t.rms > NOISE_RATIO for t in tests_before.values()):
-        diagnosis.verdict, diagnosis.mismatch_found = 'unexplained', True
-    diagnosis.tests_after = tests_before
-    diagnosis.heldout_nrmse_after = dict(diagnosis.heldout_nrmse_before)
-    return diagnosis
+                diagnosis.heldout_nrmse_after[c] = _channel_nrmse(
+                    diagnosis.models, best.predictions, held, c)
+            return True
+    return False
 
 
 def better_of(held_fits, refits):

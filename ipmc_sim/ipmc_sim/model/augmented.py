@@ -10,8 +10,9 @@ recordings; tests hold the two equal):
   operating time since it was made (it keeps running across resets);
 * direction_asymmetry, by voltage sign: the coupling input times g+ (V >= 0) or g-;
   by bending direction: the stress times g+ (stress >= 0) or g-;
-* electrode_resistance_strain: the stress divided by 1 + beta |sigma / E| (cracking
-  electrodes at the surface strain sigma / E);
+* electrode_resistance_strain, resistance in proportion to strain: the stress divided by
+  1 + beta |sigma / E| (cracking electrodes at the surface strain sigma / E); paths lost
+  exponentially with strain: the stress times exp(-beta |sigma / E|);
 * electrolysis_current: the current plus G_F sign(V) max(|V| - V_d, 0), bending nothing;
 * beam_inertia: the first bending mode (frequency, damping) before the laser;
 * sensor_delay: the laser reading delayed by delay_s.
@@ -37,7 +38,9 @@ PARAMETERS = {
     'beam_inertia': {'frequency_hz': (0.01, 1e4), 'damping_ratio': (1e-3, 10.0)},
     'sensor_delay': {'delay_s': (0.0, 10.0)},
 }
-VARIANTS = {'direction_asymmetry': ('by voltage sign', 'by bending direction')}
+VARIANTS = {'direction_asymmetry': ('by voltage sign', 'by bending direction'),
+            'electrode_resistance_strain': ('resistance in proportion to strain',
+                                            'paths lost exponentially with strain')}
 
 
 @dataclass(frozen=True)
@@ -139,7 +142,11 @@ class SampleAugmentations:
             gain *= a['gain_positive'] if stress_pa >= 0 else a['gain_negative']
         c = self._get('electrode_resistance_strain')
         if c is not None:
-            gain /= 1.0 + c['strain_sensitivity'] * abs(stress_pa) / youngs_modulus_pa
+            strain = abs(stress_pa) / youngs_modulus_pa
+            if c.variant == 'paths lost exponentially with strain':
+                gain *= math.exp(-c['strain_sensitivity'] * strain)
+            else:
+                gain /= 1.0 + c['strain_sensitivity'] * strain
         d = self._get('dehydration_drift')
         if d is not None:
             tau = d['time_constant_s']
