@@ -13,3 +13,4 @@ sweep:
   ros__parameters:
     targets_m: [1.0e-4, 2.0e-4, 3.0e-4, 5.0e-4, 1.0e-3, 1.5e-3, 2.0e-3, 2.5e-3, 3.0e-3]
     schedule_cutoff_m: 3.0e-4    # m; targets below it do not enter the fit (chapter)
+    schedule_fit: least_squares  # the chapter's; theil_sen when one target's gains are far off

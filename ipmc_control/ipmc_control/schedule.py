@@ -39,23 +39,44 @@ class LogGainSchedule:
         return Gains(*(max(0.0, a * x + b) for a, b in (self.kp, self.ki, self.kd)))
 
 
+# How the line K = a ln(r) + b is drawn through the tuned gains: least squares (the
+# chapter's), or Theil-Sen (the median of the slopes between every two targets, the
+# intercept the median of K - a ln(r)), which one target tuned at low signal-to-noise
+# ratio far off the others (a sweep on a noisy rig has them) does not drag.
+FIT_METHODS = ('least_squares', 'theil_sen')
+
+
 @dataclass(frozen=True)
 class ScheduleFit:
-    """Least-squares fit of K = a ln(r) + b to tuned gains, with its quality per gain."""
+    """A fit of K = a ln(r) + b to tuned gains, with its quality per gain."""
 
     schedule: LogGainSchedule
     r_squared: dict        # coefficient of determination per gain (1: perfect)
     rms: dict              # root-mean-square residual per gain [its unit]
     targets_m: tuple       # the targets that entered the fit
+    method: str = 'least_squares'
+
+
+def _line(x: np.ndarray, k: np.ndarray, method: str):
+    if method == 'least_squares':
+        a, b = np.polyfit(x, k, 1)
+        return float(a), float(b)
+    i, j = np.triu_indices(x.size, 1)
+    distinct = x[j] != x[i]
+    a = float(np.median((k[j] - k[i])[distinct] / (x[j] - x[i])[distinct]))
+    return a, float(np.median(k - a * x))
 
 
 def fit_log_schedule(targets_m: Sequence[float], gains: Sequence[Gains],
-                     cutoff_m: float = 3e-4) -> ScheduleFit:
+                     cutoff_m: float = 3e-4, method: str = 'least_squares') -> ScheduleFit:
     """Fit eqs. 2.21-2.23 to the gains tuned at `targets_m` [m], using the targets at or
     above the cut-off (below it the schedule holds its cut-off values, so they do not
-    enter the fit, as in the chapter)."""
+    enter the fit, as in the chapter), by `method` (FIT_METHODS)."""
     if len(targets_m) != len(gains):
         raise ValueError('one set of gains per target')
+    if method not in FIT_METHODS:
+        raise ValueError(f"schedule_fit must be one of {', '.join(FIT_METHODS)}, got "
+                         f'{method!r}')
     used = [(abs(r), g) for r, g in zip(targets_m, gains) if abs(r) >= cutoff_m * (1 - 1e-9)]
     if len(used) < 2:
         raise ValueError(f'a fit needs at least two targets at or above the cut-off '
@@ -64,14 +85,14 @@ def fit_log_schedule(targets_m: Sequence[float], gains: Sequence[Gains],
     coefficients, r_squared, rms = {}, {}, {}
     for name in ('kp', 'ki', 'kd'):
         k = np.array([getattr(g, name) for _, g in used])
-        a, b = np.polyfit(x, k, 1)
+        a, b = _line(x, k, method)
         residual = k - (a * x + b)
         spread = float(np.sum((k - k.mean()) ** 2))
-        coefficients[name] = (float(a), float(b))
+        coefficients[name] = (a, b)
         r_squared[name] = 1.0 - float(np.sum(residual ** 2)) / spread if spread else 1.0
         rms[name] = float(np.sqrt(np.mean(residual ** 2)))
     return ScheduleFit(LogGainSchedule(**coefficients, cutoff_m=cutoff_m), r_squared, rms,
-                       tuple(r for r, _ in used))
+                       tuple(r for r, _ in used), method)
 
 
 def schedule_parameters(schedule: LogGainSchedule) -> dict:

@@ -84,7 +84,8 @@ class SweepFolder:
 
 def load_sweep_folder(folder) -> SweepFolder:
     folder = pathlib.Path(folder)
-    rows = _json(folder / 'sweep.json')['rows']
+    document = _json(folder / 'sweep.json')
+    rows = document['rows']
     try:
         params = yaml.safe_load((folder / 'schedule.yaml').read_text())
         cutoff = float(params['controller']['ros__parameters']['schedule_cutoff_m'])
@@ -94,7 +95,8 @@ def load_sweep_folder(folder) -> SweepFolder:
     targets = [row['target_m'] for row in rows]
     gains = [Gains(row['kp'], row['ki'], row['kd']) for row in rows]
     try:
-        fit = fit_log_schedule(targets, gains, cutoff)
+        fit = fit_log_schedule(targets, gains, cutoff,
+                               document.get('schedule_fit', 'least_squares'))
     except ValueError as err:
         raise ConfigError(f"'{folder}': {err}") from err
     return SweepFolder(folder, rows, fit)

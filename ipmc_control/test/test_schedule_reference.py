@@ -62,6 +62,32 @@ def test_fit_leaves_out_targets_below_the_cutoff():
         fit_log_schedule([1e-4, 1e-3], [Gains(1, 1, 1)] * 2, cutoff_m=5e-4)
 
 
+def test_theil_sen_is_not_dragged_by_one_target_far_off():
+    # A sweep on a noisy rig: six targets on the line, one (2 mm) tuned to three times its
+    # gains. Theil-Sen gives the line back exactly (15 of the 21 pairwise slopes are its
+    # own, the median among them); least squares tilts it.
+    exact = LogGainSchedule(kp=(500.0, 7000.0), ki=(300.0, 3000.0), kd=(200.0, 2000.0))
+    targets = [3e-4, 5e-4, 1e-3, 1.5e-3, 2e-3, 2.5e-3, 3e-3]
+    gains = [exact.gains(r) for r in targets]
+    g = gains[4]
+    gains[4] = Gains(3 * g.kp, 3 * g.ki, 3 * g.kd)
+    robust = fit_log_schedule(targets, gains, method='theil_sen')
+    plain = fit_log_schedule(targets, gains)
+    assert (robust.method, plain.method) == ('theil_sen', 'least_squares')
+    for name in ('kp', 'ki', 'kd'):
+        assert getattr(robust.schedule, name) == pytest.approx(getattr(exact, name), rel=1e-9)
+        a, _ = getattr(plain.schedule, name)
+        assert abs(a - getattr(exact, name)[0]) > 0.2 * abs(getattr(exact, name)[0])
+    with pytest.raises(ValueError, match="schedule_fit must be one of least_squares, "
+                                         "theil_sen, got 'median'"):
+        fit_log_schedule(targets, gains, method='median')
+    from ipmc_control.studies.sweep import load_sweep
+    assert load_sweep({'sweep': {'ros__parameters': {'schedule_fit': 'theil_sen'}}})[2] == \
+        'theil_sen'
+    with pytest.raises(ConfigError, match="'schedule_fit' must be one of"):
+        load_sweep({'sweep': {'ros__parameters': {'schedule_fit': 'median'}}})
+
+
 def test_schedule_values_and_cutoff():
     s = LogGainSchedule()
     # Kp(1 mm) = -839.7 ln(1e-3) - 3757.6 = 2042.8 (the chapter notes 2043 vs Table 2.3's 2020).

@@ -44,7 +44,7 @@ def _main(argv):
     args = parser.parse_args(argv)
     try:
         document = load_document(args.config)
-        targets, cutoff = load_sweep(document)
+        targets, cutoff, method = load_sweep(document)
         specs = specs_per_target(load_tune(document), targets)
         out = output_folder(args.out, check_only=args.check)
     except ConfigError as err:
@@ -75,12 +75,12 @@ def _main(argv):
                                      'kd': list(result.kd), 'cost_j': list(result.cost_j)},
                          'bag_paths': list(result.bag_paths)})
             print(f'sweep: {spec.settings.target_m * 1e3:g} mm: {result.message}', flush=True)
-    (out / 'sweep.json').write_text(json.dumps({'rows': rows, 'failed_targets_m': failed},
-                                               indent=1) + '\n')
+    (out / 'sweep.json').write_text(json.dumps({'rows': rows, 'failed_targets_m': failed,
+                                                'schedule_fit': method}, indent=1) + '\n')
     targets = [row['target_m'] for row in rows]
     gains = [Gains(row['kp'], row['ki'], row['kd']) for row in rows]
     try:
-        fit = fit_log_schedule(targets, gains, cutoff)
+        fit = fit_log_schedule(targets, gains, cutoff, method)
     except ValueError as err:
         print(f'sweep: no schedule: {err}', file=sys.stderr)
         return 1

@@ -8,16 +8,16 @@ from ipmc_common.parameter_files import section
 
 from ..chapter import TABLE_2_3
 from ..errors import ConfigError
-from ..schedule import CHAPTER_COEFFICIENTS
+from ..schedule import CHAPTER_COEFFICIENTS, FIT_METHODS
 from ..tuning_file import TuneSpec
 
 SECTION = 'sweep'
-KEYS = {'targets_m', 'schedule_cutoff_m'}
+KEYS = {'targets_m', 'schedule_cutoff_m', 'schedule_fit'}
 CHAPTER_TARGETS_M = (1e-4, 2e-4, 3e-4, 5e-4, 1e-3, 1.5e-3, 2e-3, 2.5e-3, 3e-3)
 
 
-def load_sweep(document) -> Tuple[List[float], float]:
-    """(targets [m], schedule cut-off [m]) of the `sweep:` section."""
+def load_sweep(document) -> Tuple[List[float], float, str]:
+    """(targets [m], schedule cut-off [m], schedule fit method) of the `sweep:` section."""
     params = section(document, SECTION, KEYS)
     targets = params.get('targets_m', list(CHAPTER_TARGETS_M))
     if not isinstance(targets, list) or not targets:
@@ -26,7 +26,11 @@ def load_sweep(document) -> Tuple[List[float], float]:
                for i, t in enumerate(targets)]
     cutoff = check_range('schedule_cutoff_m', params.get('schedule_cutoff_m', 3e-4),
                          0.0, 0.05, 'm', low_open=True)
-    return targets, cutoff
+    method = params.get('schedule_fit', 'least_squares')
+    if method not in FIT_METHODS:
+        raise ConfigError(f"'schedule_fit' must be one of {', '.join(FIT_METHODS)}, got "
+                          f'{method!r}')
+    return targets, cutoff, method
 
 
 def specs_per_target(base: TuneSpec, targets) -> List[TuneSpec]:
@@ -58,8 +62,9 @@ def table_markdown(rows, fit) -> str:
                      f"{row['cost_j_final'] * 1e9:.4g} | {row['improvement_percent']:.1f} | "
                      f"{theirs} |")
     used = ', '.join(f'{t * 1e3:g}' for t in fit.targets_m)
-    lines += ['', f'Fit K = a ln(r) + b over the targets {used} mm (r in m; gains held below '
-              f'{fit.schedule.cutoff_m * 1e3:g} mm):', '',
+    how = 'Theil-Sen' if fit.method == 'theil_sen' else 'least squares'
+    lines += ['', f'Fit K = a ln(r) + b ({how}) over the targets {used} mm (r in m; gains held '
+              f'below {fit.schedule.cutoff_m * 1e3:g} mm):', '',
               '| gain | a | b | R^2 | rms residual | chapter a | chapter b |',
               '|---|---|---|---|---|---|---|']
     for name in ('kp', 'ki', 'kd'):

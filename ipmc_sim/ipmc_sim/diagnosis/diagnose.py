@@ -414,16 +414,15 @@ def _choose(diagnosis: Diagnosis, refitted: List[Candidate], candidates) -> bool
     refitted = sorted(refitted, key=lambda c: -c.score)
     keys = {c.augmentation.key for c in refitted}
     diagnosis.candidates = refitted + [c for c in candidates if c.augmentation.key not in keys]
+    held = {m.name: ~diagnosis.masks[m.name] for m in diagnosis.models}
     for best in refitted[:1]:
-        tests_after = _tests(diagnosis.models, diagnosis.runs, best.predictions,
-                             {m.name: ~diagnosis.masks[m.name] for m in diagnosis.models},
+        tests_after = _tests(diagnosis.models, diagnosis.runs, best.predictions, held,
                              diagnosis.noise)
         explained = all(_explained(diagnosis.tests_before[c].rms, tests_after[c].rms)
                         for c in best.augmentation.channels if c in tests_after)
         if best.score > SCORE_MIN and explained:
             diagnosis.verdict, diagnosis.mismatch_found = best.augmentation.name, True
             diagnosis.chosen, diagnosis.tests_after = best, tests_after
-            held = {m.name: ~diagnosis.masks[m.name] for m in diagnosis.models}
             for c in diagnosis.heldout_nrmse_before:
                 diagnosis.heldout_nrmse_after[c] = _channel_nrmse(
                     diagnosis.models, best.predictions, held, c)
