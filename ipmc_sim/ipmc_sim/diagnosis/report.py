@@ -149,9 +149,10 @@ def plot_before_after(d: Diagnosis, path):
     scale, unit = UNITS[c]
     t = m.recording.time_s - m.recording.time_s[0]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    a1.plot(t, scale * m.measured[c], color='0.6', lw=1, label='measured')
+    # The measured trace wide and pale beneath: a model that fits it runs inside the band.
+    a1.plot(t, scale * m.measured[c], color='0.75', lw=5, label='measured')
     a1.plot(t, scale * d.nominal[m.name][c], '--', color='tab:orange', label='nominal')
-    a1.plot(t, scale * d.chosen.predictions[m.name][c], color='tab:blue',
+    a1.plot(t, scale * d.chosen.predictions[m.name][c], color='tab:blue', lw=1.2,
             label=f'with {d.chosen.augmentation.name}')
     a1.set_ylabel(f'{c} [{unit}]')
     a1.legend(fontsize=8)
