@@ -1,0 +1,70 @@
+"""Study: the voltage chatter of the PID and the gain schedules on the default simulated
+rig (config/simulated_rig.yaml: the chapter rig's material and 58 um laser noise) against
+the controller's derivative filter T_f (Kd s / (1 + T_f s); PidConfig.derivative_filter_s).
+
+Section 2.4.6's random stair step (120 s at 10 Hz), in-process (closed_loop.run_loop),
+noise seeds 0 and 1; per controller and T_f the mean over the two of J, the share of
+voltage jumps above 1 V and the displacement's rms about its 5-sample moving mean
+(analysis.chatter, the figures `analyze` reports). Controllers: the demo's PID (IFT at
+1.5 mm on this rig, config/gs_vs_pid.yaml), the schedule fitted on this rig
+(config/schedule_simulated_rig.yaml) and the chapter's (eqs. 2.21-2.23).
+
+    ros2_ws/setup.sh && ros2_ws/.venv/bin/python bench/derivative_filter_chatter.py [T_f ...]
+"""
+import pathlib
+import sys
+
+import numpy as np
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+for pkg in ('ipmc_common', 'ipmc_recordings', 'ipmc_sim', 'ipmc_control'):
+    sys.path.insert(0, str(REPO / pkg))
+
+from ipmc_common.parameter_files import load_document  # noqa: E402
+from ipmc_control.analysis import chatter  # noqa: E402
+from ipmc_control.closed_loop import run_loop  # noqa: E402
+from ipmc_control.cost import tracking_cost  # noqa: E402
+from ipmc_control.pid import Gains, Pid, PidConfig  # noqa: E402
+from ipmc_control.schedule import LogGainSchedule  # noqa: E402
+from ipmc_control.studies.chapter_case import SECTION_2_4_6  # noqa: E402
+from ipmc_sim.rig import rig_from_plant_section  # noqa: E402
+
+PERIOD_S, SEEDS = 0.1, (0, 1)
+
+
+def _schedule(path) -> LogGainSchedule:
+    p = load_document(path)['controller']['ros__parameters']
+    return LogGainSchedule(**{g: (p[f'schedule_{g}_a'], p[f'schedule_{g}_b'])
+                              for g in ('kp', 'ki', 'kd')}, cutoff_m=p['schedule_cutoff_m'])
+
+
+def main():
+    filters = [float(a) for a in sys.argv[1:]] or [0.0, 0.2, 0.5]
+    plant = load_document(REPO / 'config' / 'simulated_rig.yaml')['plant_sim']['ros__parameters']
+    plant = dict(plant, parameters_file=str(REPO / plant['parameters_file']))
+    pid = load_document(REPO / 'config' / 'gs_vs_pid.yaml')['compare']['ros__parameters']
+    controllers = (('PID (demo)', Gains(pid['kp'], pid['ki'], pid['kd']), None),
+                   ('GS fitted on this rig', None,
+                    _schedule(REPO / 'config' / 'schedule_simulated_rig.yaml')),
+                   ("GS chapter's", None, LogGainSchedule()))
+    reference, duration_s = SECTION_2_4_6['random_stair_step']
+    r = reference.sample(int(round(duration_s / PERIOD_S)), PERIOD_S)
+    print('| controller | T_f [s] | J [m^2] | jumps > 1 V [%] | wiggle [um] |')
+    print('|---|---|---|---|---|')
+    for name, gains, schedule in controllers:
+        for tf in filters:
+            figures = []
+            for seed in SEEDS:
+                rig = rig_from_plant_section(dict(plant, seed=seed))
+                loop = run_loop(rig, Pid(gains or schedule.gains(r[0]),
+                                         PidConfig(period_s=PERIOD_S, derivative_filter_s=tf)),
+                                r, schedule)
+                figures.append((tracking_cost(loop.reference_m - loop.measurement_m),
+                                *chatter(loop)))
+            j, jumps, wiggle = np.mean(figures, axis=0)
+            print(f'| {name} | {tf:g} | {j:.4g} | {100 * jumps:.1f} | {1e6 * wiggle:.1f} |',
+                  flush=True)
+
+
+if __name__ == '__main__':
+    main()
