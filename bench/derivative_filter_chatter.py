@@ -10,7 +10,11 @@ voltage jumps above 1 V and the displacement's rms about its 5-sample moving mea
 (config/schedule_simulated_rig.yaml) and the chapter's (eqs. 2.21-2.23).
 
     ros2_ws/setup.sh && ros2_ws/.venv/bin/python bench/derivative_filter_chatter.py [T_f ...]
+        [--schedule SCHEDULE.yaml ...] [--pid KP KI KD ...]
+
+--schedule adds a schedule file (a sweep's schedule.yaml) and --pid a PID to the controllers.
 """
+import argparse
 import pathlib
 import sys
 
@@ -39,7 +43,14 @@ def _schedule(path) -> LogGainSchedule:
 
 
 def main():
-    filters = [float(a) for a in sys.argv[1:]] or [0.0, 0.2, 0.5]
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('filters', nargs='*', type=float, default=[0.0, 0.2, 0.5],
+                        help='derivative filter time constants T_f [s]')
+    parser.add_argument('--schedule', action='append', default=[], metavar='YAML',
+                        help='one more gain schedule file (controller: schedule_* keys)')
+    parser.add_argument('--pid', action='append', default=[], nargs=3, type=float,
+                        metavar=('KP', 'KI', 'KD'), help='one more PID [V/m, V/(m s), V s/m]')
+    args = parser.parse_args()
     plant = load_document(REPO / 'config' / 'simulated_rig.yaml')['plant_sim']['ros__parameters']
     plant = dict(plant, parameters_file=str(REPO / plant['parameters_file']))
     pid = load_document(REPO / 'config' / 'gs_vs_pid.yaml')['compare']['ros__parameters']
@@ -47,12 +58,15 @@ def main():
                    ('GS fitted on this rig', None,
                     _schedule(REPO / 'config' / 'schedule_simulated_rig.yaml')),
                    ("GS chapter's", None, LogGainSchedule()))
+    controllers += tuple((f'PID {kp:g} / {ki:g} / {kd:g}', Gains(kp, ki, kd), None)
+                         for kp, ki, kd in args.pid)
+    controllers += tuple((f'GS {path}', None, _schedule(path)) for path in args.schedule)
     reference, duration_s = SECTION_2_4_6['random_stair_step']
     r = reference.sample(int(round(duration_s / PERIOD_S)), PERIOD_S)
     print('| controller | T_f [s] | J [m^2] | jumps > 1 V [%] | wiggle [um] |')
     print('|---|---|---|---|---|')
     for name, gains, schedule in controllers:
-        for tf in filters:
+        for tf in args.filters:
             figures = []
             for seed in SEEDS:
                 rig = rig_from_plant_section(dict(plant, seed=seed))

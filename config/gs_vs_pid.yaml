@@ -9,9 +9,9 @@ compare:
   ros__parameters:
     # PID gains (V/m, V/(m s), V s/m): IFT at 1.5 mm on this rig (rig.sh
     # config/ift_tune_1p5mm.yaml --job tune); --pid-from a tuning.json replaces them.
-    kp: 3781.81
-    ki: 634.73
-    kd: 34.47
+    kp: 3088.45
+    ki: 555.41
+    kd: 89.64
     schedule_file: config/schedule_simulated_rig.yaml   # from rig.sh config/ift_sweep.yaml --job sweep
     cutoffs_m: [3.0e-4, 5.0e-4]  # m
     sample_rate_hz: 10.0

@@ -6,6 +6,9 @@
 rig:
   ros__parameters:
     base_files: [ift_sweep.yaml]       # the rig, the controller and the tune: section
+tune:
+  ros__parameters:
+    effort_weight: 0.0                 # the chapter's J (eq. 2.15), as the study ran it
 rig_study:
   ros__parameters:
     targets_m: [1.0e-4, 2.0e-4, 3.0e-4, 5.0e-4, 1.0e-3, 1.5e-3, 2.0e-3, 2.5e-3, 3.0e-3]

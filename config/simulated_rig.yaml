@@ -29,6 +29,11 @@ driver:                          # used instead of plant_sim with rig.sh --hardw
     clamp_v: 3.0
     slew_rate_v_per_s: 100.0
     watchdog_periods: 3
+# The controller's derivative is filtered, Kd s / (1 + T_f s) with T_f 0.3 s: on a white
+# 58 um reading an unfiltered derivative makes the voltage jump by more than 1 V on most
+# samples (the chapter's own schedule: 61% of the random stair step), which the chapter's
+# smooth tracking rules out; at 0.3 s the same schedule jumps on 1% at the same J
+# (bench/derivative_filter_chatter.py, docs/chapter-case.md section 5).
 controller:
   ros__parameters:
     rate_hz: 10.0
@@ -39,7 +44,7 @@ controller:
     output_max_v: 3.0
     anti_windup: clamping
     derivative_on: error         # the 1-DOF PID of Fig. 2.20 that IFT (eq. 2.20) tunes
-    derivative_filter_s: 0.1     # s; tames the derivative kick of a set-point step
+    derivative_filter_s: 0.3     # s, T_f of the derivative filter
 recorder:
   ros__parameters:
     flush_period_s: 1.0

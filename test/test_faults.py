@@ -227,10 +227,12 @@ def test_the_actuator_takes_commands_of_its_own_run_only(tmp_path):
 
 def test_the_drivers_clamp_counts_as_saturation(tmp_path):
     """The driver clamps at 0.5 V under a controller limited to 3 V: the clipped samples are
-    saturated in the result (it read 0.0 before), and the integrator does not wind up."""
+    saturated in the result (it read 0.0 before), and the integrator does not wind up. The
+    target, 3 mm, is out of reach at 0.5 V in 10 s, so every sample is clipped (at 1 mm the
+    strip got there in 3 s and the count hung on how late the driver's reports came)."""
     config = experiment_config(tmp_path, driver={'clamp_v': 0.5, 'hard_limit_v': 0.5},
                                run_experiment={'duration_s': 10.0, 'reference': {
-                                   'kind': 'step', 'amplitude_m': 1.0e-3}})
+                                   'kind': 'step', 'amplitude_m': 3.0e-3}})
     done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out'),
                            '--emulate'], capture_output=True, text=True, cwd=REPO, timeout=180)
     assert done.returncode == 0, done.stdout + done.stderr
@@ -241,7 +243,11 @@ def test_the_drivers_clamp_counts_as_saturation(tmp_path):
     from ipmc_control.recorded_loops import read_loop_record
     record = read_loop_record(result['bag_path'])
     applied = read_experiment(result['bag_path']).topics['/actuator_state']['applied_voltage']
-    assert max(abs(applied)) <= 0.5 + 1e-9 and record.output_v.max() < 1.5   # no windup to 3 V
+    assert max(abs(applied)) <= 0.5 + 1e-9
+    # No windup: the output falls with the error (Kp e, 3 V at the start) while the strip
+    # creeps towards 3 mm at 0.5 V; an integrator winding up over 10 s of a 1-2 mm error
+    # (Ki 500: 10-20 V) would hold it at the controller's 3 V limit instead.
+    assert record.output_v[-10:].mean() < record.output_v[:10].mean() - 0.5
     assert record.saturated_fraction == pytest.approx(result['saturated_fraction'], abs=0.01)
 
 

@@ -58,12 +58,18 @@ def test_the_supervisor_step_is_ift_on_the_recorded_samples(session):
     np.testing.assert_allclose(normal['error'], normal['reference'] - normal['measurement'],
                                rtol=0, atol=1e-15)
     # Re-doing the step from the two bags with the controller's own settings (10 Hz, D on the
-    # error through a 0.1 s filter) gives the gains the supervisor used next.
-    controller = yaml.safe_load(config.read_text())['controller']['ros__parameters']
+    # error through its filter) and the session's effort weight gives the gains the
+    # supervisor used next.
+    document = yaml.safe_load(config.read_text())
+    controller = document['controller']['ros__parameters']
+    lam = document['tune']['ros__parameters']['effort_weight']
     pid = PidConfig(period_s=0.1, derivative_on='error',
                     derivative_filter_s=controller['derivative_filter_s'])
     step = gauss_newton_step(Gains(1000.0, 500.0, 0.0), pid, normal['error'],
-                             gradient['measurement'])
+                             gradient['measurement'], effort_weight=lam,
+                             u_normal=normal['output'], u_gradient=gradient['output'])
+    assert step.cost_j == pytest.approx(
+        np.mean(normal['error'] ** 2 + lam * normal['output'] ** 2) / 2, rel=1e-12)
     assert [result['kp'][1], result['ki'][1], result['kd'][1]] == pytest.approx(
         [step.gains.kp, step.gains.ki, step.gains.kd], rel=1e-9)
     # ... and the normal bag of iteration 1 ran with those gains.
@@ -86,9 +92,12 @@ def test_a_supervisor_that_cannot_see_the_bags_still_tunes(tmp_path):
     # What the supervisor computed on is what the recorder wrote (read here, outside).
     first, final = (read_experiment(result['bag_paths'][i]).topics['/controller_state']
                     for i in (0, -1))
-    assert result['cost_j'][0] == pytest.approx(np.mean(first['error'] ** 2) / 2, rel=1e-12)
-    assert result['final']['cost_j'] == pytest.approx(np.mean(final['error'] ** 2) / 2,
-                                                      rel=1e-12)
+    lam = yaml.safe_load(config.read_text())['tune']['ros__parameters']['effort_weight']
+    for k, record in ((0, first), (-1, final)):
+        e2, u2 = np.mean(record['error'] ** 2), np.mean(record['output'] ** 2)
+        assert result['tracking_cost_j'][k] == pytest.approx(e2 / 2, rel=1e-12)
+        assert result['cost_j'][k] == pytest.approx((e2 + lam * u2) / 2, rel=1e-12)
+    assert result['final']['cost_j'] == result['cost_j'][-1]
     assert final['kp'][0] == pytest.approx(result['final']['kp'], rel=1e-12)
     # ... and from where they ran the bags were not there to read.
     seen = subprocess.run(without_folder(tmp_path / 'bags', ['ls', str(tmp_path / 'bags')]),

@@ -166,8 +166,10 @@ class IftSupervisorNode(Node):
         result.improvement_percent = tuner.table_row()['improvement_percent']
         result.bag_paths = state.bags          # those before a resume too
         result.success = True
-        result.message = (f'{len(state.history)} iterations: J {result.cost_j[0]:.4g} -> '
-                          f'{result.final_cost_j:.4g} m^2 ({result.improvement_percent:.1f}%)')
+        lam = spec.settings.effort_weight
+        criterion = f'J + lambda u^2 (lambda {lam:g} m^2/V^2)' if lam else 'J'
+        result.message = (f'{len(state.history)} iterations: {criterion} {result.cost_j[0]:.4g} '
+                          f'-> {result.final_cost_j:.4g} m^2 ({result.improvement_percent:.1f}%)')
         goal_handle.succeed()
 
     def _online(self, goal_handle, spec, config, run, bags, result):

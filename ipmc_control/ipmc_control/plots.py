@@ -57,7 +57,12 @@ def plot_tuning(normal_runs, costs, gains, png_path) -> pathlib.Path:
     top.set_ylabel('displacement [mm]')
     top.legend(loc='best')
     left, right = fig.add_subplot(2, 2, 3), fig.add_subplot(2, 2, 4)
-    left.semilogy(range(len(costs)), costs, 'o-')
+    left.semilogy(range(len(costs)), costs, 'o-', label='criterion IFT minimised')
+    tracking = [run.cost_j for run in normal_runs]
+    if len(tracking) == len(costs) and not np.allclose(tracking, costs, rtol=1e-9, atol=0):
+        # An effort weight: the criterion is not eq. 2.15's J, which is drawn beside it.
+        left.semilogy(range(len(tracking)), tracking, 's--', label='J of eq. 2.15')
+        left.legend(loc='best')
     left.set_xlabel('iteration')
     left.set_ylabel('J [m$^2$]')
     for name, unit in (('kp', 'V/m'), ('ki', 'V/(m s)'), ('kd', 'V s/m')):

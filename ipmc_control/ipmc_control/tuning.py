@@ -131,6 +131,12 @@ def settings_json(settings: TuningSettings) -> dict:
     return json.loads(json.dumps(d))
 
 
+def tracking_costs(first: LoopRecord, final: LoopRecord) -> dict:
+    """eq. 2.15's J [m^2] of a session's first and final normal experiments: what the
+    chapter's Table 2.3 reports, the criterion itself when there is no effort weight."""
+    return {'tracking_cost_j_initial': first.cost_j, 'tracking_cost_j_final': final.cost_j}
+
+
 class Tuner:
     def __init__(self, settings: TuningSettings, config: PidConfig,
                  state: Optional[TuningState] = None):
@@ -228,7 +234,8 @@ class Tuner:
         """Table 2.3's columns for this target (after the session is done)."""
         if not self.done:
             raise TuningStopped('the session has not measured its final J yet')
-        initial, final = self.state.history[0].cost_j, self.state.final
+        first, final = self.state.history[0], self.state.final
         return {'target_m': self.settings.target_m, **asdict(final.gains),
-                'cost_j_initial': initial, 'cost_j_final': final.cost_j,
-                'improvement_percent': 100.0 * (1.0 - final.cost_j / initial)}
+                'cost_j_initial': first.cost_j, 'cost_j_final': final.cost_j,
+                'improvement_percent': 100.0 * (1.0 - final.cost_j / first.cost_j),
+                **tracking_costs(first.normal, final.normal)}

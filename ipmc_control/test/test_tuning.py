@@ -9,6 +9,8 @@ import pytest
 from ipmc_control.closed_loop import loop_runner
 from ipmc_control.errors import ConfigError
 from ipmc_control.pid import PidConfig
+from ipmc_control.schedule import fit_log_schedule
+from ipmc_control.studies.sweep import table_markdown
 from ipmc_control.tuning import Tuner, TuningSettings, TuningStopped
 from ipmc_control.tuning_state import TuningState, load_state, save_state
 
@@ -152,3 +154,23 @@ def test_an_effort_weight_tunes_for_less_voltage_and_reports_its_criterion():
     assert rms[1] < rms[0]
     with pytest.raises(ConfigError, match="'effort_weight' must be in"):
         TuningSettings(effort_weight=-1.0)
+
+
+def test_table_2_3_gives_eq_2_15_beside_the_weighted_criterion():
+    # With an effort weight the session's J is the weighted criterion; Table 2.3's row also
+    # carries eq. 2.15's J (what the chapter reports), recomputed here from the errors.
+    lam = 1e-6
+    tuner = Tuner(replace(SETTINGS, effort_weight=lam), CONFIG)
+    st = tuner.run(runner())
+    row = tuner.table_row()
+    for name, record in (('initial', st.history[0].normal), ('final', st.final.normal)):
+        e, u = record.reference_m - record.measurement_m, record.output_v
+        assert row[f'tracking_cost_j_{name}'] == pytest.approx(0.5 * np.mean(e ** 2))
+        assert row[f'cost_j_{name}'] == pytest.approx(0.5 * np.mean(e ** 2 + lam * u ** 2))
+    table = table_markdown([row], fit_log_schedule([1e-3, 2e-3], [st.final.gains] * 2), lam)
+    cells = [c.strip() for c in table.splitlines()[2].split('|')[1:-1]]
+    j0, j1 = row['tracking_cost_j_initial'], row['tracking_cost_j_final']
+    assert [float(c) for c in cells[4:6]] == pytest.approx([j0 * 1e9, j1 * 1e9], rel=1e-3)
+    assert [float(c) for c in cells[6:8]] == pytest.approx(    # printed to 0.1%
+        [100 * (1 - j1 / j0), row['improvement_percent']], abs=0.051)
+    assert f'lambda = {lam:g} m^2/V^2' in table

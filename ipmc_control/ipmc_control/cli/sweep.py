@@ -25,11 +25,12 @@ from ipmc_common.parameter_files import load_document
 from ipmc_interfaces.action import Tune
 
 from ..chapter import TABLE_2_3
-from ..messages import tune_goal_from_spec
+from ..messages import record_from_msg, tune_goal_from_spec
 from ..pid import Gains
 from ..plots import plot_schedule
 from ..schedule import fit_log_schedule, schedule_parameters
 from ..studies.sweep import load_sweep, specs_per_target, table_markdown
+from ..tuning import tracking_costs
 from ..tuning_file import load_tune
 from .actions import client_node, run_goal
 from .tune import on_feedback
@@ -71,6 +72,8 @@ def _main(argv):
                          'cost_j_initial': result.cost_j[0],
                          'cost_j_final': result.final_cost_j,
                          'improvement_percent': result.improvement_percent,
+                         **tracking_costs(*(record_from_msg(result.iterations[i])
+                                            for i in (0, -1))),
                          'history': {'kp': list(result.kp), 'ki': list(result.ki),
                                      'kd': list(result.kd), 'cost_j': list(result.cost_j)},
                          'bag_paths': list(result.bag_paths)})
@@ -84,7 +87,8 @@ def _main(argv):
     except ValueError as err:
         print(f'sweep: no schedule: {err}', file=sys.stderr)
         return 1
-    (out / 'table_2_3.md').write_text(table_markdown(rows, fit))
+    (out / 'table_2_3.md').write_text(
+        table_markdown(rows, fit, specs[0].settings.effort_weight))
     (out / 'schedule.yaml').write_text(
         '# Gain schedule fitted by `sweep` (eqs. 2.21-2.23 form); load with --params-file.\n'
         + yaml.safe_dump({'controller': {'ros__parameters':

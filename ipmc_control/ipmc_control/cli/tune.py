@@ -70,7 +70,9 @@ def _main(argv):
     summary = {
         'success': result.success, 'message': result.message, 'target_m': s.target_m,
         'kp': list(result.kp), 'ki': list(result.ki), 'kd': list(result.kd),
-        'cost_j': list(result.cost_j), 'final': {
+        'cost_j': list(result.cost_j),
+        'tracking_cost_j': [record_from_msg(run).cost_j for run in result.iterations],
+        'final': {
             'kp': result.final_kp, 'ki': result.final_ki, 'kd': result.final_kd,
             'cost_j': result.final_cost_j}, 'improvement_percent': result.improvement_percent,
         'bag_paths': list(result.bag_paths), 'state_file': result.state_file,

@@ -46,21 +46,32 @@ def chapter_row(target_m):
     return TABLE_2_3[near] if abs(near - target_m) < 1e-9 else None
 
 
-def table_markdown(rows, fit) -> str:
+def table_markdown(rows, fit, effort_weight: float = 0.0) -> str:
     """rows: per target {'target_m', 'kp', 'ki', 'kd', 'cost_j_initial', 'cost_j_final',
-    'improvement_percent'}; fit: schedule.fit_log_schedule's result."""
+    'improvement_percent'} (the criterion IFT minimised), with 'tracking_cost_j_initial'
+    and 'tracking_cost_j_final' (eq. 2.15) where known; fit: fit_log_schedule's result.
+    The J columns are eq. 2.15's, as the chapter's; with an effort weight lambda [m^2/V^2]
+    the criterion's own fall is given beside them."""
+    effort = effort_weight > 0.0
     lines = ['| target [mm] | Kp [V/m] | Ki [V/(m s)] | Kd [V s/m] | J initial [1e-9 m^2] | '
-             'J final [1e-9 m^2] | improvement [%] | chapter Kp / Ki / Kd | chapter J '
-             'initial / final [1e-9] | chapter improvement [%] |',
-             '|' + '---|' * 10]
+             'J final [1e-9 m^2] | improvement [%] | '
+             + ('criterion improvement [%] | ' if effort else '')
+             + 'chapter Kp / Ki / Kd | chapter J initial / final [1e-9] | '
+             'chapter improvement [%] |',
+             '|' + '---|' * (11 if effort else 10)]
     for row in rows:
         ch = chapter_row(row['target_m'])
         theirs = (f"{ch[0]:.0f} / {ch[1]:.0f} / {ch[2]:.0f} | {ch[3] * 1e9:.4g} / "
                   f"{ch[4] * 1e9:.4g} | {ch[5]:.1f}" if ch else '- | - | -')
+        j0 = row.get('tracking_cost_j_initial', row['cost_j_initial'])
+        j1 = row.get('tracking_cost_j_final', row['cost_j_final'])
+        criterion = f"{row['improvement_percent']:.1f} | " if effort else ''
         lines.append(f"| {row['target_m'] * 1e3:g} | {row['kp']:.1f} | {row['ki']:.1f} | "
-                     f"{row['kd']:.1f} | {row['cost_j_initial'] * 1e9:.4g} | "
-                     f"{row['cost_j_final'] * 1e9:.4g} | {row['improvement_percent']:.1f} | "
-                     f"{theirs} |")
+                     f"{row['kd']:.1f} | {j0 * 1e9:.4g} | {j1 * 1e9:.4g} | "
+                     f"{100.0 * (1.0 - j1 / j0):.1f} | {criterion}{theirs} |")
+    if effort:
+        lines += ['', f'J is eq. 2.15\'s; IFT minimised J + lambda/(2N) sum u^2 with lambda '
+                  f'= {effort_weight:g} m^2/V^2 (the criterion improvement).']
     used = ', '.join(f'{t * 1e3:g}' for t in fit.targets_m)
     how = 'Theil-Sen' if fit.method == 'theil_sen' else 'least squares'
     lines += ['', f'Fit K = a ln(r) + b ({how}) over the targets {used} mm (r in m; gains held '
