@@ -276,3 +276,31 @@ def test_a_stage_keeps_c_em_simulable_at_every_voltage_any_recording_visits(para
     good = par.to_theta(par.base)
     assert np.all(np.abs(Objective(models, par, good, coupling, ('force_n',), weights)(
         good[coupling])) < FAILED_RESIDUAL)
+
+
+def test_an_extension_coordinate_set_aside_is_held_and_costs_no_second_joint_fit(
+        known, params):
+    # An extension coordinate that no prediction depends on is set aside after the joint
+    # fit and held where it was: nothing else moved, so the fit is not done again (the
+    # statistics of the others are J's other columns). Before, it was put back at its start
+    # and the joint fit run once more.
+    from ipmc_sim.calibration.fit import Extension
+    _, recordings, _, _ = known
+    free = models_of({k: r for k, r in recordings.items() if k.startswith('free')})
+
+    def predict(model, p, x, channels):
+        return model.predict(p, channels)
+    unseen = Extension(('nothing',), np.array([0.3]), np.array([0.0]), np.array([1.0]),
+                       ('joint_angle_rad',), predict)
+    plain = calibrate(free, params, max_evaluations=200)
+    extended = calibrate(free, params, max_evaluations=200, extension=unseen)
+    assert extended.unidentifiable['nothing'] == ('the recordings do not depend on it '
+                                                  '(held at its fitted value)')
+    assert extended.extension_values == pytest.approx([0.3])
+    joints = [[s for s in c.stages if s.name == 'joint'] for c in (plain, extended)]
+    assert len(joints[0]) == len(joints[1]) == 1      # E is set aside before: free sees K / E
+    assert joints[1][0].cost == pytest.approx(joints[0][0].cost, rel=0.01)
+    for m in free:
+        for c in m.channels:
+            assert extended.fit_nrmse[m.name][c] == pytest.approx(plain.fit_nrmse[m.name][c],
+                                                                  rel=0.05, abs=1e-3)

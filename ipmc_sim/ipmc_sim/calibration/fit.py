@@ -34,6 +34,10 @@ IDENTIFIABLE_STD = 0.5
 # this is not seen by the recordings.
 ZERO_COLUMN = 1e-6
 FAILED_RESIDUAL = 1e3       # residual of a parameter set the model cannot simulate
+# A fit stops when an iteration lowers its cost by less than this share: each channel
+# weighs about its sample count in the cost, so on recordings of up to 1e5 samples it is a
+# change of chi-square below 0.1, where the diagnosis scores in units of 25.
+FTOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -201,7 +205,7 @@ def _solve(objective: Objective, x0, bounds, max_evaluations):
     low, high = bounds
     iterations = max(3, max_evaluations // (len(x0) + 1))
     return least_squares(objective, x0, bounds=(low, high), method='trf', x_scale=1.0,
-                         max_nfev=iterations, xtol=1e-10, ftol=1e-10, gtol=1e-10)
+                         max_nfev=iterations, xtol=1e-10, ftol=FTOL, gtol=1e-10)
 
 
 def _statistics(J: np.ndarray, residual: np.ndarray):
@@ -300,20 +304,28 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
                                       for i in range(len(theta)) if i not in free}
     std_free, corr, stats_of = np.array([]), np.zeros((0, 0)), []
     kept_fitted = set()          # set aside, but held at the fitted value (see below)
+    J = None                     # of the last joint fit, columns `columns`
     for _ in range(len(theta)):
         if not free:
             break
-        t0 = time.perf_counter()
-        objective = Objective(models, par, theta, free, channels, joint_weights, extension)
-        fit = _solve(objective, theta[free], (low_all[free], high_all[free]), max_evaluations)
-        theta = objective.theta(fit.x)
-        stages.append(StageResult('joint', [names[i] for i in free], channels,
-                                  float(fit.cost), objective.evaluations,
-                                  time.perf_counter() - t0))
-        J = fit.jac
+        if J is None:
+            t0 = time.perf_counter()
+            objective = Objective(models, par, theta, free, channels, joint_weights,
+                                  extension)
+            fit = _solve(objective, theta[free], (low_all[free], high_all[free]),
+                         max_evaluations)
+            theta = objective.theta(fit.x)
+            stages.append(StageResult('joint', [names[i] for i in free], channels,
+                                      float(fit.cost), objective.evaluations,
+                                      time.perf_counter() - t0))
+            J, residual, columns = fit.jac, fit.fun, list(free)
+        else:
+            # Those set aside last were held where they were: the others' optimum has not
+            # moved, and a fit with them held has the statistics of J's other columns.
+            J, columns = J[:, [columns.index(i) for i in free]], list(free)
         norms = np.linalg.norm(J, axis=0)
         unseen = [free[j] for j in np.flatnonzero(norms <= ZERO_COLUMN)]
-        std_free, corr = _statistics(J, fit.fun)
+        std_free, corr = _statistics(J, residual)
         stats_of = list(free)
         if unseen:
             for i in unseen:
@@ -328,14 +340,24 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
                 + (f' (correlated with {partner})' if partner else ''))
             unseen = [free[worst]]
         for i in unseen:
+            if i >= n_table:
+                # An extension's coordinate stays where the fit put it: its start is the
+                # library's guess, not a measured entry (a drying time constant run to the
+                # linear-loss limit would otherwise be put back at 3000 s and the joint fit
+                # done again from there).
+                kept_fitted.add(i)
+                unidentifiable[i] += ' (held at its fitted value)'
+                continue
             fitted_value, theta[i] = theta[i], theta_initial[i]
-            if i < n_table and not _simulates(models, par.to_params(theta[:n_table])):
+            if not _simulates(models, par.to_params(theta[:n_table])):
                 # Back at its initial value beside the others' fitted ones the strip cannot
                 # be simulated (C_EM's poles turn complex): it keeps its fitted value.
                 theta[i] = fitted_value
                 kept_fitted.add(i)
                 unidentifiable[i] += ' (held at its fitted value: the initial one cannot ' \
                     'be simulated with the others)'
+            else:
+                J = None             # a coordinate moved: fit the others again
         free = [i for i in free if i not in unseen]
     if free and free != stats_of:
         # The loop ran out with the last coordinates set aside after their statistics:
