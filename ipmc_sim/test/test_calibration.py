@@ -278,12 +278,11 @@ def test_a_stage_keeps_c_em_simulable_at_every_voltage_any_recording_visits(para
         good[coupling])) < FAILED_RESIDUAL)
 
 
-def test_an_extension_coordinate_set_aside_is_held_and_costs_no_second_joint_fit(
+def test_an_extension_coordinate_the_recordings_do_not_see_is_held_at_its_fitted_value(
         known, params):
     # An extension coordinate that no prediction depends on is set aside after the joint
-    # fit and held where it was: nothing else moved, so the fit is not done again (the
-    # statistics of the others are J's other columns). Before, it was put back at its start
-    # and the joint fit run once more.
+    # fit and held where the fit left it (not put back at the library's start), and the
+    # fit of the others ends where the fit without it ends.
     from ipmc_sim.calibration.fit import Extension
     _, recordings, _, _ = known
     free = models_of({k: r for k, r in recordings.items() if k.startswith('free')})
@@ -297,10 +296,9 @@ def test_an_extension_coordinate_set_aside_is_held_and_costs_no_second_joint_fit
     assert extended.unidentifiable['nothing'] == ('the recordings do not depend on it '
                                                   '(held at its fitted value)')
     assert extended.extension_values == pytest.approx([0.3])
-    joints = [[s for s in c.stages if s.name == 'joint'] for c in (plain, extended)]
-    assert len(joints[0]) == len(joints[1]) == 1      # E is set aside before: free sees K / E
-    assert joints[1][0].cost == pytest.approx(joints[0][0].cost, rel=0.01)
+    last = [[s for s in c.stages if s.name == 'joint'][-1] for c in (plain, extended)]
+    assert last[1].cost == pytest.approx(last[0].cost, rel=1e-6)
     for m in free:
         for c in m.channels:
             assert extended.fit_nrmse[m.name][c] == pytest.approx(plain.fit_nrmse[m.name][c],
-                                                                  rel=0.05, abs=1e-3)
+                                                                  rel=1e-4)

@@ -34,10 +34,11 @@ IDENTIFIABLE_STD = 0.5
 # this is not seen by the recordings.
 ZERO_COLUMN = 1e-6
 FAILED_RESIDUAL = 1e3       # residual of a parameter set the model cannot simulate
-# A fit stops when an iteration lowers its cost by less than this share: each channel
-# weighs about its sample count in the cost, so on recordings of up to 1e5 samples it is a
-# change of chi-square below 0.1, where the diagnosis scores in units of 25.
-FTOL = 1e-6
+# A fit stops when an iteration lowers its cost by less than this share, or at its budget.
+# Kept tight on purpose: with 1e-6 an electrolysis refit whose onset voltage starts at its
+# bound stopped on the slow first steps, before the basin (a subtle benchmark case went
+# from named to unexplained), although 1e-6 of the cost is a chi-square change below 0.1.
+FTOL = 1e-10
 
 
 @dataclass(frozen=True)
@@ -304,7 +305,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
                                       for i in range(len(theta)) if i not in free}
     std_free, corr, stats_of = np.array([]), np.zeros((0, 0)), []
     kept_fitted = set()          # set aside, but held at the fitted value (see below)
-    J = None                     # of the last joint fit, columns `columns`
+    J, converged = None, False   # of the last joint fit, columns `columns`
     for _ in range(len(theta)):
         if not free:
             break
@@ -319,9 +320,11 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
                                       float(fit.cost), objective.evaluations,
                                       time.perf_counter() - t0))
             J, residual, columns = fit.jac, fit.fun, list(free)
+            converged = fit.status > 0       # 0: it ran out of evaluations
         else:
-            # Those set aside last were held where they were: the others' optimum has not
-            # moved, and a fit with them held has the statistics of J's other columns.
+            # Those set aside last were held where they were and the fit had converged:
+            # the others' optimum has not moved, and a fit with them held has the
+            # statistics of J's other columns.
             J, columns = J[:, [columns.index(i) for i in free]], list(free)
         norms = np.linalg.norm(J, axis=0)
         unseen = [free[j] for j in np.flatnonzero(norms <= ZERO_COLUMN)]
@@ -358,6 +361,8 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
                     'be simulated with the others)'
             else:
                 J = None             # a coordinate moved: fit the others again
+        if not converged:
+            J = None                 # the fit ran out of evaluations: go on from here
         free = [i for i in free if i not in unseen]
     if free and free != stats_of:
         # The loop ran out with the last coordinates set aside after their statistics:
