@@ -29,7 +29,7 @@ from ipmc_control.analysis import chatter  # noqa: E402
 from ipmc_control.closed_loop import run_loop  # noqa: E402
 from ipmc_control.cost import tracking_cost  # noqa: E402
 from ipmc_control.pid import Gains, Pid, PidConfig  # noqa: E402
-from ipmc_control.schedule import LogGainSchedule  # noqa: E402
+from ipmc_control.schedule import LogGainSchedule, schedule_from_parameters  # noqa: E402
 from ipmc_control.studies.chapter_case import SECTION_2_4_6  # noqa: E402
 from ipmc_sim.rig import rig_from_plant_section  # noqa: E402
 
@@ -37,9 +37,7 @@ PERIOD_S, SEEDS = 0.1, (0, 1)
 
 
 def _schedule(path) -> LogGainSchedule:
-    p = load_document(path)['controller']['ros__parameters']
-    return LogGainSchedule(**{g: (p[f'schedule_{g}_a'], p[f'schedule_{g}_b'])
-                              for g in ('kp', 'ki', 'kd')}, cutoff_m=p['schedule_cutoff_m'])
+    return schedule_from_parameters(load_document(path)['controller']['ros__parameters'])
 
 
 def main():

@@ -24,7 +24,7 @@ from .errors import ConfigError
 from .messages import reference_from_msg
 from .node_settings import CONTROLLER_SETTINGS
 from .pid import Gains, Pid, PidConfig
-from .schedule import LogGainSchedule
+from .schedule import LogGainSchedule, schedule_from_parameters
 
 NODE_NAME = 'controller'
 
@@ -40,9 +40,7 @@ class ControllerNode(Node):
             output_max_v=p['output_max_v'], anti_windup=p['anti_windup'],
             tracking_time_s=p['tracking_time_s'], derivative_filter_s=p['derivative_filter_s'],
             derivative_on=p['derivative_on'])
-        self.schedule = LogGainSchedule(
-            **{name: (p[f'schedule_{name}_a'], p[f'schedule_{name}_b'])
-               for name in ('kp', 'ki', 'kd')}, cutoff_m=p['schedule_cutoff_m'])
+        self.schedule = schedule_from_parameters(p)
         reject_unknown_overrides(self)
 
         self.pid = Pid(Gains(**gains), self.config)

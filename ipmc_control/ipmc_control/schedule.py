@@ -95,6 +95,14 @@ def fit_log_schedule(targets_m: Sequence[float], gains: Sequence[Gains],
                        tuple(r for r, _ in used), method)
 
 
+def schedule_from_parameters(params) -> LogGainSchedule:
+    """The schedule of a controller's parameters (schedule_kp_a, ...; schedule_parameters'
+    inverse)."""
+    return LogGainSchedule(**{name: (params[f'schedule_{name}_a'], params[f'schedule_{name}_b'])
+                              for name in ('kp', 'ki', 'kd')},
+                           cutoff_m=params['schedule_cutoff_m'])
+
+
 def schedule_parameters(schedule: LogGainSchedule) -> dict:
     """The controller node's parameters for this schedule (schedule_kp_a, ...)."""
     params = {'schedule_cutoff_m': schedule.cutoff_m}

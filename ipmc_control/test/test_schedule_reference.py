@@ -151,3 +151,12 @@ def test_rest_detection_ignores_noise_but_not_drift():
     assert at_rest(noisy, 5.0, 5e-6)
     assert not at_rest(drifting, 5.0, 5e-6)
     assert not at_rest(noisy[:20], 5.0, 5e-6)                   # window not yet filled
+
+
+def test_schedule_parameters_round_trip():
+    # The controller reads back what the sweep writes (schedule_kp_a, ... schedule_cutoff_m).
+    from ipmc_control.schedule import schedule_from_parameters, schedule_parameters
+    s = LogGainSchedule(kp=(506.0, 6323.3), ki=(358.7, 3091.9), kd=(256.3, 1956.9),
+                        cutoff_m=5e-4)
+    assert schedule_from_parameters(schedule_parameters(s)) == s
+    assert schedule_from_parameters(schedule_parameters(s)).gains(2e-3) == s.gains(2e-3)

@@ -67,11 +67,14 @@ def _main(argv):
         wall_time_s = time.monotonic() - start
         if result is None:
             return 1
+    # The normal experiment of every iteration, then the final one, as the result holds
+    # them (rejected tries left out): no file of the supervisor's is read.
+    normal_runs = [record_from_msg(run) for run in result.iterations]
     summary = {
         'success': result.success, 'message': result.message, 'target_m': s.target_m,
         'kp': list(result.kp), 'ki': list(result.ki), 'kd': list(result.kd),
         'cost_j': list(result.cost_j),
-        'tracking_cost_j': [record_from_msg(run).cost_j for run in result.iterations],
+        'tracking_cost_j': [run.cost_j for run in normal_runs],
         'final': {
             'kp': result.final_kp, 'ki': result.final_ki, 'kd': result.final_kd,
             'cost_j': result.final_cost_j}, 'improvement_percent': result.improvement_percent,
@@ -84,9 +87,7 @@ def _main(argv):
     (out / 'tuning.json').write_text(json.dumps(summary, indent=2) + '\n')
     print(f'tune: {result.message}')
     if result.success and not spec.online_every:
-        # The normal experiment of every iteration, then the final one, as the result holds
-        # them (rejected tries left out): no file of the supervisor's is read.
-        plot_tuning([record_from_msg(run) for run in result.iterations], list(result.cost_j),
+        plot_tuning(normal_runs, list(result.cost_j),
                     {k: list(getattr(result, k)) for k in ('kp', 'ki', 'kd')},
                     out / 'tuning.png')
         print(f'plot: {out / "tuning.png"}')
