@@ -39,7 +39,7 @@ class ControllerNode(Node):
             period_s=1.0 / self.rate_hz, output_min_v=p['output_min_v'],
             output_max_v=p['output_max_v'], anti_windup=p['anti_windup'],
             tracking_time_s=p['tracking_time_s'], derivative_filter_s=p['derivative_filter_s'],
-            derivative_on=p['derivative_on'])
+            derivative_on=p['derivative_on'], report_lag_samples=p['report_lag_samples'])
         self.schedule = schedule_from_parameters(p)
         reject_unknown_overrides(self)
 

@@ -42,7 +42,8 @@ from .tuning_state import load_state, save_state
 
 NODE_NAME = 'ift_supervisor'
 CONTROLLER_PARAMETERS = ('rate_hz', 'output_min_v', 'output_max_v', 'anti_windup',
-                         'tracking_time_s', 'derivative_filter_s', 'derivative_on')
+                         'tracking_time_s', 'derivative_filter_s', 'derivative_on',
+                         'report_lag_samples')
 
 
 class Cancelled(Exception):
@@ -87,12 +88,13 @@ class IftSupervisorNode(Node):
             names=list(CONTROLLER_PARAMETERS)), 'controller parameters')
         get = {}
         for name, value in zip(CONTROLLER_PARAMETERS, reply.values):
-            if value.type not in (ParameterType.PARAMETER_DOUBLE,
-                                  ParameterType.PARAMETER_STRING):
+            field = {ParameterType.PARAMETER_DOUBLE: 'double_value',
+                     ParameterType.PARAMETER_INTEGER: 'integer_value',
+                     ParameterType.PARAMETER_STRING: 'string_value'}.get(value.type)
+            if field is None:
                 raise ConfigError(f"the controller '{self.controller}' has no parameter "
                                   f"'{name}'")
-            get[name] = (value.double_value if value.type == ParameterType.PARAMETER_DOUBLE
-                         else value.string_value)
+            get[name] = getattr(value, field)
         if len(get) != len(CONTROLLER_PARAMETERS):
             raise ConfigError(f"the controller '{self.controller}' did not report its "
                               'parameters')

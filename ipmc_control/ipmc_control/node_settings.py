@@ -3,7 +3,7 @@ ROS parameter per entry, and the run check (run_check.py) tests a parameter file
 against the same tables before any node starts."""
 from ipmc_common.settings import Setting
 
-from .pid import ANTI_WINDUP, DERIVATIVE_ON, GAIN_LIMIT
+from .pid import ANTI_WINDUP, DERIVATIVE_ON, GAIN_LIMIT, REPORT_LAG_LIMIT
 from .schedule import CHAPTER_COEFFICIENTS
 
 GAIN_UNITS = {'kp': 'V/m', 'ki': 'V/(m s)', 'kd': 'V s/m'}
@@ -22,6 +22,10 @@ CONTROLLER_SETTINGS = {
                                    0.0, 1e3),
     'derivative_on': Setting('measurement', 'what the D term differentiates',
                              choices=DERIVATIVE_ON),
+    'report_lag_samples': Setting(2, "samples by which the actuator's report of the applied "
+                                  'voltage may lag the command (a driver board\'s round trip): '
+                                  'an applied voltage within the last 1 + this outputs is not '
+                                  'a limit [samples]', 0, REPORT_LAG_LIMIT),
     **{f'schedule_{name}_a': Setting(CHAPTER_COEFFICIENTS[name][0],
                                      f'gain schedule slope a of {name} = a ln(r) + b '
                                      f'[{GAIN_UNITS[name]}]', -1e6, 1e6)

@@ -11,7 +11,9 @@ one-degree-of-freedom form of Fig. 2.20 that IFT's eq. 2.20 assumes).
 Anti-windup, as control_toolbox offers it:
 - 'clamping': the integrator stops while the output is saturated and the error would drive it
   further into saturation;
-- 'back_calculation': I_{k+1} += (T / T_t) (u_k - (P_k + I_k + D_k)), tracking time T_t.
+- 'back_calculation': I_{k+1} += (T / T_t) (u_k - (P_k + I_k + D_k)), tracking time T_t;
+- 'none': the integrator keeps integrating while the output is saturated (the textbook PID
+  of Fig. 2.20, which winds up: overshoot after a long saturation).
 
 The integral is stored in volts, so Ki changes do not bump the output; on any gain change the
 integrator is also re-based so that the output computed from the last sample is unchanged
@@ -19,11 +21,15 @@ integrator is also re-based so that the output computed from the last sample is 
 
 The limit may also sit in the actuator (a driver's clamp below the controller's, a slew
 limit): `update` takes the voltage the actuator reports applying for the previous output.
-When it fell short of that output, the previous sample counts as saturated
+A driver board's report may lag the command by a sample or two (its serial round trip):
+an applied voltage within the range of the last 1 + `report_lag_samples` outputs is such a
+report, not a limit. When it fell outside, short of the previous output, the previous
+sample counts as saturated
 (`PidOutput.previous_limited`) and its anti-windup is applied after the fact: clamping takes
 back that sample's increment if it pushed further into the limit; back-calculation tracks the
 applied voltage.
 """
+from collections import deque
 from dataclasses import dataclass
 import math
 
@@ -32,8 +38,9 @@ from ipmc_common.checks import check_range
 from .errors import ConfigError
 
 GAIN_LIMIT = 1e6   # largest accepted gain, in its unit (V/m, V/(m s), V s/m)
-ANTI_WINDUP = ('clamping', 'back_calculation')
+ANTI_WINDUP = ('clamping', 'back_calculation', 'none')
 DERIVATIVE_ON = ('measurement', 'error')
+REPORT_LAG_LIMIT = 10   # samples
 
 
 @dataclass(frozen=True)
@@ -59,6 +66,7 @@ class PidConfig:
     tracking_time_s: float = 1.0
     derivative_filter_s: float = 0.0
     derivative_on: str = 'measurement'
+    report_lag_samples: int = 2
 
     def __post_init__(self):
         check_range('period_s', self.period_s, 0.0, 10.0, 's', low_open=True)
@@ -67,6 +75,11 @@ class PidConfig:
                     low_open=True)
         check_range('tracking_time_s', self.tracking_time_s, 0.0, 1e3, 's', low_open=True)
         check_range('derivative_filter_s', self.derivative_filter_s, 0.0, 1e3, 's')
+        check_range('report_lag_samples', self.report_lag_samples, 0, REPORT_LAG_LIMIT,
+                    'samples')
+        if self.report_lag_samples != int(self.report_lag_samples):
+            raise ConfigError(f"'report_lag_samples' must be a whole number of samples, got "
+                              f'{self.report_lag_samples!r}')
         for name, allowed in (('anti_windup', ANTI_WINDUP), ('derivative_on', DERIVATIVE_ON)):
             if getattr(self, name) not in allowed:
                 raise ConfigError(f"'{name}' must be one of {', '.join(allowed)}, "
@@ -82,7 +95,8 @@ def config_from_parameters(params: dict) -> PidConfig:
                      anti_windup=params.get('anti_windup', 'clamping'),
                      tracking_time_s=params.get('tracking_time_s', 1.0),
                      derivative_filter_s=params.get('derivative_filter_s', 0.0),
-                     derivative_on=params.get('derivative_on', 'measurement'))
+                     derivative_on=params.get('derivative_on', 'measurement'),
+                     report_lag_samples=params.get('report_lag_samples', 2))
 
 
 @dataclass(frozen=True)
@@ -106,6 +120,7 @@ class Pid:
         self._filtered = 0.0       # v_k of the derivative filter [m/s]
         self._previous = None      # y_{k-1} (or e_{k-1}) [m]
         self._last = None          # (e_k, v_k) of the last update, for bumpless changes
+        self._recent = deque(maxlen=1 + int(self.config.report_lag_samples))  # u_k-1, ...
         self._last_output = None   # (u, integrator increment) of the last update
 
     def _proportional_and_derivative(self, gains: Gains, error: float, filtered: float):
@@ -121,12 +136,13 @@ class Pid:
             return False
         output, increment = self._last_output
         shortfall = output - applied_previous_v
-        if abs(shortfall) <= self.LIMITED_TOLERANCE_V * max(1.0, abs(output)):
-            return False
+        tolerance = self.LIMITED_TOLERANCE_V * max(1.0, abs(output))
+        if min(self._recent) - tolerance <= applied_previous_v <= max(self._recent) + tolerance:
+            return False                       # it applied a recent output
         if self.config.anti_windup == 'clamping':
             if increment * shortfall > 0:      # it pushed further into the actuator's limit
                 self.integral_v -= increment
-        else:
+        elif self.config.anti_windup == 'back_calculation':
             self.integral_v -= (self.config.period_s / self.config.tracking_time_s) * shortfall
         self._last_output = None               # taken care of
         return True
@@ -140,6 +156,7 @@ class Pid:
         if not (math.isfinite(reference_m) and math.isfinite(measurement_m)):
             # A lost reading must not reach the integrator; hold 0 V for this sample.
             self._last_output = None
+            self._recent.append(0.0)
             return PidOutput(0.0, 0.0, False, float('nan'), previous_limited)
         T = cfg.period_s
         error = reference_m - measurement_m
@@ -159,11 +176,12 @@ class Pid:
         if cfg.anti_windup == 'clamping':
             if saturated and increment * (unsaturated - output) > 0:
                 increment = 0.0
-        else:
+        elif cfg.anti_windup == 'back_calculation':
             increment += (T / cfg.tracking_time_s) * (output - unsaturated)
         self.integral_v += increment
         self._last = (error, self._filtered)
         self._last_output = (output, increment)
+        self._recent.append(output)
         return PidOutput(output, unsaturated, saturated, error, previous_limited)
 
     def set_gains(self, gains: Gains):

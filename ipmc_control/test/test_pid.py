@@ -47,6 +47,15 @@ def test_anti_windup_limits_the_integral_while_saturated(scheme):
     assert pid.update(0.0, 1e-3).output_v < 3.0
 
 
+def test_without_anti_windup_the_integral_winds_up_as_the_difference_equation_says():
+    pid = Pid(Gains(1000.0, 500.0, 0.0), PidConfig(period_s=0.1, anti_windup='none'))
+    for _ in range(200):
+        assert pid.update(5e-3, 0.0).output_v == 3.0
+    assert pid.integral_v == pytest.approx(500 * 0.1 * 200 * 5e-3)      # 50 V
+    # Reversed, the error must first unwind it: the output stays at the limit.
+    assert pid.update(0.0, 1e-3).output_v == 3.0
+
+
 def test_gain_change_is_bumpless():
     # Two controllers see the same samples; one switches Kp, Ki. On the next sample with the
     # same error both give the same output: the integrator absorbed the change.
@@ -85,28 +94,30 @@ def test_bad_config_is_named():
     with pytest.raises(ConfigError, match="'output_max_v' must be in"):
         PidConfig(output_min_v=1.0, output_max_v=0.5)
     with pytest.raises(ConfigError, match="'anti_windup' must be one of clamping"):
-        PidConfig(anti_windup='none')
+        PidConfig(anti_windup='off')
 
 
 class ClampedRig:
     """A first-order plant behind an actuator that clamps at 0.5 V; with `reports` it says
     what it applied (as ActuatorState.applied_voltage does)."""
 
-    def __init__(self, reports: bool, limit_v=0.5):
+    def __init__(self, reports: bool, limit_v=0.5, lag=0):
         from linear_rig import LinearRig
-        self.plant, self.limit_v, self.reports, self.applied = LinearRig(), limit_v, reports, 0.0
+        self.plant, self.limit_v, self.reports = LinearRig(), limit_v, reports
+        self.applied = [0.0] * (1 + lag)        # the report lags the command by `lag` samples
 
     @property
     def sample(self):
         from types import SimpleNamespace
         reading = SimpleNamespace(displacement_m=self.plant.y)
         if self.reports:
-            reading.applied_voltage_v = self.applied
+            reading.applied_voltage_v = self.applied[0]
         return reading
 
     def advance(self, u):
-        self.applied = min(max(u, -self.limit_v), self.limit_v)
-        self.plant.advance(self.applied)
+        applied = min(max(u, -self.limit_v), self.limit_v)
+        self.applied = self.applied[1:] + [applied]
+        self.plant.advance(applied)
         return self.sample
 
 
@@ -124,3 +135,26 @@ def test_a_clamp_in_the_actuator_is_saturation_and_stops_the_windup(anti_windup)
     assert record.saturated_fraction > 0.9 and unseen.saturated_fraction < 0.9
     assert abs(seen.integral_v) < 0.6            # about the 0.5 V the plant gets, less Kp e
     assert blind.integral_v > 2.0                # wound up against a limit it cannot see
+
+
+@pytest.mark.parametrize('lag', [1, 2])
+def test_a_report_that_lags_the_command_is_not_a_limit_and_a_clamp_still_is(lag):
+    """A board that reports what it applied one or two samples late (a serial round trip):
+    with nothing clamped no sample is saturated, where comparing each report with the
+    previous output alone (report_lag_samples 0) calls most of a changing output cut short;
+    behind a 0.5 V clamp the samples are saturated all the same and the integrator stays
+    near what 0.5 V needs."""
+    from ipmc_control.closed_loop import run_loop
+    t = np.arange(300) * 0.1
+    r = 4e-4 * np.sin(2 * np.pi * 0.1 * t)          # outputs within +-3 V, never constant
+    for window, expected in ((2, 0.0), (0, 0.5)):
+        config = PidConfig(period_s=0.1, report_lag_samples=window)
+        record = run_loop(ClampedRig(True, limit_v=10.0, lag=lag), Pid(Gains(1000.0, 500.0,
+                                                                         0.0), config), r)
+        if expected == 0.0:
+            assert record.saturated_fraction == 0.0
+        else:
+            assert record.saturated_fraction > expected
+    pid = Pid(Gains(1000.0, 500.0, 0.0), PidConfig(period_s=0.1))
+    record = run_loop(ClampedRig(True, lag=lag), pid, np.full(300, 1e-3))
+    assert record.saturated_fraction > 0.9 and abs(pid.integral_v) < 0.6

@@ -16,7 +16,7 @@ from ipmc_common.geometry import Geometry
 from ipmc_common.settings import Setting, check_settings, defaults
 
 from .model.augmented import SampleAugmentations, load_model
-from .model.driver import VoltageDriver
+from .model.driver import VoltageDriver, current_limited_voltage
 from .model.dynamics import MEDIA, BeamMode, ReadingPath, first_mode
 from .model.plant import Plant, PlantState
 from .model.sensor import LaserSensor
@@ -132,12 +132,26 @@ class SimulatedRig:
         """Hold `voltage_v` over [t_k, t_k+1), then read the rig at t_k+1."""
         if not math.isfinite(voltage_v):
             raise ValueError(f"'voltage' must be finite, got {voltage_v!r}")
+        limit = self.augmentations.current_limit_a
+        if limit is not None:
+            voltage_v = self._within_current_limit(voltage_v, limit)
         held = step(self.plant, self._state, voltage_v, self.sample_period_s,
                     self.augmentations.input_gain(voltage_v))
         self._state = held.state
         self.sequence += 1
         self._sample = self._reading(held)
         return self._sample
+
+    def _within_current_limit(self, command_v: float, limit_a: float) -> float:
+        """The voltage a driver limiting its current to limit_a [A] holds from here
+        (model/driver.py), from the capacitor voltages now."""
+        plant, state = self.plant, self._state
+        command = plant.driver.apply(np.array([command_v]))[0]
+
+        def at_switch(voltage, index):
+            return plant.circuit.switch_current(voltage, state.clamped_v[:, None],
+                                                state.beam_v[:, None])
+        return float(current_limited_voltage(command, at_switch, limit_a, plant.rail_v)[0])
 
     def _reading(self, held, at_rest=False) -> RigSample:
         extra = self.augmentations

@@ -39,18 +39,22 @@ CASES = {   # library key -> parameter values
     'electrolysis_current': (0.01, 1.5),
     'beam_inertia': (0.8, 0.3),
     'sensor_delay': (0.25,),
+    'driver_current_limit': (0.2,),     # the stair's steps draw up to 0.5 A
 }
 
 
 def _rig_recording(params, entries):
     """A stair step with both signs, driven through the rig, as a recording."""
     v = inputs.Stairs((2.0, -2.5, 3.0, 0.0, -1.0), 6.0).sample(30.0, 1.0 / PERIOD)
-    rig = SimulatedRig(Plant(GEOMETRY, params, sensor=LaserSensor(LASER_M, 0.0)), PERIOD,
-                       augmentations=SampleAugmentations(entries))
+    # Extrapolating, as the diagnosis's runs do: a current-limited driver may hold more
+    # than the command (against a charged strip's discharge), so both have the same rails.
+    plant = Plant(GEOMETRY, params, sensor=LaserSensor(LASER_M, 0.0), allow_extrapolation=True)
+    rig = SimulatedRig(plant, PERIOD, augmentations=SampleAugmentations(entries))
     samples = [rig.sample] + [rig.advance(vk) for vk in v[:-1]]
     info = RecordingInfo(condition='free', sample_rate_hz=1.0 / PERIOD, geometry=GEOMETRY,
                          laser_position_m=LASER_M, current_sampled='before_switch')
-    recording = Recording.of(np.arange(v.size) * PERIOD, info, voltage_v=v,
+    # The command only, as many loggers record: a driver's sag is then not in the input.
+    recording = Recording.of(np.arange(v.size) * PERIOD, info, voltage_command_v=v,
                              current_a=np.array([s.current_a for s in samples]),
                              displacement_m=np.array([s.displacement_m for s in samples]))
     return v, RecordingModel.of('rig', recording)

@@ -1,6 +1,7 @@
 """diagnose on recordings of a strip with known parameters (Table 2.2 scaled by 0.8-1.25)
 and the rig's noise, the effect put in by code of its own here (not the library's
 formulas): nothing when nothing is there, the right name and size when it is."""
+from dataclasses import replace
 import json
 
 from ipmc_recordings.csv_format import write_csv_recording
@@ -11,6 +12,7 @@ import pytest
 from ipmc_common.geometry import Geometry
 from ipmc_sim.calibration.predictions import RecordingModel
 from ipmc_sim.calibration.synthetic import RigNoise, scaled_parameters, synthetic_recording
+from ipmc_sim.diagnosis.augmentations import LIBRARY
 from ipmc_sim.diagnosis.diagnose import (
     _channel_nrmse,
     better_of,
@@ -18,16 +20,20 @@ from ipmc_sim.diagnosis.diagnose import (
     diagnose,
     noise_rms,
 )
+from ipmc_sim.model.plant import Plant, PlantState
+from ipmc_sim.model.stepper import step
 
 SAMPLE = Geometry(0.024, 0.005, 0.010, 0.0007)
 LASER_M = 0.017
 RATE_HZ, N = 100.0, 4000
 
 
-def recordings(params, rng, effect=lambda name, t, y: y, on_force=lambda name, t, f: f):
+def recordings(params, rng, effect=lambda name, t, y: y, on_force=lambda name, t, f: f,
+               driver=None):
     """Free and blocked steps at 1-3 V, a +-3 V sine and a -2 V to +2 V step, 40 s each;
     `effect` changes the clean laser reading of free recordings before the noise,
-    `on_force` the clean force of blocked ones."""
+    `on_force` the clean force of blocked ones. With `driver` (the command -> the voltage
+    at the strip) the recordings log the command only."""
     t = np.arange(N) / RATE_HZ
     inputs = {f'{c}_{v:g}V': (c, np.full(N, v)) for c in ('free', 'blocked')
               for v in (1.0, 2.0, 3.0)}
@@ -36,8 +42,9 @@ def recordings(params, rng, effect=lambda name, t, y: y, on_force=lambda name, t
     noise = RigNoise()
     out = []
     for name, (condition, v) in inputs.items():
-        clean = synthetic_recording(params, SAMPLE, LASER_M, v, RATE_HZ, condition, rng,
-                                    noise=RigNoise(0.0, 0.0, 0.0, 0.0))
+        applied = v if driver is None else driver(condition, v)
+        clean = synthetic_recording(params, SAMPLE, LASER_M, applied, RATE_HZ, condition,
+                                    rng, noise=RigNoise(0.0, 0.0, 0.0, 0.0))
         y = clean.displacement_m if condition == 'blocked' else \
             effect(name, t, clean.displacement_m)
         laser = np.round((y + rng.normal(0, noise.laser_std_m, N)) / 3e-6) * 3e-6
@@ -46,6 +53,8 @@ def recordings(params, rng, effect=lambda name, t, y: y, on_force=lambda name, t
         if condition == 'blocked':
             signals['force_n'] = on_force(name, t, clean.force_n) + rng.normal(
                 0, noise.force_std_n, N)
+        if driver is not None:
+            signals['voltage_command_v'] = signals.pop('voltage_v')
         out.append(RecordingModel.of(name, Recording.of(t, clean.info, **signals)))
     return out
 
@@ -172,3 +181,50 @@ def test_cracking_electrodes_hidden_by_the_calibration_are_found_again(params, s
         before = d.heldout_nrmse_before[channel]
         assert _channel_nrmse(d.models, best.predictions, held, channel) < 0.5 * before
     assert d.verdict in ('electrode_resistance_strain', 'unexplained')
+
+
+def _current_limited(params, limit_a):
+    """A driver that holds the command unless the current at a switch would exceed
+    limit_a, then the voltage at which it is +-limit_a (by bisection on the current,
+    which rises with the voltage): stepped sample by sample here, the library solves it
+    over whole recordings."""
+    plant = Plant(SAMPLE, params, allow_extrapolation=True)
+
+    def driver(condition, command):
+        state, out = PlantState(), np.empty_like(command)
+        for k, v in enumerate(command):
+            current = step(plant, state, v, 0.0).current_a
+            if abs(current) > limit_a:
+                target = np.copysign(limit_a, current)
+                low, high = -4.0, 4.0
+                for _ in range(40):
+                    mid = 0.5 * (low + high)
+                    if step(plant, state, mid, 0.0).current_a > target:
+                        high = mid
+                    else:
+                        low = mid
+                v = 0.5 * (low + high)
+            out[k] = v
+            state = step(plant, state, v, 1.0 / RATE_HZ).state
+        return out
+    return driver
+
+
+def test_a_driver_that_limits_its_current_is_named_where_only_the_command_was_logged(
+        params, strip):
+    # 0.3 A: the 2 and 3 V steps, the sine's extremes and the reversal ask for more (up to
+    # about 0.8 A), the 1 V step does not. The force and displacement lag where the current
+    # is held; only the command is in the recordings.
+    limit = 0.3
+    models = recordings(strip, np.random.default_rng(6), driver=_current_limited(strip, limit))
+    peaks = [np.max(np.abs(m.measured['current_a'])) for m in models]
+    assert max(peaks) < limit + 0.005 and min(peaks) < 0.9 * limit   # held, and not everywhere
+    d = diagnose(models, params)
+    assert d.verdict == 'driver_current_limit'
+    assert d.chosen.values[0] == pytest.approx(limit, rel=0.02)
+    assert d.heldout_nrmse_after['current_a'] < 0.5 * d.heldout_nrmse_before['current_a']
+    # With the voltage at the strip logged, the sag is in the input: nothing for it to do.
+    first = models[0].recording
+    logged = RecordingModel.of('logged', replace(first, voltage_v=first.voltage_command_v))
+    assert LIBRARY['driver_current_limit'].shows_in(models[0])
+    assert not LIBRARY['driver_current_limit'].shows_in(logged)

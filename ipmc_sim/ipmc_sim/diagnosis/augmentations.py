@@ -9,7 +9,9 @@ from typing import Callable, Dict, Optional, Tuple
 import numpy as np
 from scipy.signal import lfilter
 
+from ..model.driver import current_limited_voltage
 from ..model.dynamics import BeamMode
+from ..model.runs import Runs
 from .nominal import NominalRun
 
 
@@ -36,6 +38,9 @@ class Augmentation:
     # scores little or nothing, so diagnose also calibrates it with Table 2.2 from the
     # initial parameters when no leader explains the residual.
     absorbed: bool = False
+    # Whether a recording can show it at all (None: every recording that has one of its
+    # channels); diagnose does not fit it where none can.
+    shows_in: Optional[Callable[[object], bool]] = None
 
     @property
     def key(self) -> str:
@@ -102,6 +107,64 @@ def _electrolysis(run: NominalRun, p) -> Dict[str, np.ndarray]:
     if run.model.recording.info.current_sampled == 'before_switch':
         extra = np.concatenate([[0.0], extra[:-1]])
     return {'current_a': run.current_a[run.index] + extra[run.index]}
+
+
+# The current-limit solve stops when the held voltage has settled to LIMIT_TOLERANCE_V:
+# each pass takes a share off what is left (at 100 Hz, a 3 V step of the identification
+# sample limited at 0.3 A: 0.33 V at the first pass, 5e-8 V at the eighth; at 10 Hz it
+# takes more). The current left unsettled, some 0.2 S times the tolerance, is far below a
+# current sensor's 0.2 mA noise and below what the fits' finite differences resolve.
+LIMIT_PASSES = 40
+LIMIT_TOLERANCE_V = 1e-10
+
+
+def current_limited_voltage_of(run: NominalRun, limit_a: float):
+    """(voltage [V] held on the grid, its simulation) of a driver that limits its current
+    to limit_a [A] (model/driver.py), where the recording logged only the command.
+
+    The voltage held at a sample depends on the capacitor voltages there, which depend on
+    the voltages held before: each pass solves every sample from the capacitor voltages
+    of the last circuit run, then runs the circuit again (the rest of the plant is not
+    needed for that), until the voltages stop changing: a voltage held lower charges the
+    capacitors less, so later samples draw more."""
+    command = run.voltage_v
+    where = np.flatnonzero(run.command_only)
+    plant, h = run.plant, run.model.sample_period_s
+    clamped_x, beam_x = run.result.states[0], run.result.states[1]
+    voltage = command
+
+    def at_switch(v, index):
+        k = where[index]
+        return plant.circuit.switch_current(v, clamped_x[:, k], beam_x[:, k])
+    for _ in range(LIMIT_PASSES):
+        new = command.copy()
+        new[where] = current_limited_voltage(command[where], at_switch, limit_a, plant.rail_v)
+        settled = np.max(np.abs(new - voltage)) <= LIMIT_TOLERANCE_V
+        voltage = new
+        if settled:
+            break
+        circuit = plant.circuit.respond(Runs.of(voltage, h), np.zeros(2), np.zeros(2))
+        clamped_x, beam_x = circuit.clamped.states, circuit.beam.states
+    if np.array_equal(voltage, command):
+        return voltage, run.result
+    return voltage, plant.simulate(voltage, h)
+
+
+def _current_limit(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # A driver that limits its current: at the current peaks (after a voltage step, at a
+    # fast sine's extremes) the voltage it holds sags below the command. Where the voltage
+    # at the strip was logged, the input already has the sag: nothing to add.
+    limit = p[0]
+    if not run.command_only.any() or np.max(np.abs(run.result.current_a[run.command_only])) \
+            <= limit:
+        return {}
+    return run.channels_of(current_limited_voltage_of(run, limit)[1])
+
+
+def logs_command_only(model) -> bool:
+    """True when some sample of the recording (before its last, which a live bag may not
+    have closed) has the command and not the voltage at the strip."""
+    return bool(np.any(~np.isfinite(model.recording.voltage_v[:-1])))
 
 
 def _beam_inertia(run: NominalRun, p) -> Dict[str, np.ndarray]:
@@ -205,9 +268,20 @@ LIBRARY = {a.key: a for a in (
                  'residual-input cross-correlation peaking at the lag of the delay',
                  ('delay_s',), (0.01,), (0.0,), (2.0,),
                  ('displacement_m',), _sensor_delay),
+    Augmentation('driver_current_limit',
+                 'a driver that limits its current, so the voltage at the strip sags at the '
+                 'current peaks (seen only where that voltage was not logged)',
+                 "current residual at the current peaks only: the recorded current flat at "
+                 "one level wherever the model's rises beyond it (after voltage steps, at "
+                 "the extremes of a fast sine), of the sign of the model's current; the "
+                 'displacement and force lag there; only in recordings that logged the '
+                 'command and not the voltage at the strip',
+                 ('current_limit_a',), (1.0,), (1e-4,), (100.0,),
+                 ('current_a', 'displacement_m', 'force_n'), _current_limit,
+                 shows_in=logs_command_only),
 )}
 
-# In the library's list, not yet in code: driver_current_limit (the driver in the loop of
-# the circuit), mechanism_friction (needs the stepper and joint). electrode_resistance_
-# strain acts on the stress, not yet through the circuit (the current it lowers).
-PLANNED = ('driver_current_limit', 'mechanism_friction')
+# In the library's list, not yet in code: mechanism_friction (needs the stepper and joint).
+# electrode_resistance_strain acts on the stress, not yet through the circuit (the current
+# it lowers).
+PLANNED = ('mechanism_friction',)

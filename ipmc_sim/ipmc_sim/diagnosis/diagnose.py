@@ -351,7 +351,8 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
     noise = {(m.name, c): noise_rms(y) for m in models for c, y in m.measured.items()}
     tests_before = _tests(models, runs, nominal, held, noise)
     have = {c for m in models for c in m.measured}
-    augmentations = [a for a in library.values() if set(a.channels) & have]
+    augmentations = [a for a in library.values() if set(a.channels) & have
+                     and (a.shows_in is None or any(map(a.shows_in, models)))]
     with _Workers(default_workers() if workers is None else workers) as pool:
         def each(function, items, *shared):
             return pool.map(function, items, *[[x] * len(items) for x in shared])

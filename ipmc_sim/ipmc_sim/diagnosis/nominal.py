@@ -86,9 +86,24 @@ class NominalRun:
         return out
 
     @cached_property
+    def command_only(self) -> np.ndarray:
+        """Grid samples whose input is the command: the recording did not log the voltage
+        at the strip there (what a driver did to it is not in the input)."""
+        logged = np.isfinite(self.model.recording.voltage_v)
+        return np.repeat(~logged, np.append(np.diff(self.index), 1))
+
+    def channels_of(self, result) -> Dict[str, np.ndarray]:
+        """Every compared channel of a simulation of this recording (the nominal run's, or
+        one with another voltage held on the grid)."""
+        out = self.channels_from_stress(result.stress_pa)
+        if 'current_a' in self.model.channels:
+            info = self.model.recording.info
+            current = (result.current_before_switch_a if info.current_sampled == 'before_switch'
+                       else result.current_a)
+            out['current_a'] = current[self.index]
+        return out
+
+    @cached_property
     def channels(self) -> Dict[str, np.ndarray]:
         """The nominal model's prediction of every compared channel."""
-        out = self.channels_from_stress(self.result.stress_pa)
-        if 'current_a' in self.model.channels:
-            out['current_a'] = self.current_a[self.index]
-        return out
+        return self.channels_of(self.result)

@@ -15,7 +15,11 @@ recordings; tests hold the two equal):
   exponentially with strain: the stress times exp(-beta |sigma / E|);
 * electrolysis_current: the current plus G_F sign(V) max(|V| - V_d, 0), bending nothing;
 * beam_inertia: the first bending mode (frequency, damping) before the laser;
-* sensor_delay: the laser reading delayed by delay_s.
+* sensor_delay: the laser reading delayed by delay_s;
+* driver_current_limit: over each sample the driver holds the command, or, when the
+  current at the switch would exceed current_limit_a, the voltage at which it equals
+  +-current_limit_a (the strip's circuit current; the Faradaic one of electrolysis_current
+  is not counted).
 """
 from dataclasses import dataclass, field
 import math
@@ -37,6 +41,7 @@ PARAMETERS = {
                              'decomposition_voltage_v': (0.0, 10.0)},
     'beam_inertia': {'frequency_hz': (0.01, 1e4), 'damping_ratio': (1e-3, 10.0)},
     'sensor_delay': {'delay_s': (0.0, 10.0)},
+    'driver_current_limit': {'current_limit_a': (1e-9, 1e3)},
 }
 VARIANTS = {'direction_asymmetry': ('by voltage sign', 'by bending direction'),
             'electrode_resistance_strain': ('resistance in proportion to strain',
@@ -166,6 +171,12 @@ class SampleAugmentations:
     def beam_mode(self) -> Optional[BeamMode]:
         b = self._get('beam_inertia')
         return None if b is None else BeamMode(b['frequency_hz'], b['damping_ratio'])
+
+    @property
+    def current_limit_a(self) -> Optional[float]:
+        """The driver's current limit [A] (None: it has none)."""
+        c = self._get('driver_current_limit')
+        return None if c is None else c['current_limit_a']
 
     @property
     def sensor_delay_s(self) -> float:

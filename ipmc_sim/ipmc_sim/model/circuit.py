@@ -59,6 +59,16 @@ class ElectrodeSection:
         G_ss = g * steady_conductivity_s_per_m
         return G_ss, G_f, G_s, C_f, C_s
 
+    def switch_current(self, voltage: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Current into the section [A] just after switching to `voltage` from capacitor
+        voltages x (2, n): I = d V + e . x of respond, at |V|."""
+        va = np.abs(voltage)
+        G_ss, G_f, G_s, _, _ = self.elements(va, steady_conductivity(self.params, va))
+        R = self.series_resistance_ohm
+        G_total = G_ss + G_f + G_s
+        D = 1.0 + R * G_total
+        return (G_total * voltage + (G_total * R - D) * (G_f * x[0] + G_s * x[1])) / D
+
     def respond(self, runs: Runs, x0: np.ndarray) -> SectionResponse:
         """Exact response to the held series `runs`, from capacitor voltages x0."""
         levels = runs.levels_v
@@ -143,6 +153,13 @@ class Circuit:
 
     def steady_conductivity(self, voltage_abs: np.ndarray) -> np.ndarray:
         return steady_conductivity(self.params, voltage_abs)
+
+    def switch_current(self, voltage: np.ndarray, clamped_x: np.ndarray,
+                       beam_x: np.ndarray) -> np.ndarray:
+        """Total current [A] just after switching to `voltage` from the capacitor voltages
+        of each section (2, n): what a driver sees at once."""
+        return (self.clamped.switch_current(voltage, clamped_x)
+                + self.beam.switch_current(voltage, beam_x))
 
 
 def electrode_resistance(geometry: Geometry, params: MaterialParameters) -> float:

@@ -31,3 +31,49 @@ class VoltageDriver:
                               f"at sample {k}")
         applied = np.clip(command_v, -self.limit_v, self.limit_v)
         return applied, applied != command_v
+
+
+ITERATIONS = 60            # of the bracketing solve, at most
+CURRENT_TOLERANCE = 1e-9   # of the limit: the current at the solved voltage
+
+
+def current_limited_voltage(command_v: np.ndarray, switch_current, limit_a: float,
+                            rail_v: float) -> np.ndarray:
+    """The voltage [V] a driver that limits its current to limit_a [A] holds over each
+    sample: the command where the current at the switch stays within the limit, else the
+    voltage within +-rail_v at which it is +-limit_a. `switch_current(voltage, index)`
+    gives the strip's current at the switch of the samples `index` for those voltages.
+    It rises with the voltage, so the answer lies between the command and the rail on the
+    far side; found there by regula falsi with the Illinois step (bracketed, superlinear)."""
+    command = np.atleast_1d(np.asarray(command_v, dtype=float))
+    out = command.copy()
+    current = switch_current(command, np.arange(command.size))
+    over = np.flatnonzero(np.abs(current) > limit_a)
+    if over.size == 0:
+        return out
+    rising = current[over] > 0
+    target = np.where(rising, limit_a, -limit_a)
+    # f = I - target: f(low) <= 0 <= f(high).
+    low = np.where(rising, -rail_v, command[over])
+    high = np.where(rising, command[over], rail_v)
+    f_low = switch_current(low, over) - target
+    f_high = switch_current(high, over) - target
+    f_low, f_high = np.minimum(f_low, 0.0), np.maximum(f_high, 0.0)   # a rail it cannot pass
+    side = np.zeros(over.size)                       # +1: high moved last, -1: low
+    x = high
+    for _ in range(ITERATIONS):
+        span = f_high - f_low
+        x = np.where(span > 0, (low * f_high - high * f_low) / np.where(span > 0, span, 1.0),
+                     0.5 * (low + high))
+        f = switch_current(x, over) - target
+        if np.all(np.abs(f) <= CURRENT_TOLERANCE * limit_a):
+            break
+        up = f > 0
+        # Illinois: when the same end moves twice, halve the other end's f.
+        f_low = np.where(up & (side > 0), 0.5 * f_low, f_low)
+        f_high = np.where(~up & (side < 0), 0.5 * f_high, f_high)
+        high, f_high = np.where(up, x, high), np.where(up, f, f_high)
+        low, f_low = np.where(up, low, x), np.where(up, f_low, f)
+        side = np.where(up, 1.0, -1.0)
+    out[over] = x
+    return out

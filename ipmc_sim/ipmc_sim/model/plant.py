@@ -97,6 +97,14 @@ class Plant:
         self.sensor = sensor
         self.allow_extrapolation = allow_extrapolation
 
+    @property
+    def rail_v(self) -> float:
+        """The largest |V| the plant can be held at [V]: the driver's limit, or the range
+        its parameters hold in (identified, or with allow_extrapolation their limit)."""
+        valid = (self.params.extrapolation_limit_v() if self.allow_extrapolation
+                 else self.params.identified_voltage_max_v)
+        return min(self.driver.limit_v, valid)
+
     def simulate(self, command_v, sample_period_s: float, state: Optional[PlantState] = None,
                  blocked_force: bool = False) -> SimulationResult:
         """Run the plant on a held input series [V] sampled every `sample_period_s` [s]."""
