@@ -132,7 +132,7 @@ def test_killed_recorder_leaves_a_recoverable_bag(tmp_path):
     ('plant_sim', 'ipmc_sim', 'parameters_file', 'no/such.yaml',
      "cannot read parameter file 'no/such.yaml'"),
     ('controller', 'ipmc_control', 'kp', -5.0, "'kp' must be in"),
-    ('controller', 'ipmc_control', 'anti_windup', 'none', "'anti_windup' must be one of"),
+    ('controller', 'ipmc_control', 'anti_windup', 'off', "'anti_windup' must be one of"),
 ])
 def test_bad_parameter_stops_node_at_startup(tmp_path, node, package, key, value, message):
     config = experiment_config(tmp_path, **{node: {key: value}})
