@@ -263,14 +263,25 @@ def _fit_job(aug: Augmentation, models, params, offsets, train, held, noise) -> 
 
 class _Workers:
     """map over a process pool, or in this process for one worker. forkserver: a fork of
-    a process that already runs BLAS threads can deadlock."""
+    a process that already runs BLAS threads can deadlock.
+
+    The workers run with one BLAS thread each (the variables are read when numpy loads,
+    so they are set before the pool starts them and put back after). Left to itself each
+    worker's OpenBLAS starts a thread per core, and with a worker per core the small
+    matrices of these fits spend more time handing work between threads than computing:
+    a benchmark case (sensor_delay, plain) took 73 s that way and 40 s with one thread."""
+
+    BLAS_THREADS = ('OMP_NUM_THREADS', 'OPENBLAS_NUM_THREADS', 'MKL_NUM_THREADS')
 
     def __init__(self, workers: int):
         self.workers = max(1, int(workers))
         self.pool = None
+        self.saved = {}
 
     def __enter__(self):
         if self.workers > 1:
+            self.saved = {k: os.environ.get(k) for k in self.BLAS_THREADS}
+            os.environ.update({k: '1' for k in self.BLAS_THREADS})
             self.pool = ProcessPoolExecutor(self.workers,
                                             mp_context=multiprocessing.get_context('forkserver'))
         return self
@@ -278,6 +289,11 @@ class _Workers:
     def __exit__(self, *exc):
         if self.pool is not None:
             self.pool.shutdown(cancel_futures=True)
+        for k, v in self.saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
     def map(self, function, *columns):
         if self.pool is None or len(columns[0]) <= 1:
