@@ -251,6 +251,23 @@ def test_the_drivers_clamp_counts_as_saturation(tmp_path):
     assert record.saturated_fraction == pytest.approx(result['saturated_fraction'], abs=0.01)
 
 
+def test_a_driver_that_reports_late_is_not_read_as_a_clamp(tmp_path):
+    """The emulated board reports what it applied a sample or two after the command. With
+    no clamp in reach (1 mm needs about 1 V of the 3 V) no sample is saturated; read
+    against the previous output alone, 96% of such a run's samples were (a changing
+    output and a late report never agree)."""
+    config = experiment_config(tmp_path, run_experiment={'duration_s': 10.0, 'reference': {
+        'kind': 'step', 'amplitude_m': 1.0e-3}})
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out'),
+                           '--emulate'], capture_output=True, text=True, cwd=REPO, timeout=180)
+    assert done.returncode == 0, done.stdout + done.stderr
+    result = json.loads((tmp_path / 'out' / 'result.json').read_text())
+    from ipmc_control.recorded_loops import read_loop_record
+    record = read_loop_record(result['bag_path'])
+    assert abs(record.output_v).max() < 2.9                     # the controller's own limit
+    assert result['saturated_fraction'] < 0.05, result
+
+
 def in_small_folder(folder, command, options):
     """`command` where `folder` is a tmpfs mounted with `options` (size=16k, ro)."""
     return ['unshare', '--mount', '--propagation', 'private', 'sh', '-c',
