@@ -74,6 +74,13 @@ class BlockedForceTable:
         return force
 
 
+def current_as_sampled(result, info) -> np.ndarray:
+    """A simulation's current [A] on the grid as the recording read it: before or after the
+    voltage change at each sample (RecordingInfo.current_sampled)."""
+    return (result.current_before_switch_a if info.current_sampled == 'before_switch'
+            else result.current_a)
+
+
 @dataclass(frozen=True)
 class RecordingModel:
     """One recording prepared for simulation: its input on a uniform grid and the samples
@@ -137,9 +144,7 @@ class RecordingModel:
         result = plant.simulate(self.input_v, self.sample_period_s)
         out = {}
         if 'current_a' in channels:
-            current = (result.current_before_switch_a if info.current_sampled == 'before_switch'
-                       else result.current_a)
-            out['current_a'] = current[self.grid_index]
+            out['current_a'] = current_as_sampled(result, info)[self.grid_index]
         if 'force_n' in channels:
             moment = result.moment_nm[self.grid_index]
             out['force_n'] = (force_table.force_n(moment, plant.beam) if force_table

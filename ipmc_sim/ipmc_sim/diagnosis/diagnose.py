@@ -269,7 +269,7 @@ class _Workers:
     so they are set before the pool starts them and put back after). Left to itself each
     worker's OpenBLAS starts a thread per core, and with a worker per core the small
     matrices of these fits spend more time handing work between threads than computing:
-    a benchmark case (sensor_delay, plain) took 73 s that way and 40 s with one thread."""
+    a benchmark case (sensor_delay, plain) took 73 s that way and 45 s with one thread."""
 
     BLAS_THREADS = ('OMP_NUM_THREADS', 'OPENBLAS_NUM_THREADS', 'MKL_NUM_THREADS')
 

@@ -7,7 +7,7 @@ from typing import Dict
 
 import numpy as np
 
-from ..calibration.predictions import BlockedForceTable, RecordingModel
+from ..calibration.predictions import BlockedForceTable, RecordingModel, current_as_sampled
 from ..model.coupling import coupling_input
 from ..model.parameters import MaterialParameters
 from ..model.plant import Plant
@@ -59,9 +59,7 @@ class NominalRun:
 
     @cached_property
     def current_a(self) -> np.ndarray:
-        info = self.model.recording.info
-        return (self.result.current_before_switch_a if info.current_sampled == 'before_switch'
-                else self.result.current_a)
+        return current_as_sampled(self.result, self.model.recording.info)
 
     @cached_property
     def coupling_input(self) -> ExponentialSegments:
@@ -97,10 +95,7 @@ class NominalRun:
         one with another voltage held on the grid)."""
         out = self.channels_from_stress(result.stress_pa)
         if 'current_a' in self.model.channels:
-            info = self.model.recording.info
-            current = (result.current_before_switch_a if info.current_sampled == 'before_switch'
-                       else result.current_a)
-            out['current_a'] = current[self.index]
+            out['current_a'] = current_as_sampled(result, self.model.recording.info)[self.index]
         return out
 
     @cached_property
