@@ -287,7 +287,7 @@ def test_a_second_experiment_is_refused_while_one_runs(tmp_path):
     from ipmc_interfaces.action import RunExperiment
 
     config = experiment_config(tmp_path)
-    with Graph(config, tmp_path):
+    with Graph(config, tmp_path) as graph:
         rclpy.init()
         node = rclpy.create_node('second_goal_test')
         try:
@@ -304,8 +304,11 @@ def test_a_second_experiment_is_refused_while_one_runs(tmp_path):
         finally:
             node.destroy_node()
             rclpy.try_shutdown()
+        logs = graph.log_tails()
     assert refused
-    assert done.result().status == 5               # the first ran on until cancelled
+    first_result = done.result()
+    # The first ran on until cancelled (5 = CANCELED); anything else says why in its message.
+    assert first_result.status == 5, f'{first_result.result.message}\n{logs}'
 
 
 def test_rig_script_loads_a_fitted_schedule_for_the_controller(tmp_path):
