@@ -4,7 +4,8 @@ An experiment file is a standard ROS 2 parameter file for the node `simulate`:
 
     simulate:
       ros__parameters:
-        parameters_file: materials/nafion_pt_table_2_2.yaml   # relative to this file
+        parameters_file: materials/nafion_pt_table_2_2.yaml   # relative to this file, or a
+                                                              # diagnose model.yaml
         geometry: {length_total_m: ..., length_clamped_m: ..., width_m: ..., thickness_m: ...}
         duration_s: 60.0
         output_rate_hz: 1000.0
@@ -23,10 +24,11 @@ from ipmc_common.geometry import Geometry
 from ipmc_common.parameter_files import read_yaml_file
 
 from . import inputs
+from .model.augmented import SampleAugmentations, load_model, simulate_augmented
 from .model.driver import VoltageDriver
 from .model.errors import ConfigError
-from .model.parameters import MaterialParameters, geometry_from_mapping, load_parameters
-from .model.plant import Plant
+from .model.parameters import MaterialParameters, geometry_from_mapping
+from .model.plant import Plant, SimulationResult
 from .model.sensor import LaserSensor
 
 NODE_NAME = 'simulate'
@@ -46,6 +48,8 @@ class Experiment:
     driver_limit_v: float
     blocked_force: bool
     allow_extrapolation: bool
+    # The physics a diagnosis added, when parameters_file is a diagnose model.yaml.
+    augmentations: SampleAugmentations = SampleAugmentations()
 
     def plant(self) -> Plant:
         return Plant(self.geometry, self.params, self.segment_length_m,
@@ -53,6 +57,14 @@ class Experiment:
 
     def command(self):
         return self.signal.sample(self.duration_s, self.output_rate_hz)
+
+    def run(self) -> SimulationResult:
+        """The plant's response to the experiment's input, augmentations applied."""
+        plant, h = self.plant(), 1.0 / self.output_rate_hz
+        if self.augmentations:
+            return simulate_augmented(plant, self.command(), h, self.augmentations,
+                                      blocked_force=self.blocked_force)
+        return plant.simulate(self.command(), h, blocked_force=self.blocked_force)
 
 
 class _Section:
@@ -163,7 +175,7 @@ def load_experiment(path) -> Experiment:
 
     base = path.parent
     parameters_file = base / top.text('parameters_file')
-    params = load_parameters(parameters_file)
+    params, augmentations = load_model(parameters_file)
     geometry = geometry_from_mapping('geometry', top.raw('geometry'))
     segment = top.number('segment_length_m', 0.0, geometry.length_beam_m, 'm', 1e-3)
     duration = top.number('duration_s', 0.0, 1e5, 's')
@@ -187,6 +199,7 @@ def load_experiment(path) -> Experiment:
         laser=laser,
         driver_limit_v=top.number('driver_limit_v', 0.0, _VOLT_MAX, 'V', _VOLT_MAX),
         blocked_force=top.boolean('blocked_force', True),
-        allow_extrapolation=top.boolean('allow_extrapolation', False))
+        allow_extrapolation=top.boolean('allow_extrapolation', False),
+        augmentations=SampleAugmentations(augmentations))
     top.finish()
     return experiment

@@ -1,6 +1,8 @@
 """The augmentations of a diagnosed model file, applied sample by sample by the simulated rig
 (model/augmented.py), against the diagnosis library's own whole-recording forms
-(diagnosis/augmentations.py): two implementations of each equation, which must agree."""
+(diagnosis/augmentations.py), and against simulate's whole-run form
+(model/augmented.py: simulate_augmented): implementations of each equation that must
+agree."""
 import math
 import pathlib
 
@@ -21,6 +23,7 @@ from ipmc_sim.model.augmented import (
     augmentation_from_mapping,
     augmentations_from_list,
     load_model,
+    simulate_augmented,
 )
 from ipmc_sim.model.parameters import load_parameters, parameters_to_mapping
 from ipmc_sim.model.plant import Plant
@@ -81,6 +84,40 @@ def test_the_rig_applies_each_augmentation_as_the_diagnosis_fits_it(params, key)
         assert change > 0.01 * np.max(np.abs(got)), channel
 
 
+@pytest.mark.parametrize('key', CASES)
+def test_a_whole_run_gets_what_the_rig_gives_sample_by_sample(params, key):
+    # simulate's form (the batch circuit, coupling and beam, the laser path run over the
+    # series) against the rig's (the scalar stepper, one held sample at a time).
+    aug = LIBRARY[key]
+    entry = AugmentationEntry(aug.name, aug.parameters_of(CASES[key]), aug.variant)
+    extra = SampleAugmentations((entry,))
+    v = inputs.Stairs((2.0, -2.5, 3.0, 0.0, -1.0), 6.0).sample(30.0, 1.0 / PERIOD)
+    plant = Plant(GEOMETRY, params, sensor=LaserSensor(LASER_M, 0.0), allow_extrapolation=True)
+    rig = SimulatedRig(plant, PERIOD, augmentations=extra)
+    samples = [rig.sample] + [rig.advance(vk) for vk in v[:-1]]
+    whole = simulate_augmented(plant, v, PERIOD, extra)
+    plain = plant.simulate(v, PERIOD)
+    # The rig reads at t_k what was held over the sample before: the voltage held, the
+    # current at its end (before the switch), the reading and the tip angle at t_k.
+    pairs = {'voltage': ([s.applied_voltage_v for s in samples[1:]], whole.voltage_v[:-1],
+                         plain.voltage_v[:-1]),
+             'current': ([s.current_a for s in samples[1:]], whole.current_before_switch_a[1:],
+                         plain.current_before_switch_a[1:]),
+             'reading': ([s.displacement_m for s in samples], whole.sensor_m, plain.sensor_m),
+             'tip angle': ([s.tip_angle_rad for s in samples], whole.tip_angle_rad,
+                           plain.tip_angle_rad)}
+    changed = []
+    for name, (rig_values, batch, nominal) in pairs.items():
+        rig_values = np.array(rig_values)
+        np.testing.assert_allclose(batch, rig_values, rtol=1e-6,
+                                   atol=1e-9 * np.max(np.abs(rig_values)), err_msg=name)
+        if np.max(np.abs(batch - nominal)) > 0.01 * np.max(np.abs(batch)):
+            changed.append(name)
+    assert changed, 'the augmentation changed nothing the rig reports'
+    np.testing.assert_allclose(whole.power_w, whole.voltage_v * whole.current_a)
+    assert np.array_equal(whole.clipped, whole.voltage_v != v)
+
+
 @pytest.mark.parametrize('key', LIBRARY)
 def test_whatever_diagnose_can_fit_a_model_file_accepts(key):
     # Every library member at both ends of its fitting range loads as a model file entry.
@@ -119,7 +156,7 @@ def test_a_model_file_drives_the_rig_and_only_the_rig(params, tmp_path):
     rig.reset()
     down = [rig.advance(-1.0).displacement_m for _ in range(100)][-1]
     assert down / up == pytest.approx(-0.5, rel=0.02)       # 3 um laser steps on ~1 mm
-    with pytest.raises(ConfigError, match='applied by the simulated rig only'):
+    with pytest.raises(ConfigError, match='applied by simulate and the simulated rig only'):
         load_parameters(path)
     # A mode or a delay set twice (by the file and by the rig's settings) is refused.
     both = _model_file(tmp_path, params, [{'name': 'beam_inertia', 'parameters': {

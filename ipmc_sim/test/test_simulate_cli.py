@@ -111,3 +111,41 @@ def test_other_signal_kinds(experiment_dir):
         'kind': 'pulse_train', 'amplitude_v': 3.0, 'period_s': 2.0, 'width_s': 0.5,
         'bipolar': True})).command()
     assert pulses[0] == 3.0 and pulses[15] == 0.0 and pulses[40] == -3.0 and pulses[80] == 3.0
+
+
+def _with_model_file(folder, entries):
+    """The experiment's material file turned into a diagnose model.yaml with `entries`."""
+    material = folder / 'materials' / 'nafion_pt_table_2_2.yaml'
+    doc = yaml.safe_load(material.read_text())
+    doc['augmentations'] = entries
+    (folder / 'materials' / 'model.yaml').write_text(yaml.safe_dump(doc))
+    return write(folder, parameters_file='materials/model.yaml')
+
+
+def test_a_diagnosed_model_file_is_simulated_with_its_physics(experiment_dir, plant, tmp_path):
+    # Electrolysis: G_F (|V| - V_d) more current on the 3 V step, bending nothing.
+    conductance, onset = 0.01, 1.5
+    config = _with_model_file(experiment_dir, [{'name': 'electrolysis_current', 'parameters': {
+        'conductance_s': conductance, 'decomposition_voltage_v': onset}}])
+    out = tmp_path / 'out'
+    assert simulate.main(['--config', str(config), '--out', str(out)]) == 0
+    summary = json.loads((out / 'summary.json').read_text())
+    direct = plant.simulate(np.full(100, 3.0), 0.05, blocked_force=True)
+    faradaic = conductance * (3.0 - onset)
+    assert summary['augmentations'] == ['electrolysis_current']
+    assert summary['final_current_a'] == pytest.approx(direct.current_a[-1] + faradaic,
+                                                       rel=1e-12)
+    assert summary['energy_j'] == pytest.approx(direct.energy_j + 3.0 * faradaic * 5.0,
+                                                rel=1e-12)
+    assert summary['final_tip_displacement_m'] == pytest.approx(
+        direct.tip_displacement_m[-1], rel=1e-12)
+
+
+def test_a_bad_augmentation_stops_simulate_before_writing(experiment_dir, tmp_path, capsys):
+    config = _with_model_file(experiment_dir, [{'name': 'electrolysis_current', 'parameters': {
+        'conductance_s': -1.0, 'decomposition_voltage_v': 1.5}}])
+    out = tmp_path / 'out'
+    assert simulate.main(['--config', str(config), '--out', str(out)]) == 2
+    assert 'augmentations[0].parameters.conductance_s must be in [0, 10]' in \
+        capsys.readouterr().err
+    assert not out.exists()

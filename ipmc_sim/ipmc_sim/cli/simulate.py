@@ -19,9 +19,7 @@ def _main(argv) -> int:
     args = parser.parse_args(argv)
     try:
         experiment = load_experiment(args.config)
-        plant = experiment.plant()
-        result = plant.simulate(experiment.command(), 1.0 / experiment.output_rate_hz,
-                                blocked_force=experiment.blocked_force)
+        result = experiment.run()
     except IpmcError as err:
         print(f'simulate: {err}', file=sys.stderr)
         return 2
@@ -35,6 +33,7 @@ def _main(argv) -> int:
         report.plot_result(out.file('signals.png'), result, experiment.source.name)
         data = report.summary(result)
         data['experiment'] = str(experiment.source)
+        data['augmentations'] = sorted(experiment.augmentations.by_name)
         out.write_json('summary.json', data)
         out.commit()
     except BaseException:

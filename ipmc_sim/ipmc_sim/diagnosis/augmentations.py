@@ -9,9 +9,8 @@ from typing import Callable, Dict, Optional, Tuple
 import numpy as np
 from scipy.signal import lfilter
 
-from ..model.driver import current_limited_voltage
+from ..model.driver import current_limited_input
 from ..model.dynamics import BeamMode
-from ..model.runs import Runs
 from .nominal import NominalRun
 
 
@@ -109,45 +108,15 @@ def _electrolysis(run: NominalRun, p) -> Dict[str, np.ndarray]:
     return {'current_a': run.current_a[run.index] + extra[run.index]}
 
 
-# The current-limit solve stops when the held voltage has settled to LIMIT_TOLERANCE_V:
-# each pass takes a share off what is left (at 100 Hz, a 3 V step of the identification
-# sample limited at 0.3 A: 0.33 V at the first pass, 5e-8 V at the eighth; at 10 Hz it
-# takes more). The current left unsettled, some 0.2 S times the tolerance, is far below a
-# current sensor's 0.2 mA noise and below what the fits' finite differences resolve.
-LIMIT_PASSES = 40
-LIMIT_TOLERANCE_V = 1e-10
-
-
 def current_limited_voltage_of(run: NominalRun, limit_a: float):
     """(voltage [V] held on the grid, its simulation) of a driver that limits its current
-    to limit_a [A] (model/driver.py), where the recording logged only the command.
-
-    The voltage held at a sample depends on the capacitor voltages there, which depend on
-    the voltages held before: each pass solves every sample from the capacitor voltages
-    of the last circuit run, then runs the circuit again (the rest of the plant is not
-    needed for that), until the voltages stop changing: a voltage held lower charges the
-    capacitors less, so later samples draw more."""
-    command = run.voltage_v
-    where = np.flatnonzero(run.command_only)
-    plant, h = run.plant, run.model.sample_period_s
-    clamped_x, beam_x = run.result.states[0], run.result.states[1]
-    voltage = command
-
-    def at_switch(v, index):
-        k = where[index]
-        return plant.circuit.switch_current(v, clamped_x[:, k], beam_x[:, k])
-    for _ in range(LIMIT_PASSES):
-        new = command.copy()
-        new[where] = current_limited_voltage(command[where], at_switch, limit_a, plant.rail_v)
-        settled = np.max(np.abs(new - voltage)) <= LIMIT_TOLERANCE_V
-        voltage = new
-        if settled:
-            break
-        circuit = plant.circuit.respond(Runs.of(voltage, h), np.zeros(2), np.zeros(2))
-        clamped_x, beam_x = circuit.clamped.states, circuit.beam.states
-    if np.array_equal(voltage, command):
+    to limit_a [A] (model/driver.py), where the recording logged only the command."""
+    voltage = current_limited_input(run.plant, run.voltage_v, run.model.sample_period_s,
+                                    limit_a, np.flatnonzero(run.command_only),
+                                    run.result.states[:2])
+    if np.array_equal(voltage, run.voltage_v):
         return voltage, run.result
-    return voltage, plant.simulate(voltage, h)
+    return voltage, run.plant.simulate(voltage, run.model.sample_period_s)
 
 
 def _current_limit(run: NominalRun, p) -> Dict[str, np.ndarray]:

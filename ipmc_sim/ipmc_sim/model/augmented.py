@@ -21,15 +21,19 @@ recordings; tests hold the two equal):
   +-current_limit_a (the strip's circuit current; the Faradaic one of electrolysis_current
   is not counted).
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import math
 from typing import Dict, Optional, Tuple
 
+import numpy as np
+
 from ipmc_common.parameter_files import read_yaml_file
 
-from .dynamics import BeamMode
+from .driver import current_limited_input
+from .dynamics import BeamMode, ReadingPath
 from .errors import ConfigError
 from .parameters import MaterialParameters, parameters_from_mapping
+from .plant import Plant, SimulationResult
 
 # name -> {parameter: (low, high)}: the ranges the diagnosis library fits within.
 PARAMETERS = {
@@ -123,49 +127,54 @@ def load_model(path) -> Tuple[MaterialParameters, Tuple[AugmentationEntry, ...]]
 
 
 class SampleAugmentations:
-    """What the augmentations do to one held sample of the rig (none: nothing)."""
+    """What the augmentations do to one held sample of the rig, or to every sample of a run
+    at once (arrays in, arrays out; none: nothing)."""
 
     def __init__(self, augmentations: Tuple[AugmentationEntry, ...] = ()):
         self.by_name = {a.name: a for a in augmentations}
 
+    def __bool__(self) -> bool:
+        return bool(self.by_name)
+
     def _get(self, name: str) -> Optional[AugmentationEntry]:
         return self.by_name.get(name)
 
-    def input_gain(self, voltage_v: float) -> float:
-        """Factor on the coupling input while `voltage_v` is held."""
+    def input_gain(self, voltage_v):
+        """Factor on the coupling input while `voltage_v` [V] is held."""
         a = self._get('direction_asymmetry')
         if a is None or a.variant != 'by voltage sign':
             return 1.0
-        return a['gain_positive'] if voltage_v >= 0 else a['gain_negative']
+        return np.where(np.asarray(voltage_v) >= 0, a['gain_positive'], a['gain_negative'])
 
-    def stress_gain(self, stress_pa: float, operating_time_s: float,
-                    youngs_modulus_pa: float) -> float:
+    def stress_gain(self, stress_pa, operating_time_s, youngs_modulus_pa: float):
         """Factor on the stress (so on the moment) at `operating_time_s` [s]."""
         gain = 1.0
         a = self._get('direction_asymmetry')
         if a is not None and a.variant == 'by bending direction':
-            gain *= a['gain_positive'] if stress_pa >= 0 else a['gain_negative']
+            gain = gain * np.where(np.asarray(stress_pa) >= 0, a['gain_positive'],
+                                   a['gain_negative'])
         c = self._get('electrode_resistance_strain')
         if c is not None:
-            strain = abs(stress_pa) / youngs_modulus_pa
+            strain = np.abs(stress_pa) / youngs_modulus_pa
             if c.variant == 'paths lost exponentially with strain':
-                gain *= math.exp(-c['strain_sensitivity'] * strain)
+                gain = gain * np.exp(-c['strain_sensitivity'] * strain)
             else:
-                gain /= 1.0 + c['strain_sensitivity'] * strain
+                gain = gain / (1.0 + c['strain_sensitivity'] * strain)
         d = self._get('dehydration_drift')
         if d is not None:
             tau = d['time_constant_s']
-            gain *= d['gain_at_start'] - d['rate_per_s'] * tau * -math.expm1(
-                -operating_time_s / tau)
+            gain = gain * (d['gain_at_start'] - d['rate_per_s'] * tau * -np.expm1(
+                -np.asarray(operating_time_s) / tau))
         return gain
 
-    def extra_current_a(self, voltage_v: float) -> float:
+    def extra_current_a(self, voltage_v):
         """Faradaic current at the held voltage [A]."""
         e = self._get('electrolysis_current')
         if e is None:
             return 0.0
-        over = abs(voltage_v) - e['decomposition_voltage_v']
-        return math.copysign(e['conductance_s'] * over, voltage_v) if over > 0 else 0.0
+        voltage_v = np.asarray(voltage_v)
+        over = np.maximum(np.abs(voltage_v) - e['decomposition_voltage_v'], 0.0)
+        return np.sign(voltage_v) * e['conductance_s'] * over
 
     @property
     def beam_mode(self) -> Optional[BeamMode]:
@@ -182,3 +191,37 @@ class SampleAugmentations:
     def sensor_delay_s(self) -> float:
         s = self._get('sensor_delay')
         return 0.0 if s is None else s['delay_s']
+
+
+def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
+                       augmentations: SampleAugmentations,
+                       blocked_force: bool = False) -> SimulationResult:
+    """Plant.simulate from rest with the physics a diagnosis added: what the simulated rig
+    does sample by sample (rig.py), over a whole run at once (`simulate` runs this). The
+    beam mode and the laser delay act on the laser reading only, as on the rig; the tip
+    and the blocked force stay quasi-static. Operating time (drying) starts at 0."""
+    h = sample_period_s
+    command_v = np.atleast_1d(np.asarray(command_v, dtype=float))
+    applied, clipped = plant.driver.apply(command_v)
+    voltage = applied
+    if augmentations.current_limit_a is not None:
+        voltage = current_limited_input(plant, applied, h, augmentations.current_limit_a)
+    result = plant.simulate(voltage, h, blocked_force=blocked_force,
+                            input_gain=augmentations.input_gain)
+    gain = np.broadcast_to(augmentations.stress_gain(
+        result.stress_pa, result.time_s, plant.params.youngs_modulus_pa), result.time_s.shape)
+    path = ReadingPath(augmentations.beam_mode or BeamMode(), augmentations.sensor_delay_s,
+                       0.0, h)
+    extra = np.broadcast_to(augmentations.extra_current_a(result.voltage_v),
+                            result.time_s.shape)
+    current = result.current_a + extra
+    return replace(
+        result, command_v=command_v, clipped=clipped | (voltage != applied),
+        current_a=current,
+        # The Faradaic current follows the voltage at once: before a switch, the last one's.
+        current_before_switch_a=result.current_before_switch_a + np.append(0.0, extra[:-1]),
+        power_w=result.voltage_v * current,
+        energy_j=result.energy_j + float(np.sum(result.voltage_v * extra) * h),
+        stress_pa=result.stress_pa * gain,
+        **plant.outputs_of_moment(result.moment_nm * gain, blocked_force,
+                                  None if path.passes_through else path.through))

@@ -113,6 +113,15 @@ class ReadingPath:
         self.history = deque([displacement_m] * (self.delay + 2), maxlen=self.delay + 2)
         self.filtered = displacement_m
 
+    def through(self, displacement_m: np.ndarray) -> np.ndarray:
+        """A whole series from rest at its first value: the first value as it is, then
+        every later one as advance() gives it."""
+        series = np.asarray(displacement_m, dtype=float)
+        if series.size == 0 or self.passes_through:
+            return series
+        self.reset(float(series[0]))
+        return np.array([series[0]] + [self.advance(float(y)) for y in series[1:]])
+
     def advance(self, displacement_m: float) -> float:
         """The next sample: quasi-static displacement at t_k+1 in, what reaches the laser's
         output at t_k+1 out (before noise). NaN (no reading) passes as NaN; the mode then

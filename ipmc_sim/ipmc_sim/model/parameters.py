@@ -164,9 +164,9 @@ def parameters_from_mapping(data, source: str = 'parameters') -> MaterialParamet
         raise ConfigError(f"{source}: must be a mapping, got {type(data).__name__}")
     if 'augmentations' in data:
         raise ConfigError(f"{source}: 'augmentations' (written by diagnose) are applied by "
-                          'the simulated rig only (plant_sim, the device emulator, the offline '
-                          'studies): here load the parameters.yaml beside it, which holds the '
-                          'same calibrated parameters without them')
+                          'simulate and the simulated rig only (plant_sim, the device emulator, '
+                          'the offline studies): here load the parameters.yaml beside it, '
+                          'which holds the same calibrated parameters without them')
     unknown = sorted(set(data) - set(_SCALARS) - set(_LINEAR) - _OTHER)
     if unknown:
         raise ConfigError(f"{source}: unknown key(s) {unknown}; accepted: "

@@ -25,6 +25,7 @@ from .driver import VoltageDriver
 from .errors import ConfigError
 from .parameters import MaterialParameters
 from .runs import Runs
+from .segments import ExponentialSegments
 from .sensor import LaserSensor
 
 
@@ -106,8 +107,11 @@ class Plant:
         return min(self.driver.limit_v, valid)
 
     def simulate(self, command_v, sample_period_s: float, state: Optional[PlantState] = None,
-                 blocked_force: bool = False) -> SimulationResult:
-        """Run the plant on a held input series [V] sampled every `sample_period_s` [s]."""
+                 blocked_force: bool = False, input_gain=None) -> SimulationResult:
+        """Run the plant on a held input series [V] sampled every `sample_period_s` [s].
+        `input_gain(voltage)` (optional) gives the factor on the coupling input while a
+        voltage is held (an electrode that gives more one way than the other,
+        model/augmented.py), as the stepper's `input_gain` does sample by sample."""
         h = sample_period_s
         if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
             raise ConfigError(f"'sample_period_s' must be in (0, inf) s, got {h!r}")
@@ -122,9 +126,12 @@ class Plant:
         runs = Runs.of(voltage, h)
         circuit = self.circuit.respond(runs, state.clamped_v, state.beam_v)
         u = coupling_input(circuit.beam.current_segments, self.geometry)
+        if input_gain is not None:
+            gain = np.broadcast_to(np.asarray(input_gain(runs.voltage), float),
+                                   runs.voltage.shape)
+            u = ExponentialSegments(u.constant * gain, u.amplitude * gain[None, :], u.rate)
         coupling_states, stress = self.coupling.respond(runs, u, state.coupling)
         moment = self.beam.moment_from_stress(stress)
-        tip_x, tip_y, tip_angle = self.beam.free_tip(moment)
         charge = (circuit.clamped.current_segments.integral(runs.duration_s)
                   + circuit.beam.current_segments.integral(runs.duration_s))
         current = circuit.current
@@ -148,12 +155,25 @@ class Plant:
             power_w=voltage * current,
             energy_j=float(np.sum(runs.voltage * charge)),
             stress_pa=stress,
-            moment_nm=moment,
-            tip_displacement_m=tip_y,
-            tip_angle_rad=tip_angle,
-            tip_x_m=tip_x,
-            sensor_m=self.sensor.measure(self.beam.shape(moment)) if self.sensor else None,
-            blocked_force_n=self.beam.blocked_force(moment) if blocked_force else None,
             states=(circuit.clamped.states, circuit.beam.states, coupling_states),
             beam=self.beam,
+            **self.outputs_of_moment(moment, blocked_force),
         )
+
+    def outputs_of_moment(self, moment_nm: np.ndarray, blocked_force: bool = False,
+                          reading=None) -> dict:
+        """The beam's outputs of an induced moment series [N m], by SimulationResult field:
+        moment, free tip, laser reading (None without a laser), blocked force (None unless
+        asked). `reading(displacement)` (optional) maps the quasi-static displacement at
+        the laser to what reaches its output (a beam mode, a delay: model/dynamics.py),
+        before the laser's noise."""
+        tip_x, tip_y, tip_angle = self.beam.free_tip(moment_nm)
+        sensor = None
+        if self.sensor is not None:
+            curve = self.beam.shape(moment_nm)
+            sensor = (self.sensor.measure(curve) if reading is None else
+                      self.sensor.observe(reading(curve.displacement_at_x(
+                          self.sensor.position_m))))
+        return {'moment_nm': moment_nm, 'tip_displacement_m': tip_y, 'tip_angle_rad': tip_angle,
+                'tip_x_m': tip_x, 'sensor_m': sensor,
+                'blocked_force_n': self.beam.blocked_force(moment_nm) if blocked_force else None}
