@@ -40,6 +40,16 @@ class SectionResponse:
     current_segments: ExponentialSegments  # exact current over every run of held voltage [A]
 
 
+def node_equation(G_ss, G_f, G_s, R):
+    """The section's outputs in its capacitor voltages x = [v_f, v_s], from the node equation
+    at the polymer (series resistance R, conductances G_ss, G_f, G_s; floats or arrays):
+    V_sec = v_gain V + w . x and I = d V + e . x. Returns (v_gain, w0, w1, d, e0, e1)."""
+    G_total = G_ss + G_f + G_s
+    D = 1.0 + R * G_total
+    w0, w1 = R * G_f / D, R * G_s / D
+    return 1.0 / D, w0, w1, G_total / D, G_total * w0 - G_f, G_total * w1 - G_s
+
+
 class ElectrodeSection:
     """One section: R_series, then R_ss || (R_f + C_f) || (R_s + C_s) across the polymer."""
 
@@ -64,28 +74,20 @@ class ElectrodeSection:
         voltages x (2, n): I = d V + e . x of respond, at |V|."""
         va = np.abs(voltage)
         G_ss, G_f, G_s, _, _ = self.elements(va, steady_conductivity(self.params, va))
-        R = self.series_resistance_ohm
-        G_total = G_ss + G_f + G_s
-        D = 1.0 + R * G_total
-        return (G_total * voltage + (G_total * R - D) * (G_f * x[0] + G_s * x[1])) / D
+        _, _, _, d, e0, e1 = node_equation(G_ss, G_f, G_s, self.series_resistance_ohm)
+        return d * voltage + e0 * x[0] + e1 * x[1]
 
     def respond(self, runs: Runs, x0: np.ndarray) -> SectionResponse:
         """Exact response to the held series `runs`, from capacitor voltages x0."""
         levels = runs.levels_v
         G_ss, G_f, G_s, C_f, C_s = self.elements(levels, steady_conductivity(self.params, levels))
         R = self.series_resistance_ohm
-        G_branches = np.stack([G_f, G_s])                 # (2, levels)
-        rate = G_branches / np.stack([C_f, C_s])          # 1 / (R C) per branch [1/s]
-        D = 1.0 + R * (G_ss + G_f + G_s)
-        # Section voltage V_sec = v_gain V + v_state . x (node equation at the polymer).
-        v_gain = 1.0 / D
-        v_state = R * G_branches / D
+        rate = np.stack([G_f / C_f, G_s / C_s])           # 1 / (R C) per branch [1/s]
+        # Section voltage V_sec = v_gain V + v_state . x, current I = d V + e . x.
+        v_gain, w0, w1, d, e0, e1 = node_equation(G_ss, G_f, G_s, R)
+        v_state, e = np.stack([w0, w1]), np.stack([e0, e1])
         # Branch k: C_k dv_k/dt = G_k (V_sec - v_k).
         A = rate[:, None, :] * (v_state[None, :, :] - np.eye(2)[:, :, None])
-        # Current into the section: I = G_total V_sec - G_branches . x.
-        G_total = G_ss + G_f + G_s
-        d = G_total * v_gain
-        e = G_total * v_state - G_branches
         lam = lti.eigenvalues_2x2(A, 'electrode section')
         P = lti.spectral_projectors(A, lam)
         # Steady state for a held V: capacitors charged to V_sec = V / (1 + R G_ss).

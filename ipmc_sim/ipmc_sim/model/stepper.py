@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .circuit import ElectrodeSection, steady_conductivity
+from .circuit import ElectrodeSection, node_equation, steady_conductivity
 from .coupling import Coupling, coupling_input
 from .errors import ConfigError, ModelError
 from .plant import Plant, PlantState
@@ -64,13 +64,10 @@ def _section(section: ElectrodeSection, v, x, h):
     G_ss, G_f, G_s, C_f, C_s = (float(q) for q in section.elements(
         va, steady_conductivity(section.params, va)))
     R = section.series_resistance_ohm
-    G_total = G_ss + G_f + G_s
-    D = 1.0 + R * G_total
-    w0, w1 = R * G_f / D, R * G_s / D            # V_sec = V / D + w . x
+    _, w0, w1, d, e0, e1 = node_equation(G_ss, G_f, G_s, R)
     r0, r1 = G_f / C_f, G_s / C_s
     l0, l1, P = _modes(r0 * (w0 - 1.0), r0 * w1, r1 * w0, r1 * (w1 - 1.0),
                        'electrode section')
-    d, e0, e1 = G_total / D, G_total * w0 - G_f, G_total * w1 - G_s
     x_ss = v / (1.0 + R * G_ss)
     p0, p1 = _project(P, x[0] - x_ss, x[1] - x_ss)
     E0, E1 = math.exp(l0 * h), math.exp(l1 * h)
