@@ -37,8 +37,8 @@ CASES = {   # library key -> parameter values
     'dehydration_drift': (2e-3, 20.0, 1.1),
     'direction_asymmetry/by voltage sign': (1.0, 0.6),
     'direction_asymmetry/by bending direction': (1.2, 0.7),
-    'electrode_resistance_strain/resistance in proportion to strain': (300.0,),
-    'electrode_resistance_strain/paths lost exponentially with strain': (300.0,),
+    'electrode_resistance_strain/resistance in proportion to strain': (300.0, 0.5),
+    'electrode_resistance_strain/paths lost exponentially with strain': (300.0, 0.5),
     'electrolysis_current': (0.01, 1.5),
     'beam_inertia': (0.8, 0.3),
     'sensor_delay': (0.25,),
@@ -116,6 +116,42 @@ def test_a_whole_run_gets_what_the_rig_gives_sample_by_sample(params, key):
     assert changed, 'the augmentation changed nothing the rig reports'
     np.testing.assert_allclose(whole.power_w, whole.voltage_v * whole.current_a)
     assert np.array_equal(whole.clipped, whole.voltage_v != v)
+
+
+@pytest.mark.parametrize('variant', ['resistance in proportion to strain',
+                                     'paths lost exponentially with strain'])
+def test_a_blocked_strip_cracks_by_its_own_strain_in_the_library_and_in_simulate(params,
+                                                                                 variant):
+    # The library on a blocked recording and simulate's blocked force, with the blocked
+    # strain ratio r: the two agree, and r acts on the force only.
+    aug = LIBRARY[f'electrode_resistance_strain/{variant}']
+    v = inputs.Stairs((2.0, -2.5, 3.0, 0.0, -1.0), 6.0).sample(30.0, 1.0 / PERIOD)
+    t = np.arange(v.size) * PERIOD
+    info = RecordingInfo(condition='blocked', sample_rate_hz=1.0 / PERIOD, geometry=GEOMETRY)
+    model = RecordingModel.of('blocked', Recording.of(t, info, voltage_v=v,
+                                                      force_n=np.zeros(v.size)))
+    run = NominalRun(model, params, 0.0)
+    plant = Plant(GEOMETRY, params, sensor=LaserSensor(LASER_M, 0.0), allow_extrapolation=True)
+    forces, readings = {}, {}
+    for ratio in (1.0, 0.4):
+        values = (300.0, ratio)
+        extra = SampleAugmentations((AugmentationEntry(aug.name, aug.parameters_of(values),
+                                                       aug.variant),))
+        whole = simulate_augmented(plant, v, PERIOD, extra, blocked_force=True)
+        library = aug.apply(run, np.array(values))['force_n']
+        # The library's force comes from its tabulated F(M) (error below 1e-10 of F).
+        np.testing.assert_allclose(whole.blocked_force_n[model.grid_index], library,
+                                   rtol=1e-6, atol=1e-9 * np.max(np.abs(library)))
+        forces[ratio], readings[ratio] = library, whole.sensor_m
+    assert np.max(np.abs(forces[0.4])) > 1.02 * np.max(np.abs(forces[1.0]))   # less lost
+    np.testing.assert_array_equal(readings[0.4], readings[1.0])                # free: same
+
+
+def test_a_model_file_from_before_the_blocked_ratio_loads_with_ratio_one():
+    entry = augmentation_from_mapping({'name': 'electrode_resistance_strain',
+                                       'variant': 'resistance in proportion to strain',
+                                       'parameters': {'strain_sensitivity': 50.0}}, 'old')
+    assert entry.values == {'strain_sensitivity': 50.0, 'blocked_strain_ratio': 1.0}
 
 
 @pytest.mark.parametrize('key', LIBRARY)

@@ -8,6 +8,7 @@ from ipmc_recordings.csv_format import write_csv_recording
 from ipmc_recordings.recording import Recording
 import numpy as np
 import pytest
+import yaml
 
 from ipmc_common.geometry import Geometry
 from ipmc_sim.calibration.predictions import RecordingModel
@@ -19,6 +20,7 @@ from ipmc_sim.diagnosis.diagnose import (
     block_mask,
     diagnose,
     noise_rms,
+    why_not_kept,
 )
 from ipmc_sim.model.plant import Plant, PlantState
 from ipmc_sim.model.stepper import step
@@ -141,6 +143,25 @@ def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path):
     down = [rig.advance(-1.0).displacement_m for _ in range(200)][-1]
     assert -down / up == pytest.approx(0.8, abs=0.03)
     assert load_parameters(out / 'parameters.yaml') == params_file
+    # simulate runs the same file: a -1 V step ends 20% short of a +1 V one.
+    from ipmc_sim.cli import simulate
+    finals = []
+    for volts in (1.0, -1.0):
+        experiment = tmp_path / f'step_{volts:+g}.yaml'
+        experiment.write_text(yaml.safe_dump({'simulate': {'ros__parameters': {
+            'parameters_file': str(out / 'model.yaml'),
+            'geometry': {'length_total_m': SAMPLE.length_total_m,
+                         'length_clamped_m': SAMPLE.length_clamped_m,
+                         'width_m': SAMPLE.width_m, 'thickness_m': SAMPLE.thickness_m},
+            'duration_s': 20.0, 'output_rate_hz': 10.0,
+            'input': {'kind': 'step', 'amplitude_v': volts},
+            'laser': {'position_m': LASER_M}}}}))
+        assert simulate.main(['--config', str(experiment), '--out',
+                              str(tmp_path / f'sim_{volts:+g}')]) == 0
+        summary = json.loads((tmp_path / f'sim_{volts:+g}' / 'summary.json').read_text())
+        assert summary['augmentations'] == ['direction_asymmetry']
+        finals.append(summary['final_tip_displacement_m'])
+    assert -finals[1] / finals[0] == pytest.approx(0.8, abs=0.03)
 
 
 def test_bad_input_is_refused_before_anything_runs(tmp_path, capsys):
@@ -159,9 +180,10 @@ def test_cracking_electrodes_hidden_by_the_calibration_are_found_again(params, s
     # neither strain form scores; calibrated with Table 2.2 from the initial parameters (the
     # second round of diagnose) the exponential one ranks first, its sensitivity near
     # 1 / 2%, and the held-out NRMSE of both channels falls by more than half (the
-    # benchmark's goal). Named or not: the force keeps about 4 noise RMS of 34, more than
-    # the criterion lets pass (the free reading's strain and the model's sigma / E differ
-    # by a percent or so at 3 V).
+    # benchmark's goal). Named or not: the displacement keeps about 3 noise RMS of 29 and
+    # the force 2.6 of 31, more than the criterion lets pass (the arc's curvature of the
+    # free reading and the model's sigma / E differ by a percent or so at 3 V); then the
+    # report says which channel stopped it.
     half, critical = SAMPLE.thickness_m / 2.0, 0.02
     rigidity = strip.youngs_modulus_pa * SAMPLE.second_moment_m4
 
@@ -181,6 +203,13 @@ def test_cracking_electrodes_hidden_by_the_calibration_are_found_again(params, s
         before = d.heldout_nrmse_before[channel]
         assert _channel_nrmse(d.models, best.predictions, held, channel) < 0.5 * before
     assert d.verdict in ('electrode_resistance_strain', 'unexplained')
+    if d.verdict == 'unexplained':
+        why = why_not_kept(d)
+        assert d.closest.augmentation.key == best.augmentation.key and why['significant']
+        assert not all(row['explained'] for row in why['channels'].values())
+        assert all(row['rms_after'] < row['rms_before'] for row in why['channels'].values())
+    else:
+        assert d.closest is None
 
 
 def _current_limited(params, limit_a):

@@ -80,18 +80,30 @@ def _surface_strain(run: NominalRun) -> np.ndarray:
     return np.abs(run.result.stress_pa) / run.params.youngs_modulus_pa
 
 
+def _electrode_strain_of(run: NominalRun, blocked_ratio: float) -> np.ndarray:
+    """The strain the electrodes see: |sigma| / E on a free strip; on a blocked one that
+    times a ratio of its own. A stop takes the bending away (the curvature it leaves runs
+    from -M / 2EI at the clamp to M / EI at the tip for a point stop at the tip), and how
+    much of the free strip's strain the electrodes keep depends on where they crack and on
+    how the stop holds the strip, which the quasi-static model does not say."""
+    strain = _surface_strain(run)
+    return strain * blocked_ratio if run.model.recording.info.condition == 'blocked' else strain
+
+
 def _electrode_strain(run: NominalRun, p) -> Dict[str, np.ndarray]:
     # Platinum electrodes crack as the strip bends: their sheet resistance rises with the
     # surface strain, less of the current reaches the strip's far part, and the stress
     # falls. Resistance rising in proportion to the strain, R (1 + beta |eps|), passes a
     # current (so a stress) divided by the same factor.
-    return run.channels_from_stress(run.result.stress_pa / (1.0 + p[0] * _surface_strain(run)))
+    return run.channels_from_stress(
+        run.result.stress_pa / (1.0 + p[0] * _electrode_strain_of(run, p[1])))
 
 
 def _electrode_cracks(run: NominalRun, p) -> Dict[str, np.ndarray]:
     # The same physics when each increment of strain opens cracks across a fixed share of
     # the conducting paths left (a film breaking up): the stress times exp(-beta |eps|).
-    return run.channels_from_stress(run.result.stress_pa * np.exp(-p[0] * _surface_strain(run)))
+    return run.channels_from_stress(
+        run.result.stress_pa * np.exp(-p[0] * _electrode_strain_of(run, p[1])))
 
 
 def _electrolysis(run: NominalRun, p) -> Dict[str, np.ndarray]:
@@ -171,6 +183,9 @@ def _sensor_delay(run: NominalRun, p) -> Dict[str, np.ndarray]:
     return {'displacement_m': np.interp(t - d, t, y, left=y[0])}
 
 
+# The sensitivity beta to the strain, and the share of a free strip's strain a blocked
+# one's electrodes see (1: as much).
+STRAIN_PARAMETERS = ('strain_sensitivity', 'blocked_strain_ratio')
 STRAIN_SIGNATURE = ('displacement and force residual against the response, growing faster '
                     'than its size and the same both ways (largest at the largest '
                     'deflection, whatever the voltage that made it); current nearly '
@@ -205,13 +220,13 @@ LIBRARY = {a.key: a for a in (
     Augmentation('electrode_resistance_strain',
                  'electrode resistance rising with curvature (cracking platinum), so less '
                  'actuation at large deflection',
-                 STRAIN_SIGNATURE, ('strain_sensitivity',), (30.0,), (1e-2,), (1e5,),
+                 STRAIN_SIGNATURE, STRAIN_PARAMETERS, (30.0, 1.0), (1e-2, 0.1), (1e5, 3.0),
                  ('displacement_m', 'force_n'), _electrode_strain,
                  variant='resistance in proportion to strain', absorbed=True),
     Augmentation('electrode_resistance_strain',
                  'electrode resistance rising with curvature (cracks opening across the '
                  'platinum film), so less actuation at large deflection',
-                 STRAIN_SIGNATURE, ('strain_sensitivity',), (30.0,), (1e-2,), (1e5,),
+                 STRAIN_SIGNATURE, STRAIN_PARAMETERS, (30.0, 1.0), (1e-2, 0.1), (1e5, 3.0),
                  ('displacement_m', 'force_n'), _electrode_cracks,
                  variant='paths lost exponentially with strain', absorbed=True),
     Augmentation('electrolysis_current',

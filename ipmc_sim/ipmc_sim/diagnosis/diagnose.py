@@ -122,6 +122,10 @@ class Diagnosis:
     masks: Dict[str, np.ndarray] = field(default_factory=dict)
     models: List[RecordingModel] = field(default_factory=list)
     runs: List[NominalRun] = field(default_factory=list)
+    # When nothing is kept: the leading candidate and its held-out residual tests (why it
+    # was not kept: not significant, or a channel it changes not explained).
+    closest: Candidate = None
+    closest_tests: Dict[str, ChannelTest] = field(default_factory=dict)
 
 
 def _segments(model, run, residual, keep, noise) -> List[Segment]:
@@ -440,11 +444,29 @@ def _choose(diagnosis: Diagnosis, refitted: List[Candidate], candidates) -> bool
         if best.score > SCORE_MIN and explained:
             diagnosis.verdict, diagnosis.mismatch_found = best.augmentation.name, True
             diagnosis.chosen, diagnosis.tests_after = best, tests_after
+            diagnosis.closest, diagnosis.closest_tests = None, {}
             for c in diagnosis.heldout_nrmse_before:
                 diagnosis.heldout_nrmse_after[c] = _channel_nrmse(
                     diagnosis.models, best.predictions, held, c)
             return True
+        diagnosis.closest, diagnosis.closest_tests = best, tests_after
     return False
+
+
+def why_not_kept(diagnosis: Diagnosis) -> Dict[str, object]:
+    """Why the closest candidate was not kept: its score against SCORE_MIN, and per channel
+    it changes the held-out RMS [noise units] before and after and whether that counts as
+    explained (_explained)."""
+    best = diagnosis.closest
+    channels = {}
+    for c in best.augmentation.channels:
+        if c in diagnosis.closest_tests and c in diagnosis.tests_before:
+            before, after = diagnosis.tests_before[c], diagnosis.closest_tests[c]
+            channels[c] = {'rms_before': before.rms, 'rms_after': after.rms,
+                           'passes_after': after.passes,
+                           'explained': _explained(before.rms, after.rms)}
+    return {'significant': best.score > SCORE_MIN, 'score_min': SCORE_MIN,
+            'noise_ratio': NOISE_RATIO, 'excess_left': EXCESS_LEFT, 'channels': channels}
 
 
 def better_of(held_fits, refits):

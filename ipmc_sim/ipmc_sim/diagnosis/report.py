@@ -7,7 +7,7 @@ import yaml
 
 from ..calibration.report import json_number
 from ..model.parameters import parameters_to_mapping
-from .diagnose import Candidate, Diagnosis
+from .diagnose import Candidate, Diagnosis, why_not_kept
 from .residual_tests import window_list
 
 FORMAT = 'ipmc-diagnosis-1'
@@ -62,7 +62,20 @@ def diagnosis_document(d: Diagnosis, model_file: str) -> dict:
                         'wall_s': round(cal.wall_s, 3)},
         'noise': {f'{name}/{c}': json_number(v) for (name, c), v in d.noise.items()},
         'model_file': model_file,
+        'closest': _closest(d),
     }
+
+
+def _closest(d: Diagnosis):
+    """The leading candidate that was not kept, and why (None when one was kept, or none
+    was fitted)."""
+    if d.chosen is not None or d.closest is None:
+        return None
+    why = why_not_kept(d)
+    return {'name': d.closest.augmentation.name, 'variant': d.closest.augmentation.variant,
+            'score': json_number(d.closest.score), 'significant': why['significant'],
+            'channels': {c: {k: (json_number(v) if isinstance(v, float) else v)
+                             for k, v in row.items()} for c, row in why['channels'].items()}}
 
 
 def plot_channel_tests(d: Diagnosis, channel: str, path):
@@ -185,6 +198,20 @@ def report_markdown(d: Diagnosis, document: dict, pictures: Dict[str, str]) -> s
                   'std error |', '|---|---|---|']
         lines += [f"| {k} | {v['value']:.5g} | {_fmt(v['std_error'])} |"
                   for k, v in e['parameters'].items()]
+    elif d.closest is not None:
+        why = why_not_kept(d)
+        lines += [f'Closest candidate: {d.closest.augmentation.key} (score '
+                  f"{d.closest.score:.4g} BIC), not kept: "
+                  + ('its score is not significant (at most '
+                     f"{why['score_min']:g})" if not why['significant'] else
+                     'a channel it changes is not explained after it (a held-out RMS of at '
+                     f"most {why['noise_ratio']:g} x noise, or at most "
+                     f"{100 * why['excess_left']:g}% of the excess over the noise left)")
+                  + '.', '', '| channel | RMS before | RMS after | tests pass after | '
+                  'explained |', '|---|---|---|---|---|']
+        lines += [f"| {c} | {r['rms_before']:.3g} | {r['rms_after']:.3g} | "
+                  f"{'yes' if r['passes_after'] else 'no'} | "
+                  f"{'yes' if r['explained'] else 'no'} |" for c, r in why['channels'].items()]
     lines += ['', '## Held-out NRMSE per channel', '', '| channel | nominal | after |',
               '|---|---|---|']
     for c, v in d.heldout_nrmse_before.items():

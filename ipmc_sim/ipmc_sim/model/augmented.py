@@ -11,8 +11,9 @@ recordings; tests hold the two equal):
 * direction_asymmetry, by voltage sign: the coupling input times g+ (V >= 0) or g-;
   by bending direction: the stress times g+ (stress >= 0) or g-;
 * electrode_resistance_strain, resistance in proportion to strain: the stress divided by
-  1 + beta |sigma / E| (cracking electrodes at the surface strain sigma / E); paths lost
-  exponentially with strain: the stress times exp(-beta |sigma / E|);
+  1 + beta eps (cracking electrodes at the surface strain eps = |sigma / E| of a free
+  strip, r |sigma / E| of a blocked one); paths lost exponentially with strain: the
+  stress times exp(-beta eps);
 * electrolysis_current: the current plus G_F sign(V) max(|V| - V_d, 0), bending nothing;
 * beam_inertia: the first bending mode (frequency, damping) before the laser;
 * sensor_delay: the laser reading delayed by delay_s;
@@ -40,13 +41,17 @@ PARAMETERS = {
     'dehydration_drift': {'rate_per_s': (0.0, 10.0), 'time_constant_s': (0.1, 1e9),
                           'gain_at_start': (0.0, 10.0)},
     'direction_asymmetry': {'gain_positive': (0.0, 10.0), 'gain_negative': (0.0, 10.0)},
-    'electrode_resistance_strain': {'strain_sensitivity': (0.0, 1e6)},
+    'electrode_resistance_strain': {'strain_sensitivity': (0.0, 1e6),
+                                    'blocked_strain_ratio': (0.0, 10.0)},
     'electrolysis_current': {'conductance_s': (0.0, 10.0),
                              'decomposition_voltage_v': (0.0, 10.0)},
     'beam_inertia': {'frequency_hz': (0.01, 1e4), 'damping_ratio': (1e-3, 10.0)},
     'sensor_delay': {'delay_s': (0.0, 10.0)},
     'driver_current_limit': {'current_limit_a': (1e-9, 1e3)},
 }
+# Parameters a model file may leave out (written before they existed), with the value that
+# keeps the physics as it was.
+OPTIONAL = {'electrode_resistance_strain': {'blocked_strain_ratio': 1.0}}
 VARIANTS = {'direction_asymmetry': ('by voltage sign', 'by bending direction'),
             'electrode_resistance_strain': ('resistance in proportion to strain',
                                             'paths lost exponentially with strain')}
@@ -83,6 +88,8 @@ def augmentation_from_mapping(entry, where: str) -> AugmentationEntry:
                           f"{', '.join(repr(v) for v in VARIANTS[name])}, got {variant!r}")
     ranges = PARAMETERS[name]
     given = entry.get('parameters')
+    if isinstance(given, dict):
+        given = {**OPTIONAL.get(name, {}), **given}
     if not isinstance(given, dict) or set(given) != set(ranges):
         raise ConfigError(f"{where}.parameters: {name} takes exactly {sorted(ranges)}, got "
                           f"{sorted(given) if isinstance(given, dict) else given!r}")
@@ -146,8 +153,10 @@ class SampleAugmentations:
             return 1.0
         return np.where(np.asarray(voltage_v) >= 0, a['gain_positive'], a['gain_negative'])
 
-    def stress_gain(self, stress_pa, operating_time_s, youngs_modulus_pa: float):
-        """Factor on the stress (so on the moment) at `operating_time_s` [s]."""
+    def stress_gain(self, stress_pa, operating_time_s, youngs_modulus_pa: float,
+                    blocked: bool = False):
+        """Factor on the stress (so on the moment) at `operating_time_s` [s], of a free
+        strip or (`blocked`) of one held at the tip."""
         gain = 1.0
         a = self._get('direction_asymmetry')
         if a is not None and a.variant == 'by bending direction':
@@ -156,6 +165,8 @@ class SampleAugmentations:
         c = self._get('electrode_resistance_strain')
         if c is not None:
             strain = np.abs(stress_pa) / youngs_modulus_pa
+            if blocked:
+                strain = strain * c['blocked_strain_ratio']
             if c.variant == 'paths lost exponentially with strain':
                 gain = gain * np.exp(-c['strain_sensitivity'] * strain)
             else:
@@ -199,7 +210,8 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
     """Plant.simulate from rest with the physics a diagnosis added: what the simulated rig
     does sample by sample (rig.py), over a whole run at once (`simulate` runs this). The
     beam mode and the laser delay act on the laser reading only, as on the rig; the tip
-    and the blocked force stay quasi-static. Operating time (drying) starts at 0."""
+    and the blocked force stay quasi-static (the blocked force with a blocked strip's
+    electrode strain). Operating time (drying) starts at 0."""
     h = sample_period_s
     command_v = np.atleast_1d(np.asarray(command_v, dtype=float))
     applied, clipped = plant.driver.apply(command_v)
@@ -208,8 +220,11 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
         voltage = current_limited_input(plant, applied, h, augmentations.current_limit_a)
     result = plant.simulate(voltage, h, blocked_force=blocked_force,
                             input_gain=augmentations.input_gain)
-    gain = np.broadcast_to(augmentations.stress_gain(
-        result.stress_pa, result.time_s, plant.params.youngs_modulus_pa), result.time_s.shape)
+    def stress_gain(blocked):
+        return np.broadcast_to(augmentations.stress_gain(
+            result.stress_pa, result.time_s, plant.params.youngs_modulus_pa, blocked),
+            result.time_s.shape)
+    gain = stress_gain(False)
     path = ReadingPath(augmentations.beam_mode or BeamMode(), augmentations.sensor_delay_s,
                        0.0, h)
     extra = np.broadcast_to(augmentations.extra_current_a(result.voltage_v),
@@ -223,5 +238,8 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
         power_w=result.voltage_v * current,
         energy_j=result.energy_j + float(np.sum(result.voltage_v * extra) * h),
         stress_pa=result.stress_pa * gain,
-        **plant.outputs_of_moment(result.moment_nm * gain, blocked_force,
-                                  None if path.passes_through else path.through))
+        **{**plant.outputs_of_moment(result.moment_nm * gain, False,
+                                     None if path.passes_through else path.through),
+           # Held at the tip, cracking electrodes see a blocked strip's strain.
+           'blocked_force_n': plant.beam.blocked_force(result.moment_nm * stress_gain(True))
+           if blocked_force else None})
