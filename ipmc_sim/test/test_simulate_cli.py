@@ -149,3 +149,28 @@ def test_a_bad_augmentation_stops_simulate_before_writing(experiment_dir, tmp_pa
     assert 'augmentations[0].parameters.conductance_s must be in [0, 10]' in \
         capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_laser_delay_delays_the_reading_and_is_named_when_there_is_no_laser(
+        experiment_dir, tmp_path, capsys):
+    entries = [{'name': 'sensor_delay', 'parameters': {'delay_s': 0.5}}]
+    config = _with_model_file(experiment_dir, entries)
+    doc = yaml.safe_load(config.read_text())
+    doc['simulate']['ros__parameters'].pop('laser', None)
+    config.write_text(yaml.safe_dump(doc))
+    assert simulate.main(['--config', str(config), '--out', str(tmp_path / 'no_laser')]) == 0
+    assert 'sensor_delay act(s) on the laser reading only' in capsys.readouterr().err
+    # With a laser the reading is the quasi-static one 0.5 s (10 samples at 20 Hz) late.
+    config = _with_model_file(experiment_dir, entries)
+    doc = yaml.safe_load(config.read_text())
+    doc['simulate']['ros__parameters']['laser'] = {'position_m': 0.015}
+    config.write_text(yaml.safe_dump(doc))
+    assert simulate.main(['--config', str(config), '--out', str(tmp_path / 'laser')]) == 0
+    assert capsys.readouterr().err == ''
+    with (tmp_path / 'laser' / 'signals.csv').open() as f:
+        rows = list(csv.DictReader(f))
+    exp = load_experiment(config)
+    plain = exp.plant().simulate(exp.command(), 0.05)
+    reading = np.array([float(r['sensor_displacement_m']) for r in rows])
+    np.testing.assert_allclose(reading[10:], plain.sensor_m[:-10], rtol=1e-9)
+    assert np.all(reading[:10] == plain.sensor_m[0])

@@ -20,6 +20,12 @@ def _main(argv) -> int:
     try:
         experiment = load_experiment(args.config)
         result = experiment.run()
+        reading_only = sorted({'beam_inertia', 'sensor_delay'}
+                              & set(experiment.augmentations.by_name))
+        if reading_only and experiment.laser is None:
+            print(f"simulate: {', '.join(reading_only)} act(s) on the laser reading only, and "
+                  "the experiment has no 'laser': the outputs are the quasi-static ones",
+                  file=sys.stderr)
     except IpmcError as err:
         print(f'simulate: {err}', file=sys.stderr)
         return 2
