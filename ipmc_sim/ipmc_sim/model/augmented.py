@@ -218,8 +218,9 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
     voltage = applied
     if augmentations.current_limit_a is not None:
         voltage = current_limited_input(plant, applied, h, augmentations.current_limit_a)
-    result = plant.simulate(voltage, h, blocked_force=blocked_force,
-                            input_gain=augmentations.input_gain)
+    # The beam's outputs are worked out below from the augmented moment: the blocked force
+    # (a solve per sample) is not asked of the plain run.
+    result = plant.simulate(voltage, h, input_gain=augmentations.input_gain)
     def stress_gain(blocked):
         return np.broadcast_to(augmentations.stress_gain(
             result.stress_pa, result.time_s, plant.params.youngs_modulus_pa, blocked),
