@@ -15,16 +15,18 @@ import math
 from ipmc_recordings.csv_format import write_csv_recording
 import numpy as np
 import pytest
+from scipy.optimize._numdiff import approx_derivative
 import yaml
 
 from ipmc_common.errors import ConfigError
 from ipmc_common.geometry import Geometry
-from ipmc_sim.calibration.fit import calibrate, relative_errors
+from ipmc_sim.calibration.fit import calibrate, forward_differences, relative_errors
 from ipmc_sim.calibration.parametrization import Parametrization, values_at
 from ipmc_sim.calibration.predictions import BlockedForceTable, RecordingModel
 from ipmc_sim.calibration.synthetic import scaled_parameters, step_recordings, synthetic_recording
 from ipmc_sim.model.parameters import parameters_from_mapping
 from ipmc_sim.model.plant import Plant
+from ipmc_sim.parallel import Workers
 
 SAMPLE = Geometry(0.024, 0.005, 0.010, 0.0007)
 LASER_M = 0.017
@@ -302,3 +304,54 @@ def test_an_extension_coordinate_the_recordings_do_not_see_is_held_at_its_fitted
         for c in m.channels:
             assert extended.fit_nrmse[m.name][c] == pytest.approx(plain.fit_nrmse[m.name][c],
                                                                   rel=1e-4)
+
+
+class _Quadratic:
+    """The duck type forward_differences reads: residuals, a counted call, its last point."""
+
+    def __init__(self):
+        self.evaluations, self.last = 0, None
+
+    def residuals(self, x):
+        return np.array([x[0] ** 2 * x[1], np.sin(x[1]) + x[2] ** 3, x[0] * x[2]])
+
+    def __call__(self, x):
+        self.evaluations += 1
+        self.last = (np.array(x, float), self.residuals(x))
+        return self.last[1]
+
+
+def test_forward_differences_are_scipys_two_point_inside_and_at_the_bounds():
+    # scipy's own '2-point' is the independent reference: the parallel Jacobian must take
+    # the same points (forward, backward where the step would leave the bounds, clipped
+    # to the room there is) for a fit to go the same way with or without it.
+    f = _Quadratic()
+    low, high = np.array([-2.0, -1.0, 0.0]), np.array([1.0, 3.0, 1e-9])
+    for x in (np.array([0.5, -0.3, 5e-10]), np.array([1.0 - 1e-9, 3.0, 0.0])):
+        expected = approx_derivative(f.residuals, x, method='2-point', bounds=(low, high))
+        f.evaluations = 0
+        J = forward_differences(f, x, (low, high), map)
+        assert np.array_equal(J, expected)
+        assert f.evaluations == 1 + x.size      # f0 (no call at x before) and a point each
+        analytic = np.array([[2 * x[0] * x[1], x[0] ** 2, 0.0],
+                             [0.0, np.cos(x[1]), 3 * x[2] ** 2],
+                             [x[2], 0.0, x[0]]])
+        assert np.allclose(J, analytic, atol=1e-6)
+    f(x)                     # the residuals at x known: they are not evaluated again
+    f.evaluations = 0
+    forward_differences(f, x, (low, high), map)
+    assert f.evaluations == x.size
+
+
+def test_a_calibration_differenced_in_worker_processes_ends_where_one_process_ends(
+        known, params):
+    # The Jacobians' points evaluated two workers at a time: the same fit, step by step.
+    _, recordings, _, _ = known
+    free = models_of({k: r for k, r in recordings.items() if k.startswith('free')})
+    alone = calibrate(free, params, max_evaluations=200)
+    with Workers(2) as workers:
+        assert workers.differences is not None
+        shared = calibrate(free, params, max_evaluations=200,
+                           differences=workers.differences)
+    assert [s.evaluations for s in shared.stages] == [s.evaluations for s in alone.stages]
+    np.testing.assert_allclose(shared.theta, alone.theta, rtol=1e-9, atol=0)

@@ -144,6 +144,7 @@ class Objective:
         # next stages, cannot be simulated any more.
         self.levels_v = np.unique(np.concatenate([np.abs(m.input_v) for m in models]))
         self.evaluations = 0
+        self.last = None             # (x, residuals) of the last counted evaluation
         self.size = sum(int(np.isfinite(m.measured[c]).sum()) for m in models
                         for c in self._channels_of(m))
 
@@ -165,7 +166,14 @@ class Objective:
         return self.extension.predict(model, params, theta[n:], channels)
 
     def __call__(self, x) -> np.ndarray:
+        """The residuals at x, counted, and kept as the f0 of the Jacobian taken there."""
         self.evaluations += 1
+        f = self.residuals(x)
+        self.last = (np.array(x, float), f)
+        return f
+
+    def residuals(self, x) -> np.ndarray:
+        """The residuals at x (not counted: the Jacobian's points, evaluated elsewhere)."""
         theta = self.theta(x)
         try:
             Coupling(self.parametrization.to_params(theta[:len(self.parametrization.names)])
@@ -200,13 +208,50 @@ def spread_weights(models) -> Dict[tuple, float]:
     return out
 
 
-def _solve(objective: Objective, x0, bounds, max_evaluations):
+def forward_differences(objective: Objective, x, bounds, evaluate_all) -> np.ndarray:
+    """The Jacobian of `objective` at x by forward differences taken as scipy's '2-point'
+    takes them (step sqrt(eps) max(1, |x|), of the sign of x, turned back where it would
+    leave the bounds), its points evaluated by `evaluate_all(function, points)`, a map-like
+    that may run them in other processes (parallel.Workers.differences)."""
+    x = np.asarray(x, float)
+    low, high = bounds
+    if objective.last is not None and np.array_equal(objective.last[0], x):
+        f0 = objective.last[1]
+    else:
+        f0 = objective(x)
+    h = math.sqrt(np.finfo(float).eps) * np.where(x >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(x))
+    to_low, to_high = x - low, high - x
+    outside = (x + h < low) | (x + h > high)
+    fits = np.abs(h) <= np.maximum(to_low, to_high)
+    h = np.where(outside & fits, -h, h)
+    h = np.where(~fits, np.where(to_high >= to_low, to_high, -to_low), h)
+    points = []
+    for j in range(x.size):
+        point = x.copy()
+        point[j] = x[j] + h[j]
+        points.append(point)
+    columns = list(evaluate_all(objective.residuals, points))
+    objective.evaluations += len(points)
+    # Row by row, then transposed, as scipy lays it out: the same memory order gives the
+    # trust-region solve the same rounding, so the fit takes the same path as without
+    # `differences`.
+    J_transposed = np.empty((x.size, f0.size))
+    for j, f in enumerate(columns):
+        J_transposed[j] = (f - f0) / ((x[j] + h[j]) - x[j])
+    return J_transposed.T
+
+
+def _solve(objective: Objective, x0, bounds, max_evaluations, differences=None):
     """least_squares within a budget of model evaluations: scipy's max_nfev leaves out the
-    len(x0) evaluations of each finite-difference Jacobian, so it is set per iteration."""
+    len(x0) evaluations of each finite-difference Jacobian, so it is set per iteration.
+    `differences` (optional): the map-like forward_differences evaluates the Jacobians'
+    points with; without it scipy takes the same differences in this process."""
     low, high = bounds
     iterations = max(3, max_evaluations // (len(x0) + 1))
-    return least_squares(objective, x0, bounds=(low, high), method='trf', x_scale=1.0,
-                         max_nfev=iterations, xtol=1e-10, ftol=FTOL, gtol=1e-10)
+    jac = '2-point' if differences is None else (
+        lambda x: forward_differences(objective, x, (low, high), differences))
+    return least_squares(objective, x0, jac=jac, bounds=(low, high), method='trf',
+                         x_scale=1.0, max_nfev=iterations, xtol=1e-10, ftol=FTOL, gtol=1e-10)
 
 
 def _statistics(J: np.ndarray, residual: np.ndarray):
@@ -246,9 +291,11 @@ def _simulates(models, params) -> bool:
 
 def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
               holdout: Sequence[RecordingModel] = (), max_evaluations: int = 2000,
-              extension: Optional[Extension] = None) -> Calibration:
+              extension: Optional[Extension] = None, differences=None) -> Calibration:
     """Fit Table 2.2 (and the extension's coordinates, with the stage of its channel) to
-    `models`; predict `holdout` with the result."""
+    `models`; predict `holdout` with the result. `differences` (optional): a map-like for
+    the finite-difference Jacobians' points (parallel.Workers.differences; the recordings
+    and the extension are then sent to other processes, so they must pickle)."""
     start = time.perf_counter()
     if not models:
         raise ValueError('calibrate needs at least one recording to fit')
@@ -283,7 +330,8 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
         reached += free
         t0 = time.perf_counter()
         objective = Objective(models, par, theta, free, stage.channels, weights, extension)
-        fit = _solve(objective, theta[free], (low_all[free], high_all[free]), max_evaluations)
+        fit = _solve(objective, theta[free], (low_all[free], high_all[free]), max_evaluations,
+                     differences)
         theta = objective.theta(fit.x)
         stages.append(StageResult(stage.name, [names[i] for i in free],
                                   list(stage.channels), float(fit.cost),
@@ -314,7 +362,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
             objective = Objective(models, par, theta, free, channels, joint_weights,
                                   extension)
             fit = _solve(objective, theta[free], (low_all[free], high_all[free]),
-                         max_evaluations)
+                         max_evaluations, differences)
             theta = objective.theta(fit.x)
             stages.append(StageResult('joint', [names[i] for i in free], channels,
                                       float(fit.cost), objective.evaluations,

@@ -20,14 +20,13 @@
    and all refitted ones ranked again. Otherwise `none`, or `unexplained` when the nominal
    residual is not noise.
 
-Steps 4 and 5 are independent fits, run on `workers` processes (each recording and the
-nominal result are sent to them; nothing is shared).
+The fits run on `workers` processes (ipmc_sim.parallel; the recordings and the nominal
+result are sent to them, nothing is shared): step 4's are independent and shared out
+whole; the calibrations of steps 2 and 5 run one at a time, each sharing out the
+evaluations of its finite-difference Jacobians.
 """
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 import math
-import multiprocessing
-import os
 from typing import Dict, List, Sequence
 
 import numpy as np
@@ -37,6 +36,7 @@ from ..calibration.fit import Calibration, Extension, _statistics, calibrate
 from ..calibration.predictions import RecordingModel, nrmse
 from ..model.errors import ModelError
 from ..model.parameters import MaterialParameters
+from ..parallel import Workers
 from .augmentations import LIBRARY, Augmentation
 from .nominal import NominalRun
 from .residual_tests import ChannelTest, Segment, test_channel
@@ -265,52 +265,21 @@ def _fit_job(aug: Augmentation, models, params, offsets, train, held, noise) -> 
     return fit_candidate(aug, models, runs, nominal, train, held, noise)
 
 
-class _Workers:
-    """map over a process pool, or in this process for one worker. forkserver: a fork of
-    a process that already runs BLAS threads can deadlock.
+@dataclass(frozen=True)
+class _AugmentedPrediction:
+    """Extension.predict of an augmentation: the nominal run, then the augmentation on it
+    (a class, not a closure: calibrate sends it to the processes that difference it)."""
 
-    The workers run with one BLAS thread each (the variables are read when numpy loads,
-    so they are set before the pool starts them and put back after). Left to itself each
-    worker's OpenBLAS starts a thread per core, and with a worker per core the small
-    matrices of these fits spend more time handing work between threads than computing:
-    a benchmark case (sensor_delay, plain) took 73 s that way and 45 s with one thread."""
+    aug: Augmentation
+    own: np.ndarray
+    x_all: np.ndarray
+    offsets: Dict[str, float]
 
-    BLAS_THREADS = ('OMP_NUM_THREADS', 'OPENBLAS_NUM_THREADS', 'MKL_NUM_THREADS')
-
-    def __init__(self, workers: int):
-        self.workers = max(1, int(workers))
-        self.pool = None
-        self.saved = {}
-
-    def __enter__(self):
-        if self.workers > 1:
-            self.saved = {k: os.environ.get(k) for k in self.BLAS_THREADS}
-            os.environ.update({k: '1' for k in self.BLAS_THREADS})
-            self.pool = ProcessPoolExecutor(self.workers,
-                                            mp_context=multiprocessing.get_context('forkserver'))
-        return self
-
-    def __exit__(self, *exc):
-        if self.pool is not None:
-            self.pool.shutdown(cancel_futures=True)
-        for k, v in self.saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
-    def map(self, function, *columns):
-        if self.pool is None or len(columns[0]) <= 1:
-            return [function(*args) for args in zip(*columns)]
-        return list(self.pool.map(function, *columns))
-
-
-def default_workers() -> int:
-    """The cores this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:            # not on Linux
-        return os.cpu_count() or 1
+    def __call__(self, model, params, x, channels):
+        run = NominalRun(model, params, self.offsets[model.name])
+        out = dict(run.channels)
+        out.update(self.aug.apply(run, _values_at(self.aug, self.own, self.x_all, x)))
+        return {c: out[c] for c in channels}
 
 
 def extension_of(aug: Augmentation, start, offsets: Dict[str, float]) -> Extension:
@@ -318,32 +287,26 @@ def extension_of(aug: Augmentation, start, offsets: Dict[str, float]) -> Extensi
     positive ones), the overall gain held at 1 where K takes it over, joining the first
     stage that compares one of its channels."""
     own, x_all = _with_table(aug, start)
-
-    def predict(model, params, x, channels):
-        run = NominalRun(model, params, offsets[model.name])
-        out = dict(run.channels)
-        out.update(aug.apply(run, _values_at(aug, own, x_all, x)))
-        return {c: out[c] for c in channels}
-
     low, high = _to_x(aug, aug.low)[own], _to_x(aug, aug.high)[own]
     x0 = np.clip(x_all[own], low + 1e-6 * (high - low), high - 1e-6 * (high - low))
     return Extension(tuple(aug.parameters[j] for j in own), x0, low, high, aug.channels,
-                     predict)
+                     _AugmentedPrediction(aug, own, x_all, dict(offsets)))
 
 
 def refit_with(candidate: Candidate, start: MaterialParameters, models, offsets, train,
-               held, noise) -> Candidate:
+               held, noise, differences=None) -> Candidate:
     """The model with the candidate calibrated on the training blocks like the nominal one
     (its parameters join the stage of its channel, then the joint fit), from `start`: the
     nominal calibration absorbed part of the effect (a lower K for a strip that dries, a
     larger a for a current that splits water), so held fixed it cannot be undone. `start`
     is the nominal result (its stages are then short) or, for a candidate the nominal
-    entries absorbed whole, the initial parameters."""
+    entries absorbed whole, the initial parameters. `differences`: calibrate's."""
     aug = candidate.augmentation
     by_name = dict(zip([m.name for m in models], offsets))
     extension = extension_of(aug, candidate.values, by_name)
     cal = calibrate([_masked(m, train[m.name]) for m in models], start,
-                    max_evaluations=STAGE_EVALUATIONS, extension=extension)
+                    max_evaluations=STAGE_EVALUATIONS, extension=extension,
+                    differences=differences)
     own, x_all = _with_table(aug, candidate.values)
     values = _values_at(aug, own, x_all, cal.extension_values)
     std_x = np.zeros(len(aug.parameters))          # the held overall gain: exact
@@ -357,27 +320,26 @@ def refit_with(candidate: Candidate, start: MaterialParameters, models, offsets,
 
 def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
              block_s: float = BLOCK_S, library=LIBRARY, workers: int = None) -> Diagnosis:
-    """`workers`: processes for the candidates' fits (default: the cores available). They
-    start by forkserver and import the caller's main module: a script calling diagnose
-    with more than one needs the usual `if __name__ == '__main__':` guard."""
+    """`workers`: processes for the fits (default: the cores available). They start by
+    forkserver and import the caller's main module: a script calling diagnose with more
+    than one needs the usual `if __name__ == '__main__':` guard."""
     models = list(models)
     train = {m.name: block_mask(m.recording.time_s, block_s) for m in models}
     held = {m.name: ~train[m.name] for m in models}
-    cal = calibrate([_masked(m, train[m.name]) for m in models], initial,
-                    max_evaluations=STAGE_EVALUATIONS)
-    offsets = operating_offsets(models)
-    runs = [NominalRun(m, cal.params, off) for m, off in zip(models, offsets)]
-    nominal = {m.name: run.channels for m, run in zip(models, runs)}
-    noise = {(m.name, c): noise_rms(y) for m in models for c, y in m.measured.items()}
-    tests_before = _tests(models, runs, nominal, held, noise)
-    have = {c for m in models for c in m.measured}
-    augmentations = [a for a in library.values() if set(a.channels) & have
-                     and (a.shows_in is None or any(map(a.shows_in, models)))]
-    with _Workers(default_workers() if workers is None else workers) as pool:
-        def each(function, items, *shared):
-            return pool.map(function, items, *[[x] * len(items) for x in shared])
-        candidates = each(_fit_job, augmentations, models, cal.params, offsets, train, held,
-                          noise)
+    with Workers(workers) as pool:
+        cal = calibrate([_masked(m, train[m.name]) for m in models], initial,
+                        max_evaluations=STAGE_EVALUATIONS, differences=pool.differences)
+        offsets = operating_offsets(models)
+        runs = [NominalRun(m, cal.params, off) for m, off in zip(models, offsets)]
+        nominal = {m.name: run.channels for m, run in zip(models, runs)}
+        noise = {(m.name, c): noise_rms(y) for m in models for c, y in m.measured.items()}
+        tests_before = _tests(models, runs, nominal, held, noise)
+        have = {c for m in models for c in m.measured}
+        augmentations = [a for a in library.values() if set(a.channels) & have
+                         and (a.shows_in is None or any(map(a.shows_in, models)))]
+        candidates = pool.map(_fit_job, augmentations,
+                              *[[x] * len(augmentations)
+                                for x in (models, cal.params, offsets, train, held, noise)])
         candidates.sort(key=lambda c: -c.score)
         # The leaders (the MAX_REFITS best with Table 2.2 held) are calibrated with Table
         # 2.2, then ranked again: the nominal calibration may have absorbed part of an
@@ -392,13 +354,18 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         before = _chi2(models, nominal, held, noise)
         n_held = int(sum(np.sum(held[m.name] & np.isfinite(y)) for m in models
                          for y in m.measured.values()))
-        def scored(refits):
+
+        def refitted_from(start, chosen):
+            # One at a time, each sharing its Jacobians' evaluations over the workers: one
+            # refit can take five times another's, and shared out whole they would leave
+            # a core idle while the longest ends alone.
+            refits = [refit_with(c, start, models, offsets, train, held, noise,
+                                 pool.differences) for c in chosen]
             for r in refits:
                 r.score = before - r.chi2_heldout - len(r.augmentation.parameters) * math.log(
                     n_held)
             return refits
-        refitted = better_of(leaders, scored(each(refit_with, leaders, cal.params, models,
-                                                  offsets, train, held, noise)))
+        refitted = better_of(leaders, refitted_from(cal.params, leaders))
         if not _choose(diagnosis, refitted, candidates):
             # None of the leaders explains it: the candidates a calibration can hide (the
             # nominal entries took part or all of their effect, so their held fits score
@@ -408,9 +375,8 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
             hidden = [replace(c, values=np.array(c.augmentation.initial, float))
                       for c in candidates if c.augmentation.absorbed
                       and set(c.augmentation.channels) & failing]
-            more = scored(each(refit_with, hidden, initial, models, offsets, train, held,
-                               noise))
-            _choose(diagnosis, _best_per_key(refitted + more), candidates)
+            _choose(diagnosis, _best_per_key(refitted + refitted_from(initial, hidden)),
+                    candidates)
     if not diagnosis.mismatch_found and any(t.rms > NOISE_RATIO for t in tests_before.values()):
         diagnosis.verdict, diagnosis.mismatch_found = 'unexplained', True
     if diagnosis.chosen is None:

@@ -1,0 +1,94 @@
+"""Worker processes for fits: whole independent fits (Workers.map), or the points of one
+fit's finite-difference Jacobians (Workers.differences, for calibration.fit).
+
+One long fit among a few short ones leaves a core idle when whole fits are shared out
+(a diagnose case refitting three candidates on two cores waits 60 s for the longest,
+alone); the columns of a Jacobian are always many and alike, so a fit's evaluations are
+shared evenly, and the fit ends as it would in one process: the same points, the same
+arithmetic."""
+from concurrent.futures import ProcessPoolExecutor
+import multiprocessing
+import os
+from typing import Callable, List, Optional
+
+from threadpoolctl import threadpool_limits
+
+
+def default_workers() -> int:
+    """The cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:            # not on Linux
+        return os.cpu_count() or 1
+
+
+def _evaluate_each(function: Callable, points: list) -> list:
+    return [function(x) for x in points]
+
+
+class Workers:
+    """A process pool, or this process alone for one worker. forkserver: a fork of a process
+    that already runs BLAS threads can deadlock.
+
+    The workers run with one BLAS thread each (the variables are read when numpy loads,
+    so they are set before the pool starts them and put back after). Left to itself each
+    worker's OpenBLAS starts a thread per core, and with a worker per core the small
+    matrices of these fits spend more time handing work between threads than computing:
+    a benchmark case (sensor_delay, plain) took 73 s that way and 45 s with one thread.
+    This process keeps one BLAS thread too while the pool is open: between its own calls
+    (a fit's trust-region step) OpenBLAS's threads spin waiting for more, on the cores
+    the workers are differencing on (a refit with its Jacobians shared out took 50 s so,
+    37 s with one thread)."""
+
+    BLAS_THREADS = ('OMP_NUM_THREADS', 'OPENBLAS_NUM_THREADS', 'MKL_NUM_THREADS')
+
+    def __init__(self, workers: Optional[int] = None):
+        self.workers = max(1, int(default_workers() if workers is None else workers))
+        self.pool = None
+        self.saved = {}
+        self.blas_limit = None
+
+    def __enter__(self):
+        if self.workers > 1:
+            self.saved = {k: os.environ.get(k) for k in self.BLAS_THREADS}
+            os.environ.update({k: '1' for k in self.BLAS_THREADS})
+            self.pool = ProcessPoolExecutor(self.workers,
+                                            mp_context=multiprocessing.get_context('forkserver'))
+            self.blas_limit = threadpool_limits(limits=1, user_api='blas')
+        return self
+
+    def __exit__(self, *exc):
+        if self.blas_limit is not None:
+            self.blas_limit.restore_original_limits()
+            self.blas_limit = None
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
+            self.pool = None
+        for k, v in self.saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+    def map(self, function: Callable, *columns) -> list:
+        """[function(*args) for args in zip(*columns)], one call per task."""
+        if self.pool is None or len(columns[0]) <= 1:
+            return [function(*args) for args in zip(*columns)]
+        return list(self.pool.map(function, *columns))
+
+    @property
+    def differences(self) -> Optional[Callable]:
+        """A map-like for a fit's finite differences (calibrate(differences=...)), or None
+        in one process. It sends the function once per worker with its share of the
+        points, not once per point: the function carries the recordings (megabytes)."""
+        return None if self.pool is None else self._map_in_shares
+
+    def _map_in_shares(self, function: Callable, points) -> List:
+        points = list(points)
+        shares = min(self.workers, len(points))
+        if shares <= 1:
+            return [function(x) for x in points]
+        bounds = [round(k * len(points) / shares) for k in range(shares + 1)]
+        futures = [self.pool.submit(_evaluate_each, function, points[a:b])
+                   for a, b in zip(bounds, bounds[1:])]
+        return [f for future in futures for f in future.result()]
