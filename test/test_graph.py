@@ -360,8 +360,12 @@ def test_the_result_carries_the_samples_the_bag_holds(tmp_path):
                                       lambda f: feedback.append(f.feedback.samples_done))
             done = handle.get_result_async()
             rclpy.spin_until_future_complete(node, done, timeout_sec=60)
-            end = time.monotonic() + 0.5
-            while time.monotonic() < end:
+            # The last feedback and the closing status are topics and the result a service
+            # reply: the result can come first. Wait for both, up to 5 s (a loaded suite
+            # once left the last feedback out of a fixed 0.5 s).
+            end = time.monotonic() + 5.0
+            while time.monotonic() < end and not (
+                    feedback and feedback[-1] == 200 and statuses and statuses[-1].closed):
                 rclpy.spin_once(node, timeout_sec=0.05)
             result = done.result().result
         finally:
