@@ -360,12 +360,10 @@ def test_the_result_carries_the_samples_the_bag_holds(tmp_path):
                                       lambda f: feedback.append(f.feedback.samples_done))
             done = handle.get_result_async()
             rclpy.spin_until_future_complete(node, done, timeout_sec=60)
-            # The last feedback and the closing status are topics and the result a service
-            # reply: the result can come first. Wait for both, up to 5 s (a loaded suite
-            # once left the last feedback out of a fixed 0.5 s).
+            # The closing status is a topic and the result a service reply: the result can
+            # come first. Wait for the status, up to 5 s.
             end = time.monotonic() + 5.0
-            while time.monotonic() < end and not (
-                    feedback and feedback[-1] == 200 and statuses and statuses[-1].closed):
+            while time.monotonic() < end and not (statuses and statuses[-1].closed):
                 rclpy.spin_once(node, timeout_sec=0.05)
             result = done.result().result
         finally:
@@ -380,9 +378,12 @@ def test_the_result_carries_the_samples_the_bag_holds(tmp_path):
     np.testing.assert_array_equal(record.saturated, ctrl['saturated'].astype(bool))
     np.testing.assert_allclose(record.time_s, np.arange(200) * 0.1, atol=1e-9)   # lockstep
     assert result.cost_j == pytest.approx(record.cost_j, rel=1e-12)
-    assert feedback == sorted(feedback) and feedback[-1] == 200
     ours = [s for s in statuses if s.bag_path == result.bag_path]
     assert ours and ours[-1].closed and ours[-1].complete and ours[-1].controller_states == 200
+    # Feedback rises with the recorder's count. The last of it (200) is not required: the
+    # runner sends it just before the result, and rclpy's action client drops the feedback
+    # of a goal whose result it already has (the suite twice saw it end at 59 and 157).
+    assert feedback and feedback == sorted(feedback) and 0 <= feedback[-1] <= 200
     assert ours[-1].cost_j == pytest.approx(result.cost_j, rel=1e-12)
 
 
