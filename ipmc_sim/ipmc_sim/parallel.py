@@ -38,7 +38,7 @@ class Workers:
     This process keeps one BLAS thread too while the pool is open: between its own calls
     (a fit's trust-region step) OpenBLAS's threads spin waiting for more, on the cores
     the workers are differencing on (a refit with its Jacobians shared out took 50 s so,
-    37 s with one thread)."""
+    34 s with one thread: the asymmetry case, plain, seed 0, alone)."""
 
     BLAS_THREADS = ('OMP_NUM_THREADS', 'OPENBLAS_NUM_THREADS', 'MKL_NUM_THREADS')
 
