@@ -16,7 +16,7 @@ from ipmc_common.geometry import Geometry
 from ipmc_common.settings import Setting, check_settings, defaults
 
 from .model.augmented import SampleAugmentations, load_model
-from .model.driver import VoltageDriver, current_limited_voltage
+from .model.driver import VoltageDriver, current_limited_voltage, dead_band
 from .model.dynamics import MEDIA, BeamMode, ReadingPath, first_mode
 from .model.plant import Plant, PlantState
 from .model.sensor import LaserSensor
@@ -44,6 +44,9 @@ RIG_SETTINGS = {
     'laser_noise_m': Setting(0.0, 'laser noise standard deviation [m]', 0.0, 1e-3),
     'seed': Setting(0, 'seed of the laser noise', 0, 2 ** 31 - 1),
     'driver_limit_v': Setting(3.0, 'driver output limit [V]', 0.01, 10.0),
+    'dead_band_v': Setting(0.0, 'dead band between the driver and the strip: the strip sees '
+                           '0 V while |V| is within it and |V| less it beyond; the applied '
+                           'voltage reported stays the driver output [V]', 0.0, 2.0),
     'allow_extrapolation': Setting(False, 'allow |V| beyond the identified 3 V (flagged)'),
     'sample_rate_hz': Setting(10.0, 'sample rate [Hz]', 1.0, 1000.0),
     'medium': Setting('water', 'medium around the strip: sets the added mass and damping of '
@@ -96,10 +99,16 @@ class SimulatedRig:
     the physics a diagnosis added to it (model/augmented.py; none by default)."""
 
     def __init__(self, plant: Plant, sample_period_s: float, path: ReadingPath = None,
-                 augmentations: SampleAugmentations = None):
+                 augmentations: SampleAugmentations = None, dead_band_v: float = 0.0):
         if plant.sensor is None:
             raise ValueError('the simulated rig needs a plant with a laser sensor')
+        if not 0.0 <= dead_band_v < plant.driver.limit_v:
+            raise ConfigError(f"'dead_band_v' must be in [0, {plant.driver.limit_v:g}) V (below "
+                              f"the driver limit), got {dead_band_v!r}")
         self.plant = plant
+        # Only the rig has it (Plant.simulate and calibration do not): the strip sees the
+        # driver's output through it, the driver reports its output.
+        self.dead_band_v = float(dead_band_v)
         self.sample_period_s = float(sample_period_s)
         self.augmentations = augmentations or SampleAugmentations()
         # Beam mode, delay and laser filter: a given path holds them all (rig_from_settings
@@ -135,11 +144,14 @@ class SimulatedRig:
         limit = self.augmentations.current_limit_a
         if limit is not None:
             voltage_v = self._within_current_limit(voltage_v, limit)
+        output_v = float(self.plant.driver.apply(np.array([voltage_v]))[0][0])
+        if self.dead_band_v > 0.0:
+            voltage_v = float(dead_band(output_v, self.dead_band_v))
         held = step(self.plant, self._state, voltage_v, self.sample_period_s,
                     self.augmentations.input_gain(voltage_v))
         self._state = held.state
         self.sequence += 1
-        self._sample = self._reading(held)
+        self._sample = self._reading(held, applied_v=output_v)
         return self._sample
 
     def _within_current_limit(self, command_v: float, limit_a: float) -> float:
@@ -153,7 +165,7 @@ class SimulatedRig:
                                                 state.beam_v[:, None])
         return float(current_limited_voltage(command, at_switch, limit_a, plant.rail_v)[0])
 
-    def _reading(self, held, at_rest=False) -> RigSample:
+    def _reading(self, held, at_rest=False, applied_v=None) -> RigSample:
         extra = self.augmentations
         moment = held.moment_nm * extra.stress_gain(held.stress_pa,
                                                     self.sequence * self.sample_period_s,
@@ -167,8 +179,9 @@ class SimulatedRig:
             seen = self.path.advance(quasi_static)
         reading = self.plant.sensor.observe(np.array([seen]), self._rng)
         current = held.current_a + extra.extra_current_a(held.voltage_v)
-        return RigSample(self.sequence, self.sequence * self.sample_period_s, held.voltage_v,
-                         current, float(reading[0]), float(curve.tip_angle[0]))
+        applied = held.voltage_v if applied_v is None else applied_v
+        return RigSample(self.sequence, self.sequence * self.sample_period_s, applied, current,
+                         float(reading[0]), float(curve.tip_angle[0]))
 
 
 def rig_from_settings(settings: dict, params=None) -> SimulatedRig:
@@ -200,7 +213,7 @@ def rig_from_settings(settings: dict, params=None) -> SimulatedRig:
                               "'sensor_delay_s' both set the laser delay: keep one")
         delay = extra.sensor_delay_s
     return SimulatedRig(plant, period, ReadingPath(mode, delay, s['sensor_filter_s'], period),
-                        extra)
+                        extra, s['dead_band_v'])
 
 
 def beam_mode(s: dict, geometry: Geometry, params) -> BeamMode:

@@ -6,6 +6,7 @@ import pytest
 
 from ipmc_common.geometry import Geometry
 from ipmc_sim import inputs
+from ipmc_sim.model.driver import VoltageDriver
 from ipmc_sim.model.errors import ConfigError
 from ipmc_sim.model.plant import Plant
 from ipmc_sim.model.sensor import LaserSensor
@@ -71,3 +72,27 @@ def test_rig_settings_are_checked():
         rig_from_settings({'lazer_position_m': 0.01})
     with pytest.raises(ConfigError, match="'medium' must be one of water, air"):
         rig_from_settings({'medium': 'oil'})
+    with pytest.raises(ConfigError, match=r"'dead_band_v' must be in \[0, 1\.5\) V \(below the "
+                       r"driver limit\), got 1.5"):
+        rig_from_settings({'dead_band_v': 1.5, 'driver_limit_v': 1.5})
+
+
+def test_a_dead_band_rig_moves_as_the_plain_rig_on_the_command_less_the_band(params):
+    # Behind a 0.3 V dead band the strip sees sign(V) (|V| - 0.3) (0 within +-0.3 V), which
+    # a rig without it is given directly; the dead-band rig still reports the driver output,
+    # so a controller does not take the band for a limit. Beyond the rails, the rails' 3 V.
+    geo = Geometry(0.035, 0.005, 0.010, 0.0002)
+    def rig(band):
+        return SimulatedRig(Plant(geo, params, driver=VoltageDriver(3.0),
+                                  sensor=LaserSensor(0.028)), 0.1, dead_band_v=band)
+    banded, plain = rig(0.3), rig(0.0)
+    commands = np.r_[np.full(10, 0.25), np.full(10, 1.3), np.full(10, -2.0), np.full(5, -0.1),
+                     np.full(10, 2.9)]
+    seen = np.where(np.abs(commands) <= 0.3, 0.0, commands - 0.3 * np.sign(commands))
+    got = [banded.advance(v) for v in commands]
+    want = [plain.advance(v).displacement_m for v in seen]
+    assert [s.displacement_m for s in got[:10]] == [0.0] * 10       # no motion within the band
+    np.testing.assert_allclose([s.displacement_m for s in got], want, rtol=1e-12, atol=0.0)
+    assert [s.applied_voltage_v for s in got] == list(commands)
+    assert abs(want[19]) > 1e-4                                       # it does move beyond it
+    assert rig(0.3).advance(5.0).applied_voltage_v == 3.0

@@ -34,6 +34,15 @@ class VoltageDriver:
         return applied, applied != command_v
 
 
+def dead_band(voltage_v, width_v: float):
+    """The voltage across the strip behind a dead band of +-width_v [V]: 0 within it, moved
+    toward 0 by width_v beyond (a Hammerstein input dead zone: a driver stage that passes
+    nothing below its threshold, or an overpotential at the clamp contacts; the J of the
+    chapter's rig cannot tell the two apart, docs/chapter-case.md)."""
+    voltage_v = np.asarray(voltage_v, dtype=float)
+    return np.sign(voltage_v) * np.maximum(np.abs(voltage_v) - width_v, 0.0)
+
+
 ITERATIONS = 60            # of the bracketing solve, at most
 CURRENT_TOLERANCE = 1e-9   # of the limit: the current at the solved voltage
 
