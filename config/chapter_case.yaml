@@ -8,10 +8,11 @@ rig:
     base_files: [simulated_rig.yaml]
 chapter_case:
   ros__parameters:
-    max_evaluations: 40          # per fitted variant (about 2 s each on 2 cores)
+    max_evaluations: 80          # per fitted variant, at most (about 1 s each on 2 cores)
     # The report's "before" is the first variant, its "after" the last.
     variants: [chapter_model, noise_floor, thin_membrane, thin_membrane_noise_floor,
-               electrode_resistance_noise_floor, simulated_rig]
+               electrode_resistance_noise_floor, thin_membrane_noise_floor_dead_band,
+               simulated_rig]
     # Table 2.2 scaled by the chapter's laws (times independent of thickness), laser 2 um.
     chapter_model: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
                     laser_noise_m: 2.0e-6}
@@ -30,5 +31,12 @@ chapter_case:
     electrode_resistance_noise_floor: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
                                        laser_noise_m: [1.0e-6, 1.0e-4],
                                        R_S_ohm_per_square: [2.0, 40.0]}
+    # A dead band between the driver and the strip [V] (a driver stage that passes nothing
+    # below its threshold, or an overpotential at the clamp contacts): less gain for small
+    # commands, the nonlinearity that makes the chapter's tuned Kp and Ki fall with the target.
+    thin_membrane_noise_floor_dead_band: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
+                                          laser_noise_m: [1.0e-6, 1.0e-4],
+                                          transport_thickness_exponent: [0.0, 2.5],
+                                          dead_band_v: [0.01, 1.0]}
     # The default rig of config/simulated_rig.yaml (the fit above, rounded): n 0.79, 58 um.
     simulated_rig: {}
