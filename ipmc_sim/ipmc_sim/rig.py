@@ -102,15 +102,22 @@ class SimulatedRig:
                  augmentations: SampleAugmentations = None, dead_band_v: float = 0.0):
         if plant.sensor is None:
             raise ValueError('the simulated rig needs a plant with a laser sensor')
+        self.augmentations = augmentations or SampleAugmentations()
+        # The strip sees the driver's output through the band; the driver reports its
+        # output. From the settings or from a model file's driver_dead_band, not both.
+        if dead_band_v > 0 and self.augmentations.dead_band_v > 0:
+            raise ConfigError("the model file's driver_dead_band and 'dead_band_v' both set "
+                              'the dead band: keep one')
+        dead_band_v = dead_band_v or self.augmentations.dead_band_v
         if not 0.0 <= dead_band_v < plant.driver.limit_v:
             raise ConfigError(f"'dead_band_v' must be in [0, {plant.driver.limit_v:g}) V (below "
                               f"the driver limit), got {dead_band_v!r}")
+        if dead_band_v > 0 and self.augmentations.current_limit_a is not None:
+            raise ConfigError('driver_current_limit and a dead band together are not '
+                              'modelled: keep one')
         self.plant = plant
-        # Only the rig has it (Plant.simulate and calibration do not): the strip sees the
-        # driver's output through it, the driver reports its output.
         self.dead_band_v = float(dead_band_v)
         self.sample_period_s = float(sample_period_s)
-        self.augmentations = augmentations or SampleAugmentations()
         # Beam mode, delay and laser filter: a given path holds them all (rig_from_settings
         # merges the settings' and the augmentations'); else the augmentations' alone
         # (none: the chapter's quasi-static reading).

@@ -223,3 +223,43 @@ def test_a_plain_material_file_has_no_augmentations():
     params, entries = load_model(CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml')
     assert entries == () and params == load_parameters(
         CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml')
+
+
+def test_a_dead_band_in_a_model_file_runs_the_same_in_simulate_and_in_the_rig(params, tmp_path):
+    # driver_dead_band is not a library member (no diagnosis form to compare with): the
+    # batch form against the rig's, and both against the plain model given the banded
+    # voltage sign(V) (|V| - w), 0 within +-w, which is what the strip sees.
+    width = 0.4
+    path = _model_file(tmp_path, params, [{'name': 'driver_dead_band',
+                                           'parameters': {'width_v': width}}])
+    _, entries = load_model(path)
+    extra = SampleAugmentations(entries)
+    v = np.r_[inputs.Stairs((2.0, -2.5, 0.3, 3.0, 0.0, -1.0), 5.0).sample(30.0, 1.0 / PERIOD),
+              0.35 * np.sin(np.arange(40) * 0.3)]
+    plant = Plant(GEOMETRY, params, sensor=LaserSensor(LASER_M, 0.0), allow_extrapolation=True)
+    rig = SimulatedRig(plant, PERIOD, augmentations=extra)
+    samples = [rig.sample] + [rig.advance(vk) for vk in v[:-1]]
+    whole = simulate_augmented(plant, v, PERIOD, extra)
+    seen = np.where(np.abs(v) <= width, 0.0, v - width * np.sign(v))
+    banded = plant.simulate(seen, PERIOD)
+    reading = np.array([s.displacement_m for s in samples])
+    np.testing.assert_allclose(whole.sensor_m, reading, rtol=1e-6, atol=1e-9 * np.max(reading))
+    np.testing.assert_allclose(whole.sensor_m, banded.sensor_m, rtol=1e-12, atol=0.0)
+    np.testing.assert_allclose(whole.current_a, banded.current_a, rtol=1e-12, atol=0.0)
+    np.testing.assert_allclose([s.current_a for s in samples[1:]],
+                               whole.current_before_switch_a[1:], rtol=1e-6, atol=1e-12)
+    # The driver's output is what both report, and the band changed what the strip did.
+    assert np.array_equal(whole.voltage_v, v)
+    assert [s.applied_voltage_v for s in samples[1:]] == list(v[:-1])
+    assert np.max(np.abs(whole.sensor_m - plant.simulate(v, PERIOD).sensor_m)) > \
+        0.05 * np.max(np.abs(whole.sensor_m))
+    np.testing.assert_allclose(whole.power_w, whole.voltage_v * whole.current_a)
+    # Set twice (file and settings), or with a current limit, it is refused.
+    with pytest.raises(ConfigError, match="driver_dead_band and 'dead_band_v' both set"):
+        rig_from_settings({'parameters_file': str(path), 'dead_band_v': 0.2})
+    both = SampleAugmentations(entries + (AugmentationEntry('driver_current_limit',
+                                                            {'current_limit_a': 0.2}),))
+    with pytest.raises(ConfigError, match='driver_current_limit and .*dead.band together'):
+        simulate_augmented(plant, v, PERIOD, both)
+    with pytest.raises(ConfigError, match='driver_current_limit and .*dead.band together'):
+        SimulatedRig(plant, PERIOD, augmentations=both)

@@ -20,7 +20,12 @@ recordings; tests hold the two equal):
 * driver_current_limit: over each sample the driver holds the command, or, when the
   current at the switch would exceed current_limit_a, the voltage at which it equals
   +-current_limit_a (the strip's circuit current; the Faradaic one of electrolysis_current
-  is not counted).
+  is not counted);
+* driver_dead_band: the strip sees the driver's output through a dead band of +-width_v,
+  0 V within it and |V| - width_v beyond (model/driver.py: dead_band); the applied voltage
+  reported stays the driver's output. Not yet a candidate of the diagnosis library:
+  `calibrate` holds it (the recordings' input passes through it), `simulate` and the rig
+  apply it.
 """
 from dataclasses import dataclass, field, replace
 import math
@@ -30,13 +35,14 @@ import numpy as np
 
 from ipmc_common.parameter_files import read_yaml_file
 
-from .driver import current_limited_input
+from .driver import current_limited_input, dead_band
 from .dynamics import BeamMode, ReadingPath
 from .errors import ConfigError
 from .parameters import MaterialParameters, parameters_from_mapping
 from .plant import Plant, SimulationResult
 
-# name -> {parameter: (low, high)}: the ranges the diagnosis library fits within.
+# name -> {parameter: (low, high)}: the ranges a model file's values must lie in (the
+# diagnosis library fits within them).
 PARAMETERS = {
     'dehydration_drift': {'rate_per_s': (0.0, 10.0), 'time_constant_s': (0.1, 1e9),
                           'gain_at_start': (0.0, 10.0)},
@@ -48,6 +54,7 @@ PARAMETERS = {
     'beam_inertia': {'frequency_hz': (0.01, 1e4), 'damping_ratio': (1e-3, 10.0)},
     'sensor_delay': {'delay_s': (0.0, 10.0)},
     'driver_current_limit': {'current_limit_a': (1e-9, 1e3)},
+    'driver_dead_band': {'width_v': (0.0, 2.0)},
 }
 # Parameters a model file may leave out (written before they existed), with the value that
 # keeps the physics as it was.
@@ -199,6 +206,12 @@ class SampleAugmentations:
         return None if c is None else c['current_limit_a']
 
     @property
+    def dead_band_v(self) -> float:
+        """Half-width of the dead band between the driver and the strip [V] (0: none)."""
+        d = self._get('driver_dead_band')
+        return 0.0 if d is None else d['width_v']
+
+    @property
     def sensor_delay_s(self) -> float:
         s = self._get('sensor_delay')
         return 0.0 if s is None else s['delay_s']
@@ -217,10 +230,14 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
     applied, clipped = plant.driver.apply(command_v)
     voltage = applied
     if augmentations.current_limit_a is not None:
+        if augmentations.dead_band_v > 0:
+            raise ConfigError('driver_current_limit and driver_dead_band together are not '
+                              'modelled: keep one')
         voltage = current_limited_input(plant, applied, h, augmentations.current_limit_a)
     # The beam's outputs are worked out below from the augmented moment: the blocked force
     # (a solve per sample) is not asked of the plain run.
-    result = plant.simulate(voltage, h, input_gain=augmentations.input_gain)
+    result = plant.simulate(_through_dead_band(voltage, augmentations), h,
+                            input_gain=augmentations.input_gain)
     def stress_gain(blocked):
         return np.broadcast_to(augmentations.stress_gain(
             result.stress_pa, result.time_s, plant.params.youngs_modulus_pa, blocked),
@@ -233,10 +250,12 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
     current = result.current_a + extra
     return replace(
         result, command_v=command_v, clipped=clipped | (voltage != applied),
-        current_a=current,
+        voltage_v=voltage, current_a=current,
         # The Faradaic current follows the voltage at once: before a switch, the last one's.
         current_before_switch_a=result.current_before_switch_a + np.append(0.0, extra[:-1]),
-        power_w=result.voltage_v * current,
+        # At the driver's output, as the rig reports it; the energy is the strip's (behind a
+        # dead band, what the band takes is not in it).
+        power_w=voltage * current,
         energy_j=result.energy_j + float(np.sum(result.voltage_v * extra) * h),
         stress_pa=result.stress_pa * gain,
         **{**plant.outputs_of_moment(result.moment_nm * gain, False,
@@ -244,3 +263,9 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
            # Held at the tip, cracking electrodes see a blocked strip's strain.
            'blocked_force_n': plant.beam.blocked_force(result.moment_nm * stress_gain(True))
            if blocked_force else None})
+
+
+def _through_dead_band(voltage_v: np.ndarray, augmentations: SampleAugmentations) -> np.ndarray:
+    """The voltage the strip sees behind the driver's dead band (none: the voltage)."""
+    width = augmentations.dead_band_v
+    return dead_band(voltage_v, width) if width > 0 else voltage_v
