@@ -181,6 +181,58 @@ def test_the_cli_writes_a_material_file_the_model_loads(known, params, tmp_path)
     assert 'Nothing: every coordinate is fixed' in (out / 'report.md').read_text()
 
 
+def test_a_dead_band_of_the_initial_model_file_is_held_and_written_back(params, tmp_path,
+                                                                        capsys):
+    # Recordings of a strip behind a 0.3 V dead band, which log the driver's output (as the
+    # rig does): from a model file with the band, the input passes through it, the fit
+    # starts where the truth is and parameters.yaml carries the band. The plain model on the
+    # same input misses by far more than the noise.
+    from ipmc_sim.calibration.predictions import nrmse
+    from ipmc_sim.cli import calibrate as cli
+    from ipmc_sim.model.augmented import load_model
+    from ipmc_sim.model.driver import dead_band
+    from ipmc_sim.model.parameters import parameters_to_mapping
+    width, rate = 0.3, 10.0
+    t = np.arange(600) / rate
+    inputs = {'step_1V': np.full(600, 1.0), 'step_2p5V': np.full(600, 2.5),
+              'sine': 1.5 * np.sin(2 * np.pi * 0.05 * t)}
+    paths, logged = [], {}
+    for i, (name, v) in enumerate(inputs.items()):
+        seen = synthetic_recording(params, SAMPLE, LASER_M, dead_band(v, width), rate, 'free',
+                                   np.random.default_rng(i))
+        logged[name] = seen.__class__.of(seen.time_s, seen.info, voltage_v=v,
+                                         current_a=seen.current_a,
+                                         displacement_m=seen.displacement_m)
+        write_csv_recording(logged[name], tmp_path / name)
+        paths += ['--recording', str(tmp_path / name)]
+    mapping = parameters_to_mapping(params, 'test')
+    model_file = tmp_path / 'model.yaml'
+    model_file.write_text(yaml.safe_dump({**mapping, 'augmentations': [
+        {'name': 'driver_dead_band', 'parameters': {'width_v': width}}]}))
+    out = tmp_path / 'cal'
+    assert cli.main(paths + ['--initial', str(model_file), '--out', str(out),
+                             '--max-evaluations', '20']) == 0
+    document = json.loads((out / 'calibration.json').read_text())
+    for name in inputs:
+        channels = document['recordings']['fit'][name]['channels']
+        assert channels['displacement_m']['nrmse_initial'] < 0.02, name     # the noise
+        plain = RecordingModel.of(name, logged[name])
+        missed = nrmse(plain.measured['displacement_m'],
+                       plain.predict(params)['displacement_m'])
+        assert missed > 0.1, name
+    _, held = load_model(out / 'parameters.yaml')
+    assert [(e.name, e.values) for e in held] == [('driver_dead_band', {'width_v': width})]
+    assert 'Held: driver_dead_band' in (out / 'report.md').read_text()
+    # Any other augmentation is diagnose's: refused, nothing written.
+    other = tmp_path / 'delay.yaml'
+    other.write_text(yaml.safe_dump({**mapping, 'augmentations': [
+        {'name': 'sensor_delay', 'parameters': {'delay_s': 0.1}}]}))
+    again = tmp_path / 'cal2'
+    assert cli.main(paths + ['--initial', str(other), '--out', str(again)]) == 2
+    assert "calibrate holds only driver_dead_band; ['sensor_delay']" in capsys.readouterr().err
+    assert not again.exists()
+
+
 def test_bad_input_stops_before_anything_is_written(params, tmp_path, capsys):
     from ipmc_sim.cli import calibrate as cli
     out = tmp_path / 'cal'

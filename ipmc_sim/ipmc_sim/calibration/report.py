@@ -141,7 +141,10 @@ def report_markdown(cal: Calibration, document: dict, pictures: Dict[str, str]) 
              f"valid for |V| up to {document['identified_voltage_max_v']:.3g} V (the "
              'recordings\' range); a material file: the model scales it to any strip. Its '
              'identification sample stays the initial file\'s (`a_A_per_V3` is I_ss = a V^3 '
-             f'on that sample, eq. 2.2). Wall time {cal.wall_s:.1f} s.', '',
+             f'on that sample, eq. 2.2). Wall time {cal.wall_s:.1f} s.'
+             + ''.join(f" Held: {e['name']} {e['parameters']} (the recordings' input passes "
+                       'through it; parameters.yaml carries it).'
+                       for e in document.get('held_augmentations', [])), '',
              '## Fit per recording and channel (NRMSE: 0 perfect, 1 no better than the mean)',
              '', '| recording | role | condition | channel | NRMSE initial | NRMSE |',
              '|---|---|---|---|---|---|']
@@ -179,10 +182,14 @@ def report_markdown(cal: Calibration, document: dict, pictures: Dict[str, str]) 
     return '\n'.join(lines) + '\n'
 
 
-def write_calibration(cal: Calibration, models, holdout, out, initial_path) -> dict:
+def write_calibration(cal: Calibration, models, holdout, out, initial_path,
+                      held=()) -> dict:
     """Every file of a calibration into `out` (an ipmc_sim.report.OutputFolder: the files
-    appear together at its commit, or not at all)."""
+    appear together at its commit, or not at all). `held`: the initial file's augmentations
+    the fit held (AugmentationEntry), written into parameters.yaml with it."""
     document = calibration_document(cal, models, holdout, initial_path)
+    document['held_augmentations'] = [{'name': e.name, 'parameters': dict(e.values)}
+                                      for e in held]
     pictures = {}
     for role, group in (('fit', models), ('holdout', holdout)):
         for m in group:
@@ -190,6 +197,8 @@ def write_calibration(cal: Calibration, models, holdout, out, initial_path) -> d
             pictures[m.name] = f'{m.name}.png'
     mapping = parameters_to_mapping(
         cal.params, f'calibrated on {", ".join(m.name for m in models)} from {initial_path}')
+    if held:
+        mapping['augmentations'] = document['held_augmentations']
     out.write_text('parameters.yaml',
                    '# Material parameters calibrated from recordings (ros2_ws/run.sh ipmc_sim '
                    'calibrate).\n# Entries the recordings could not identify keep their '

@@ -9,11 +9,15 @@ the currents, the coupling on the forces, E on the displacements, then all joint
 (ipmc_sim.calibration.fit). The model's input is the voltage recorded at the strip, the
 command where that is all a recording has, so closed-loop recordings serve too. --holdout
 recordings (any geometry: the 30 and 35 mm samples of Fig. 2.12) are predicted with the
-result, not fitted. Writes DIR/parameters.yaml (the material file format, identification
-geometry the fitted strip's), DIR/calibration.json, DIR/report.md and a PNG per recording,
-all at once at the end. Exit 2 on bad input (nothing written).
+result, not fitted. An initial model file with a driver_dead_band has it held: every
+recording's input passes through the band, and parameters.yaml carries it (any other
+augmentation is refused: diagnose fits those). Writes DIR/parameters.yaml (the material
+file format, identification geometry the fitted strip's), DIR/calibration.json,
+DIR/report.md and a PNG per recording, all at once at the end. Exit 2 on bad input
+(nothing written).
 """
 import argparse
+from dataclasses import replace
 import sys
 
 from ipmc_recordings.bags import BagError
@@ -25,10 +29,30 @@ from ipmc_common.output import output_folder, writes_reported
 from ..calibration.fit import calibrate
 from ..calibration.predictions import RecordingModel
 from ..calibration.report import write_calibration
-from ..model.parameters import load_parameters
+from ..model.augmented import load_model
+from ..model.driver import dead_band
 from ..report import OutputFolder
 
 DEFAULT_INITIAL = 'config/materials/nafion_pt_table_2_2.yaml'
+HELD = ('driver_dead_band',)     # augmentations of an initial model file calibrate holds
+
+
+def _held(entries, path):
+    """The initial file's augmentations, refused unless calibrate can hold them (an input
+    dead band: the recordings' input through it, the strip's physics fitted behind it)."""
+    others = sorted(e.name for e in entries if e.name not in HELD)
+    if others:
+        raise ConfigError(f'{path}: calibrate holds only {", ".join(HELD)}; {others} are '
+                          "diagnose's to fit: start from the parameters.yaml beside the model "
+                          'file')
+    return entries
+
+
+def _through(models, held):
+    width = next((e['width_v'] for e in held if e.name == 'driver_dead_band'), 0.0)
+    if width == 0.0:
+        return models
+    return [replace(m, input_v=dead_band(m.input_v, width)) for m in models]
 
 
 def _models(paths, taken):
@@ -61,10 +85,11 @@ def _main(argv) -> int:
         if not 10 <= args.max_evaluations <= 100000:
             raise ConfigError(f"'--max-evaluations' must be in [10, 100000], got "
                            f'{args.max_evaluations}')
-        initial = load_parameters(args.initial)
+        initial, held = load_model(args.initial)
+        held = _held(held, args.initial)
         taken = set()
-        models = _models(args.recording, taken)
-        holdout = _models(args.holdout, taken)
+        models = _through(_models(args.recording, taken), held)
+        holdout = _through(_models(args.holdout, taken), held)
         output_folder(args.out, check_only=True)       # before minutes of fitting
         result = calibrate(models, initial, holdout, max_evaluations=args.max_evaluations)
         out = OutputFolder(args.out)
@@ -72,7 +97,7 @@ def _main(argv) -> int:
         print(f'calibrate: {err}', file=sys.stderr)
         return 2
     try:
-        write_calibration(result, models, holdout, out, args.initial)
+        write_calibration(result, models, holdout, out, args.initial, held)
         out.commit()
     except BaseException:
         out.discard()
