@@ -38,5 +38,6 @@ chapter_case:
                                           laser_noise_m: [1.0e-6, 1.0e-4],
                                           transport_thickness_exponent: [0.0, 2.5],
                                           dead_band_v: [0.01, 1.0]}
-    # The default rig of config/simulated_rig.yaml (the fit above, rounded): n 0.79, 58 um.
+    # The default rig of config/simulated_rig.yaml (the dead-band fit above, rounded): n 0.90,
+    # 48 um, 0.27 V.
     simulated_rig: {}

@@ -17,8 +17,8 @@ tune:
     max_change: 1.0              # the 100% rule
     duration_s: 60.0             # the stair step: +target, 0, -target, 0, 15 s each
     # Not the chapter's eq. 2.15 (effort_weight 0): J + lambda/(2N) sum u^2 [m^2/V^2]. On
-    # this rig's white 58 um floor eq. 2.15 cannot see a chattering voltage (the strip
-    # filters it out of y), so IFT drives Kp and Kd up until the voltage jumps by more than
+    # the rig's white 58 um floor (before its dead band) eq. 2.15 cannot see a chattering
+    # voltage (the strip filters it out of y), so IFT drives Kp and Kd up until the voltage jumps by more than
     # 1 V on 15-22% of the samples (the schedule it gives, random stair step); with 3e-8 the
     # sweep's gains stay at 1000-4100 V/m (the chapter's 980-3093) and the jumps at 1-3%, for
     # 1-3% more J (docs/chapter-case.md section 5).

@@ -13,6 +13,7 @@ from ipmc_recordings.bags import read_experiment
 from ipmc_recordings.recording import SIGNALS
 import numpy as np
 import pytest
+import yaml
 
 
 def run(package, exe, *args, timeout=120):
@@ -154,7 +155,7 @@ def test_replay_refuses_a_missing_bag_and_says_which_parameter(tmp_path):
 
 
 def test_a_live_closed_loop_bag_calibrates_with_what_it_cannot_tell_named(live_run, tmp_path):
-    # plant_sim's strip (35 mm, its material nafion_pt_chapter_rig.yaml) under PID: the
+    # plant_sim's strip (35 mm, its model file nafion_pt_chapter_rig.yaml) under PID: the
     # model's input is the recorded voltage, the current read before each command as
     # plant_sim reads it. Free displacement alone cannot separate K from E: E is named, not
     # invented.
@@ -165,13 +166,15 @@ def test_a_live_closed_loop_bag_calibrates_with_what_it_cannot_tell_named(live_r
     assert done.returncode == 0, done.stderr
     document = json.loads((tmp_path / 'cal' / 'calibration.json').read_text())
     [fit] = document['recordings']['fit'].values()
-    # The laser's noise (58 um, 3 um steps) sets the floor: NRMSE = noise / spread of y.
+    # The laser's noise (the rig's, 3 um steps) sets the floor: NRMSE = noise / spread of y.
+    # The material file's dead band is held by calibrate, so nothing else is left.
     y = read_bag_recording(result['bag_path']).displacement_m
-    floor = 5.8e-5 / np.nanstd(y)
+    rig = yaml.safe_load((REPO / 'config' / 'simulated_rig.yaml').read_text())
+    floor = rig['plant_sim']['ros__parameters']['laser_noise_m'] / np.nanstd(y)
     assert fit['channels']['displacement_m']['nrmse'] < 1.1 * floor
     assert fit['channels']['current_a']['nrmse'] < 0.01
     # E for K / E; besides it only C_EM's pole coefficients may be left out: a 1 mm stair
-    # under 58 um of noise does not pin the slow pole.
+    # under the rig's 48 um of noise does not pin the slow pole.
     named = document['unidentifiable']
     assert 'K / E' in named['E_Pa']
     assert {k.split('@')[0].split('.')[0] for k in named} <= {'E_Pa', 'P1_per_s', 'P2_per_s2'}

@@ -1,10 +1,16 @@
-# Nafion-Pt: Table 2.2 (chapter, identified on 24 x 10 x 0.7 mm) with the thickness law
-# fitted on the chapter's own 0.2 mm IFT rig (issue 11, docs/chapter-case.md): C_EM runs
-# (0.7 mm / t)^0.79 times faster on a strip of thickness t (2.7 times on the 0.2 mm strip),
-# at the same static gain. Everything else is Table 2.2 as printed.
+# The chapter's IFT rig as a model file: Nafion-Pt, Table 2.2 (chapter, identified on
+# 24 x 10 x 0.7 mm) with the thickness law, and the rig's driver dead band, both fitted on
+# the chapter's own closed-loop J (issue 11, docs/chapter-case.md section 2a): C_EM runs
+# (0.7 mm / t)^0.90 times faster on a strip of thickness t (3.1 times on the 0.2 mm
+# strip) at the same static gain, and the strip sees 0 V within +-0.27 V of the driver's
+# output (|V| - 0.27 V beyond). Everything else is Table 2.2 as printed. The rig and
+# simulate apply the band; calibrate --initial holds it.
 #   ros2_ws/run.sh ipmc_control chapter_case --config config/chapter_case.yaml --out DIR
-transport_thickness_exponent: 0.79   # n [-]; 0 is the chapter's model
-description: Nafion-Pt IPMC, Table 2.2 with the thickness law fitted on the chapter's 0.2 mm rig
+transport_thickness_exponent: 0.90   # n [-]; 0 is the chapter's model
+augmentations:
+  - name: driver_dead_band
+    parameters: {width_v: 0.27}      # V, half-width of the band
+description: Nafion-Pt IPMC, Table 2.2 with the thickness law and the driver dead band fitted on the chapter's 0.2 mm rig
 units: SI (ohm, A, V, F, Pa, s, m)
 
 R_S_ohm_per_square: 21.12          # electrode sheet resistance R_S [ohm/square]
