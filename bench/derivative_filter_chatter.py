@@ -1,5 +1,5 @@
 """Study: the voltage chatter of the PID and the gain schedules on the default simulated
-rig (config/simulated_rig.yaml: the chapter rig's material and 58 um laser noise) against
+rig (config/simulated_rig.yaml: the chapter rig's model file and laser noise) against
 the controller's derivative filter T_f (Kd s / (1 + T_f s); PidConfig.derivative_filter_s).
 
 Section 2.4.6's random stair step (120 s at 10 Hz), in-process (closed_loop.run_loop),
