@@ -239,6 +239,9 @@ def test_bad_input_stops_before_anything_is_written(params, tmp_path, capsys):
     assert cli.main(['--recording', str(tmp_path / 'none'), '--out', str(out)]) == 2
     assert "is neither an experiment bag" in capsys.readouterr().err
     assert not out.exists()
+    assert cli.main(['--recording', str(tmp_path / 'none'), '--out', str(out),
+                     '--workers', '0']) == 2
+    assert "'--workers' must be in [1, 64], got 0" in capsys.readouterr().err
     stairs = tmp_path / 'joint'
     recording = synthetic_recording(params, SAMPLE, LASER_M, np.ones(50), 100.0, 'free',
                                     np.random.default_rng(0))

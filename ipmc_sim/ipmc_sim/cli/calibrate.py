@@ -1,7 +1,7 @@
 """calibrate: fit the material parameters (Table 2.2) to recordings of one strip.
 
     calibrate --recording PATH [--recording PATH ...] --out DIR [--initial PARAMS.yaml]
-              [--holdout PATH ...] [--max-evaluations N]
+              [--holdout PATH ...] [--max-evaluations N] [--workers N]
 
 PATH is an experiment bag (live or imported) or a CSV recording (NAME). Free recordings give
 current and laser displacement, blocked ones current and force: the circuit is fitted on
@@ -31,6 +31,7 @@ from ..calibration.predictions import RecordingModel
 from ..calibration.report import write_calibration
 from ..model.augmented import load_model
 from ..model.driver import dead_band
+from ..parallel import Workers
 from ..report import OutputFolder
 
 DEFAULT_INITIAL = 'config/materials/nafion_pt_table_2_2.yaml'
@@ -80,18 +81,25 @@ def _main(argv) -> int:
     parser.add_argument('--out', required=True, help='output folder (created)')
     parser.add_argument('--max-evaluations', type=int, default=2000,
                         help='model evaluations per least-squares stage, in [10, 100000]')
+    parser.add_argument('--workers', type=int, default=None,
+                        help="processes sharing each Jacobian's model runs, in [1, 64] "
+                             '(default: the cores available; the fit is the same)')
     args = parser.parse_args(argv)
     try:
         if not 10 <= args.max_evaluations <= 100000:
             raise ConfigError(f"'--max-evaluations' must be in [10, 100000], got "
-                           f'{args.max_evaluations}')
+                              f'{args.max_evaluations}')
+        if args.workers is not None and not 1 <= args.workers <= 64:
+            raise ConfigError(f"'--workers' must be in [1, 64], got {args.workers}")
         initial, held = load_model(args.initial)
         held = _held(held, args.initial)
         taken = set()
         models = _through(_models(args.recording, taken), held)
         holdout = _through(_models(args.holdout, taken), held)
         output_folder(args.out, check_only=True)       # before minutes of fitting
-        result = calibrate(models, initial, holdout, max_evaluations=args.max_evaluations)
+        with Workers(args.workers) as pool:
+            result = calibrate(models, initial, holdout, max_evaluations=args.max_evaluations,
+                               differences=pool.differences)
         out = OutputFolder(args.out)
     except (IpmcError, BagError) as err:
         print(f'calibrate: {err}', file=sys.stderr)
