@@ -33,6 +33,6 @@ rig_study:
     mode_water_delay_noise_10um: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
                                   beam_dynamics: first_mode, sensor_delay_s: 0.1,
                                   laser_noise_m: 1.0e-5}
-    # The default simulated rig (config/simulated_rig.yaml): the strip and the noise floor
-    # the chapter's own J point to (docs/chapter-case.md).
+    # The default simulated rig (config/simulated_rig.yaml): the strip, its driver's dead
+    # band and the noise floor the chapter's own J point to (docs/chapter-case.md).
     chapter_rig: {}

@@ -9,7 +9,7 @@ arithmetic."""
 from concurrent.futures import ProcessPoolExecutor
 import multiprocessing
 import os
-from typing import Callable, List, Optional
+from typing import Callable, Iterator, List, Optional
 
 from threadpoolctl import threadpool_limits
 
@@ -72,9 +72,14 @@ class Workers:
 
     def map(self, function: Callable, *columns) -> list:
         """[function(*args) for args in zip(*columns)], one call per task."""
+        return list(self.imap(function, *columns))
+
+    def imap(self, function: Callable, *columns) -> Iterator:
+        """The same results, in order, each as soon as it and those before it are done
+        (for progress reports)."""
         if self.pool is None or len(columns[0]) <= 1:
-            return [function(*args) for args in zip(*columns)]
-        return list(self.pool.map(function, *columns))
+            return (function(*args) for args in zip(*columns))
+        return self.pool.map(function, *columns)
 
     @property
     def differences(self) -> Optional[Callable]:

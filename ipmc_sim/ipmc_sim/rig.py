@@ -88,7 +88,9 @@ class RigSample:
 
     sequence: int
     time_s: float            # t_k = sequence * sample_period_s [s]
-    applied_voltage_v: float  # voltage held at t_k (the last command, after the driver) [V]
+    # The driver's output held at t_k: the last command within its limits (a dead band lies
+    # after it, between it and the strip) [V].
+    applied_voltage_v: float
     current_a: float         # [A]
     displacement_m: float    # laser reading [m] (NaN: no valid reading)
     tip_angle_rad: float     # [rad]

@@ -20,7 +20,6 @@ material's `transport_thickness_exponent` (model/parameters.py) or electrode she
 resistance `R_S_ohm_per_square`, varied here without writing a material file.
 docs/chapter-case.md has the results.
 """
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 import math
 from typing import Dict, List, Optional, Tuple
@@ -32,6 +31,7 @@ from ipmc_common.checks import check_range
 from ipmc_common.parameter_files import section
 from ipmc_sim.model.augmented import load_model
 from ipmc_sim.model.parameters import TRANSPORT_EXPONENT_RANGE
+from ipmc_sim.parallel import Workers
 from ipmc_sim.rig import RIG_DEFAULTS, RIG_SETTINGS, rig_from_plant_section
 
 from ..chapter import GS_VS_PID, TABLE_2_3
@@ -275,7 +275,7 @@ def _simplex(n):
 def run_case(plan: CasePlan, jobs: int = 2, on_step=None) -> dict:
     """Every variant (fitted first where it has free settings): rows, summary, regimes."""
     results = {}
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+    with Workers(jobs) as pool:
         for variant in plan.variants:
             fit = None
             if variant.free:

@@ -12,12 +12,12 @@ chapter's trends are checked on the tuned gains:
   improves      J improves by 30-70% at every target >= 0.3 mm (chapter: 39-65%);
   low_snr       Kp at 0.1 and 0.2 mm no higher than at 0.3 mm (chapter: kept low there).
 """
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Callable, Dict, List
 
 from ipmc_common.checks import check_range
 from ipmc_common.parameter_files import section
+from ipmc_sim.parallel import Workers
 from ipmc_sim.rig import rig_from_plant_section
 
 from ..closed_loop import loop_runner
@@ -89,8 +89,8 @@ def run_study(plan: StudyPlan, jobs: int = 2,
             for name, settings in plan.variants.items() for t in plan.targets_m]
     results = {name: {'overrides': plan.overrides[name], 'rows': [], 'failed': []}
                for name in plan.variants}
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
-        for variant, target, row in pool.map(tune_one, work):
+    with Workers(jobs) as pool:
+        for variant, target, row in pool.imap(tune_one, work):
             if isinstance(row, str):
                 results[variant]['failed'].append((target, row))
             else:
