@@ -115,8 +115,9 @@ class SimulatedRig:
             raise ConfigError(f"'dead_band_v' must be in [0, {plant.driver.limit_v:g}) V (below "
                               f"the driver limit), got {dead_band_v!r}")
         if dead_band_v > 0 and self.augmentations.current_limit_a is not None:
-            raise ConfigError('driver_current_limit and a dead band together are not '
-                              'modelled: keep one')
+            # (a file with both is refused by SampleAugmentations itself)
+            raise ConfigError("driver_current_limit and a dead band ('dead_band_v') together "
+                              'are not modelled: keep one')
         self.plant = plant
         self.dead_band_v = float(dead_band_v)
         self.sample_period_s = float(sample_period_s)
@@ -153,8 +154,9 @@ class SimulatedRig:
         limit = self.augmentations.current_limit_a
         if limit is not None:
             voltage_v = self._within_current_limit(voltage_v, limit)
-        output_v = float(self.plant.driver.apply(np.array([voltage_v]))[0][0])
+        output_v = None              # the driver's output: the voltage held, unless a band
         if self.dead_band_v > 0.0:
+            output_v = float(self.plant.driver.apply(np.array([voltage_v]))[0][0])
             voltage_v = float(dead_band(output_v, self.dead_band_v))
         held = step(self.plant, self._state, voltage_v, self.sample_period_s,
                     self.augmentations.input_gain(voltage_v))

@@ -257,9 +257,8 @@ def test_a_dead_band_in_a_model_file_runs_the_same_in_simulate_and_in_the_rig(pa
     # Set twice (file and settings), or with a current limit, it is refused.
     with pytest.raises(ConfigError, match="driver_dead_band and 'dead_band_v' both set"):
         rig_from_settings({'parameters_file': str(path), 'dead_band_v': 0.2})
-    both = SampleAugmentations(entries + (AugmentationEntry('driver_current_limit',
-                                                            {'current_limit_a': 0.2}),))
+    limit = (AugmentationEntry('driver_current_limit', {'current_limit_a': 0.2}),)
     with pytest.raises(ConfigError, match='driver_current_limit and .*dead.band together'):
-        simulate_augmented(plant, v, PERIOD, both)
-    with pytest.raises(ConfigError, match='driver_current_limit and .*dead.band together'):
-        SimulatedRig(plant, PERIOD, augmentations=both)
+        SampleAugmentations(entries + limit)
+    with pytest.raises(ConfigError, match='driver_current_limit and .*dead.band.* together'):
+        SimulatedRig(plant, PERIOD, augmentations=SampleAugmentations(limit), dead_band_v=0.2)

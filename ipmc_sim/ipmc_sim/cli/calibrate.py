@@ -29,8 +29,7 @@ from ipmc_common.output import output_folder, writes_reported
 from ..calibration.fit import calibrate
 from ..calibration.predictions import RecordingModel
 from ..calibration.report import write_calibration
-from ..model.augmented import load_model
-from ..model.driver import dead_band
+from ..model.augmented import SampleAugmentations, load_model
 from ..parallel import Workers
 from ..report import OutputFolder
 
@@ -50,10 +49,10 @@ def _held(entries, path):
 
 
 def _through(models, held):
-    width = next((e['width_v'] for e in held if e.name == 'driver_dead_band'), 0.0)
-    if width == 0.0:
+    band = SampleAugmentations(held)
+    if band.dead_band_v == 0.0:
         return models
-    return [replace(m, input_v=dead_band(m.input_v, width)) for m in models]
+    return [replace(m, input_v=band.through_dead_band(m.input_v)) for m in models]
 
 
 def _models(paths, taken):

@@ -146,6 +146,9 @@ class SampleAugmentations:
 
     def __init__(self, augmentations: Tuple[AugmentationEntry, ...] = ()):
         self.by_name = {a.name: a for a in augmentations}
+        if 'driver_current_limit' in self.by_name and self.dead_band_v > 0:
+            raise ConfigError('driver_current_limit and driver_dead_band together are not '
+                              'modelled: keep one')
 
     def __bool__(self) -> bool:
         return bool(self.by_name)
@@ -211,6 +214,11 @@ class SampleAugmentations:
         d = self._get('driver_dead_band')
         return 0.0 if d is None else d['width_v']
 
+    def through_dead_band(self, voltage_v):
+        """The voltage [V] the strip sees of the driver's output `voltage_v` (no band: it)."""
+        width = self.dead_band_v
+        return dead_band(voltage_v, width) if width > 0 else voltage_v
+
     @property
     def sensor_delay_s(self) -> float:
         s = self._get('sensor_delay')
@@ -230,13 +238,10 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
     applied, clipped = plant.driver.apply(command_v)
     voltage = applied
     if augmentations.current_limit_a is not None:
-        if augmentations.dead_band_v > 0:
-            raise ConfigError('driver_current_limit and driver_dead_band together are not '
-                              'modelled: keep one')
         voltage = current_limited_input(plant, applied, h, augmentations.current_limit_a)
     # The beam's outputs are worked out below from the augmented moment: the blocked force
     # (a solve per sample) is not asked of the plain run.
-    result = plant.simulate(_through_dead_band(voltage, augmentations), h,
+    result = plant.simulate(augmentations.through_dead_band(voltage), h,
                             input_gain=augmentations.input_gain)
     def stress_gain(blocked):
         return np.broadcast_to(augmentations.stress_gain(
@@ -263,9 +268,3 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
            # Held at the tip, cracking electrodes see a blocked strip's strain.
            'blocked_force_n': plant.beam.blocked_force(result.moment_nm * stress_gain(True))
            if blocked_force else None})
-
-
-def _through_dead_band(voltage_v: np.ndarray, augmentations: SampleAugmentations) -> np.ndarray:
-    """The voltage the strip sees behind the driver's dead band (none: the voltage)."""
-    width = augmentations.dead_band_v
-    return dead_band(voltage_v, width) if width > 0 else voltage_v
