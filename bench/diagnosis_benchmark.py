@@ -22,6 +22,10 @@ what the strip would give:
                          1% and 5%
   electrolysis_current   a smooth onset, G w ln(1 + exp((|V| - 1.5 V) / w)), w = 0.1 V,
                          G = 10 and 3 mS
+  driver_dead_band       a soft threshold between driver and strip, which sees
+                         sign(V) (s(|V| - V0) - s(-V0)), s(x) = w ln(1 + exp(x / w)),
+                         w = V0 / 4 (a diode pair's rounded knee), V0 = 0.3 and 0.1 V;
+                         the driver's output is what is recorded
 and null cases (`none`), and an effect outside the library (`unexplained`): a mechanical
 stop that holds the laser reading within 0.5 mm of rest.
 
@@ -73,17 +77,20 @@ LOOP_GAINS = Gains(3000.0, 1000.0, 0.0)
 CHANNEL = {'sensor_delay': 'displacement_m', 'beam_inertia': 'displacement_m',
            'electrode_resistance_strain': 'displacement_m',
            'direction_asymmetry': 'displacement_m', 'dehydration_drift': 'displacement_m',
-           'electrolysis_current': 'current_a'}
+           'electrolysis_current': 'current_a', 'driver_dead_band': 'current_a'}
 
 
 class Effect:
     """What the strip gives, changed sample by sample: start_strip() once per case,
     start() at each recording, then __call__(t_op, v, y, i, f) with the operating time
     [s], the voltage that drove the current [V], displacement [m], current [A] and
-    blocked force [N]."""
+    blocked force [N]. drive(v): the voltage the strip sees of the driver's output v [V]."""
 
     def start_strip(self, params):
         pass
+
+    def drive(self, v):
+        return v
 
     def start(self, y0, period_s):
         pass
@@ -170,6 +177,16 @@ class Cracking(Effect):
         return y * g, i, f * g
 
 
+class SoftThreshold(Effect):
+    def __init__(self, threshold_v):
+        self.threshold_v, self.knee_v = threshold_v, threshold_v / 4.0
+
+    def drive(self, v):
+        w, v0 = self.knee_v, self.threshold_v
+        magnitude = w * (np.logaddexp(0.0, (np.abs(v) - v0) / w) - np.logaddexp(0.0, -v0 / w))
+        return np.sign(v) * magnitude
+
+
 class Stop(Effect):
     def __init__(self, limit_m):
         self.limit_m = limit_m
@@ -191,6 +208,8 @@ EFFECTS = {('none', ''): Effect,
            ('electrode_resistance_strain', 'subtle'): lambda: Cracking(0.05),
            ('electrolysis_current', 'plain'): lambda: Splitting(0.01),
            ('electrolysis_current', 'subtle'): lambda: Splitting(0.003),
+           ('driver_dead_band', 'plain'): lambda: SoftThreshold(0.3),
+           ('driver_dead_band', 'subtle'): lambda: SoftThreshold(0.1),
            ('unexplained', 'stop'): lambda: Stop(5e-4)}
 
 
@@ -209,8 +228,8 @@ def open_loop(params, rng, effect, operating):
                ('free_reverse', 'free', np.where(t < 30.0, -2.0, 2.0))]
     noise, models = RigNoise(), []
     for name, kind, v in inputs:
-        clean = synthetic_recording(params, SAMPLE, LASER_M, v, RATE_HZ, kind, rng,
-                                    noise=RigNoise(0.0, 0.0, 0.0, 0.0))
+        clean = synthetic_recording(params, SAMPLE, LASER_M, effect.drive(v), RATE_HZ, kind,
+                                    rng, noise=RigNoise(0.0, 0.0, 0.0, 0.0))
         y, i = clean.displacement_m.copy(), clean.current_a.copy()
         f = clean.force_n.copy() if kind == 'blocked' else np.zeros(N)
         effect.start(y[0], 1.0 / RATE_HZ)
@@ -238,15 +257,17 @@ def closed_loop(params, rng, effect, operating):
     sample = rig.sample
     effect.start(sample.displacement_m, period)
     y, i, u = np.empty(r.size), np.empty(r.size), np.empty(r.size)
+    held = 0.0                                     # the driver's output, from rest
     for k in range(r.size):
-        held = sample.applied_voltage_v            # drove the current read now
+        # `held` drove the current read now
         clean_y, i[k], _ = effect(operating + k * period, held, sample.displacement_m,
                                   sample.current_a, 0.0)
         y[k] = _laser(clean_y, rng, noise)
         i[k] += rng.normal(0, noise.current_std_a)
         out = pid.update(r[k], y[k], held if k else math.nan)
-        sample = rig.advance(out.output_v)
-        u[k] = sample.applied_voltage_v            # the voltage held from t_k on
+        held = float(rig.plant.driver.apply(out.output_v)[0])
+        sample = rig.advance(effect.drive(held))
+        u[k] = held                                # the voltage held from t_k on
     info = RecordingInfo(condition='free', sample_rate_hz=LOOP_HZ, geometry=SAMPLE,
                          laser_position_m=LASER_M, source='synthetic',
                          description='PI stair step', current_sampled='before_switch')

@@ -43,6 +43,7 @@ CASES = {   # library key -> parameter values
     'beam_inertia': (0.8, 0.3),
     'sensor_delay': (0.25,),
     'driver_current_limit': (0.2,),     # the stair's steps draw up to 0.5 A
+    'driver_dead_band': (0.4,),
 }
 
 
@@ -82,6 +83,18 @@ def test_the_rig_applies_each_augmentation_as_the_diagnosis_fits_it(params, key)
         # and it changed the reading, by more than a rounding error
         change = np.max(np.abs(got - without.measured[channel]))
         assert change > 0.01 * np.max(np.abs(got)), channel
+
+
+def test_the_nominal_runs_voltage_is_the_one_it_simulates(params):
+    # Worked out without the run (an augmentation on another voltage does not pay for it),
+    # it must be what the run applied. (The rails, 10 V, are beyond where the model holds.)
+    v = np.r_[np.linspace(-3.0, 3.0, 50), np.zeros(10)]
+    info = RecordingInfo(condition='free', sample_rate_hz=1.0 / PERIOD, geometry=GEOMETRY,
+                         laser_position_m=LASER_M)
+    model = RecordingModel.of('rails', Recording.of(np.arange(v.size) * PERIOD, info,
+                                                    voltage_v=v, displacement_m=0.0 * v))
+    run = NominalRun(model, params, 0.0)
+    np.testing.assert_array_equal(run.voltage_v, run.result.voltage_v)
 
 
 @pytest.mark.parametrize('key', CASES)
@@ -226,9 +239,9 @@ def test_a_plain_material_file_has_no_augmentations():
 
 
 def test_a_dead_band_in_a_model_file_runs_the_same_in_simulate_and_in_the_rig(params, tmp_path):
-    # driver_dead_band is not a library member (no diagnosis form to compare with): the
-    # batch form against the rig's, and both against the plain model given the banded
-    # voltage sign(V) (|V| - w), 0 within +-w, which is what the strip sees.
+    # Beside the library's form (the tests above): the batch form against the rig's, and
+    # both against the plain model given the banded voltage sign(V) (|V| - w), 0 within
+    # +-w, written out here, which is what the strip sees.
     width = 0.4
     path = _model_file(tmp_path, params, [{'name': 'driver_dead_band',
                                            'parameters': {'width_v': width}}])

@@ -31,11 +31,12 @@ RATE_HZ, N = 100.0, 4000
 
 
 def recordings(params, rng, effect=lambda name, t, y: y, on_force=lambda name, t, f: f,
-               driver=None):
+               driver=None, strip_sees=None):
     """Free and blocked steps at 1-3 V, a +-3 V sine and a -2 V to +2 V step, 40 s each;
     `effect` changes the clean laser reading of free recordings before the noise,
     `on_force` the clean force of blocked ones. With `driver` (the command -> the voltage
-    at the strip) the recordings log the command only."""
+    at the strip) the recordings log the command only; with `strip_sees` (the voltage
+    logged -> the one at the strip) they log the voltage as ever."""
     t = np.arange(N) / RATE_HZ
     inputs = {f'{c}_{v:g}V': (c, np.full(N, v)) for c in ('free', 'blocked')
               for v in (1.0, 2.0, 3.0)}
@@ -45,6 +46,8 @@ def recordings(params, rng, effect=lambda name, t, y: y, on_force=lambda name, t
     out = []
     for name, (condition, v) in inputs.items():
         applied = v if driver is None else driver(condition, v)
+        if strip_sees is not None:
+            applied = strip_sees(v)
         clean = synthetic_recording(params, SAMPLE, LASER_M, applied, RATE_HZ, condition,
                                     rng, noise=RigNoise(0.0, 0.0, 0.0, 0.0))
         y = clean.displacement_m if condition == 'blocked' else \
@@ -257,3 +260,20 @@ def test_a_driver_that_limits_its_current_is_named_where_only_the_command_was_lo
     logged = RecordingModel.of('logged', replace(first, voltage_v=first.voltage_command_v))
     assert LIBRARY['driver_current_limit'].shows_in(models[0])
     assert not LIBRARY['driver_current_limit'].shows_in(logged)
+
+
+def test_a_dead_band_between_driver_and_strip_is_named_and_its_width_measured(params, strip):
+    # The strip sees the logged voltage less its part within +-0.25 V (0 V inside, |V|
+    # less 0.25 beyond). The nominal calibration takes the shortfall into the strip's
+    # conductances and K, so with them held the band scores nothing; calibrated with Table
+    # 2.2 from the initial parameters (diagnose's second round) it is named, with its
+    # width, and the held-out current and displacement NRMSE fall by more than half.
+    width = 0.25
+    models = recordings(strip, np.random.default_rng(7),
+                        strip_sees=lambda v: v - np.clip(v, -width, width))
+    d = diagnose(models, params)
+    assert d.verdict == 'driver_dead_band'
+    assert d.chosen.values[0] == pytest.approx(width, rel=0.03)
+    for channel in ('current_a', 'displacement_m'):
+        assert d.heldout_nrmse_after[channel] < 0.5 * d.heldout_nrmse_before[channel]
+    assert all(t.rms < 1.3 for t in d.tests_after.values())

@@ -9,7 +9,7 @@ from typing import Callable, Dict, Optional, Tuple
 import numpy as np
 from scipy.signal import lfilter
 
-from ..model.driver import current_limited_input
+from ..model.driver import current_limited_input, dead_band
 from ..model.dynamics import BeamMode
 from .nominal import NominalRun
 
@@ -35,8 +35,13 @@ class Augmentation:
     # a loss with |V|, which the voltage-dependent K takes; a loss with operating time in
     # recordings made in order of rising voltage, too): with the nominal model held it
     # scores little or nothing, so diagnose also calibrates it with Table 2.2 from the
-    # initial parameters when no leader explains the residual.
+    # initial parameters when no leader explains the residual. A dead band, too: the
+    # calibration lowers the strip's conductances and K for its shortfall, and with them
+    # held the band only adds to what they took (its held fit runs to a zero width).
     absorbed: bool = False
+    # The channel it always changes, when it has one (a band at the driver changes the
+    # current first): where the nominal residual there is noise, it is not calibrated again.
+    shows_first_in: Optional[str] = None
     # Whether a recording can show it at all (None: every recording that has one of its
     # channels); diagnose does not fit it where none can.
     shows_in: Optional[Callable[[object], bool]] = None
@@ -140,6 +145,14 @@ def _current_limit(run: NominalRun, p) -> Dict[str, np.ndarray]:
             <= limit:
         return {}
     return run.channels_of(current_limited_voltage_of(run, limit)[1])
+
+
+def _dead_band(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # A dead band between the driver and the strip (a driver stage with a threshold, an
+    # overpotential at the clamp contacts): the strip sees 0 V while |V| <= w and |V| - w
+    # beyond, and every channel follows from the circuit on.
+    voltage = dead_band(run.voltage_v, p[0])
+    return run.channels_of(run.plant.simulate(voltage, run.model.sample_period_s))
 
 
 def logs_command_only(model) -> bool:
@@ -263,6 +276,19 @@ LIBRARY = {a.key: a for a in (
                  ('current_limit_a',), (1.0,), (1e-4,), (100.0,),
                  ('current_a', 'displacement_m', 'force_n'), _current_limit,
                  shows_in=logs_command_only),
+    Augmentation('driver_dead_band',
+                 'a dead band between the driver and the strip (a driver stage with a '
+                 'threshold, an overpotential at the clamp contacts): 0 V at the strip while '
+                 '|V| is within it, |V| less its width beyond',
+                 'current, displacement and force all short of the model by the same voltage: '
+                 'nothing within +-w of 0 V (a sine\'s response flat about each zero '
+                 'crossing, the current there only the strip\'s discharge), the response of '
+                 '|V| - w beyond it, a shortfall relatively larger at small |V| (1 V steps '
+                 'lose more than 3 V ones); in closed loop, the voltage the controller '
+                 'needed larger by about w',
+                 ('width_v',), (0.1,), (1e-3,), (2.0,),
+                 ('current_a', 'displacement_m', 'force_n'), _dead_band, absorbed=True,
+                 shows_first_in='current_a'),
 )}
 
 # In the library's list, not yet in code: mechanism_friction (needs the stepper and joint).

@@ -16,8 +16,9 @@
    score exceeds SCORE_MIN and the held-out residual of each channel it changes becomes
    as noise after (RMS within NOISE_RATIO of the noise), or keeps at most EXCESS_LEFT of
    what it had above the noise. When no leader is kept, the candidates a calibration can
-   hide (Augmentation.absorbed) are calibrated with Table 2.2 from the initial parameters,
-   and all refitted ones ranked again. Otherwise `none`, or `unexplained` when the nominal
+   hide (Augmentation.absorbed) are calibrated with Table 2.2 from the initial parameters
+   (where a channel they change is not noise, and their first one, if recorded, is not
+   either), and all refitted ones ranked again. Otherwise `none`, or `unexplained` when the nominal
    residual is not noise.
 
 The fits run on `workers` processes (ipmc_sim.parallel; the recordings and the nominal
@@ -277,9 +278,10 @@ class _AugmentedPrediction:
 
     def __call__(self, model, params, x, channels):
         run = NominalRun(model, params, self.offsets[model.name])
-        out = dict(run.channels)
-        out.update(self.aug.apply(run, _values_at(self.aug, self.own, self.x_all, x)))
-        return {c: out[c] for c in channels}
+        changed = self.aug.apply(run, _values_at(self.aug, self.own, self.x_all, x))
+        # The nominal run only where the augmentation left a channel as it was (a dead
+        # band changes every channel, on a run of its own).
+        return {c: changed[c] if c in changed else run.channels[c] for c in channels}
 
 
 def extension_of(aug: Augmentation, start, offsets: Dict[str, float]) -> Extension:
@@ -371,10 +373,13 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
             # nominal entries took part or all of their effect, so their held fits score
             # little or nothing, and a refit from there can stay in that valley) are
             # calibrated with Table 2.2 from where nothing was taken, the initial file.
+            # Not one whose first channel was recorded and is noise.
             failing = {c for c, t in tests_before.items() if t.rms > NOISE_RATIO}
+            passing = set(tests_before) - failing
             hidden = [replace(c, values=np.array(c.augmentation.initial, float))
                       for c in candidates if c.augmentation.absorbed
-                      and set(c.augmentation.channels) & failing]
+                      and set(c.augmentation.channels) & failing
+                      and c.augmentation.shows_first_in not in passing]
             _choose(diagnosis, _best_per_key(refitted + refitted_from(initial, hidden)),
                     candidates)
     if not diagnosis.mismatch_found and any(t.rms > NOISE_RATIO for t in tests_before.values()):

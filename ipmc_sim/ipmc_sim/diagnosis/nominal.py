@@ -34,7 +34,7 @@ class NominalRun:
 
     @cached_property
     def runs(self) -> Runs:
-        return Runs.of(self.result.voltage_v, self.model.sample_period_s)
+        return Runs.of(self.voltage_v, self.model.sample_period_s)
 
     @property
     def index(self) -> np.ndarray:
@@ -53,9 +53,12 @@ class NominalRun:
     def operating_time_s(self) -> np.ndarray:
         return self.operating_offset_s + self.result.time_s
 
-    @property
+    @cached_property
     def voltage_v(self) -> np.ndarray:
-        return self.result.voltage_v
+        """The voltage held on the grid [V]: the input within the driver's rails, as the
+        nominal run applies it (known without running it: an augmentation that runs the
+        strip on another voltage need not pay for the nominal run)."""
+        return self.plant.driver.apply(self.model.input_v)[0]
 
     @cached_property
     def current_a(self) -> np.ndarray:

@@ -23,9 +23,8 @@ recordings; tests hold the two equal):
   is not counted);
 * driver_dead_band: the strip sees the driver's output through a dead band of +-width_v,
   0 V within it and |V| - width_v beyond (model/driver.py: dead_band); the applied voltage
-  reported stays the driver's output. Not yet a candidate of the diagnosis library:
-  `calibrate` holds it (the recordings' input passes through it), `simulate` and the rig
-  apply it.
+  reported stays the driver's output. `calibrate` also holds it (the recordings' input
+  passes through it).
 """
 from dataclasses import dataclass, field, replace
 import math
