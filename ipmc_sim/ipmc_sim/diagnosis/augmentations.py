@@ -42,6 +42,11 @@ class Augmentation:
     # The channel it always changes, when it has one (a band at the driver changes the
     # current first): where the nominal residual there is noise, it is not calibrated again.
     shows_first_in: Optional[str] = None
+    # False where the calibration takes the effect whole, so that with the nominal model
+    # held its fit always runs to no effect at all (a dead band: to zero width, in null
+    # cases and in cases of it alike): it is then only scored at its initial values there,
+    # for the ranking, and found by the second round (absorbed).
+    held_fit: bool = True
     # Whether a recording can show it at all (None: every recording that has one of its
     # channels); diagnose does not fit it where none can.
     shows_in: Optional[Callable[[object], bool]] = None
@@ -288,7 +293,7 @@ LIBRARY = {a.key: a for a in (
                  'needed larger by about w',
                  ('width_v',), (0.1,), (1e-3,), (2.0,),
                  ('current_a', 'displacement_m', 'force_n'), _dead_band, absorbed=True,
-                 shows_first_in='current_a'),
+                 shows_first_in='current_a', held_fit=False),
 )}
 
 # In the library's list, not yet in code: mechanism_friction (needs the stepper and joint).

@@ -240,10 +240,15 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
     low, high = _to_x(aug, aug.low), _to_x(aug, aug.high)
     best = None
     # A few starts across each parameter's range: these models are not convex in them.
+    # Not fitted where the fit would only run to no effect (Augmentation.held_fit): one
+    # evaluation and its Jacobian, at the initial values.
     starts = [x0] + [low + (high - low) * f for f in (0.25, 0.5, 0.75)]
+    if not aug.held_fit:
+        starts = [x0]
     for start in starts:
         start = np.clip(start, low + 1e-9 * (high - low), high - 1e-9 * (high - low))
-        fit = least_squares(residuals, start, bounds=(low, high), method='trf', max_nfev=60)
+        fit = least_squares(residuals, start, bounds=(low, high), method='trf',
+                            max_nfev=60 if aug.held_fit else 1)
         if best is None or fit.cost < best.cost:
             best = fit
     values = _from_x(aug, best.x)
