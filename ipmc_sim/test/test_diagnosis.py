@@ -92,6 +92,12 @@ def test_nothing_is_named_where_nothing_is_left_out(params, strip):
     d = diagnose(recordings(strip, np.random.default_rng(1)), params)
     assert (d.verdict, d.mismatch_found) == ('none', False)
     assert all(c.score < 25 for c in d.candidates)
+    # A dead band is not fitted with the nominal model held: scored at its initial width,
+    # with no standard error (nothing determined it), and not calibrated again.
+    band = next(c for c in d.candidates if c.augmentation.name == 'driver_dead_band')
+    np.testing.assert_allclose(band.values, band.augmentation.initial, rtol=1e-12)
+    assert band.params is None
+    assert np.isnan(band.std_error).all()
 
 
 def test_a_delayed_laser_is_named_and_its_delay_measured(params, strip):

@@ -18,8 +18,8 @@
    what it had above the noise. When no leader is kept, the candidates a calibration can
    hide (Augmentation.absorbed) are calibrated with Table 2.2 from the initial parameters
    (where a channel they change is not noise, and their first one, if recorded, is not
-   either), and all refitted ones ranked again. Otherwise `none`, or `unexplained` when the nominal
-   residual is not noise.
+   either), and all refitted ones ranked again. Otherwise `none`, or `unexplained` when
+   the nominal residual is not noise.
 
 The fits run on `workers` processes (ipmc_sim.parallel; the recordings and the nominal
 result are sent to them, nothing is shared): step 4's are independent and shared out
@@ -252,7 +252,9 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
         if best is None or fit.cost < best.cost:
             best = fit
     values = _from_x(aug, best.x)
-    std = _physical_std(aug, values, _statistics(best.jac, best.fun)[0])
+    # Not fitted: its initial values, which the data did not determine.
+    std = _physical_std(aug, values, _statistics(best.jac, best.fun)[0]) if aug.held_fit \
+        else np.full(len(values), np.nan)
     predicted = predictions_at(values)
     k = len(aug.parameters)
     n_held = int(sum(np.sum(held[m.name] & np.isfinite(y)) for m in models
