@@ -236,32 +236,34 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
 
     n_train = int(sum(np.sum(train[m.name] & np.isfinite(m.measured[c]))
                       for m, _ in targets for c in aug.channels if c in m.measured))
-    x0 = _to_x(aug, aug.initial)
-    low, high = _to_x(aug, aug.low), _to_x(aug, aug.high)
-    best = None
-    # A few starts across each parameter's range: these models are not convex in them.
-    # Not fitted where the fit would only run to no effect (Augmentation.held_fit): one
-    # evaluation and its Jacobian, at the initial values.
-    starts = [x0] + [low + (high - low) * f for f in (0.25, 0.5, 0.75)]
-    if not aug.held_fit:
-        starts = [x0]
-    for start in starts:
-        start = np.clip(start, low + 1e-9 * (high - low), high - 1e-9 * (high - low))
-        fit = least_squares(residuals, start, bounds=(low, high), method='trf',
-                            max_nfev=60 if aug.held_fit else 1)
-        if best is None or fit.cost < best.cost:
-            best = fit
-    values = _from_x(aug, best.x)
-    # Not fitted: its initial values, which the data did not determine.
-    std = _physical_std(aug, values, _statistics(best.jac, best.fun)[0]) if aug.held_fit \
-        else np.full(len(values), np.nan)
-    predicted = predictions_at(values)
+    if aug.held_fit:
+        x0 = _to_x(aug, aug.initial)
+        low, high = _to_x(aug, aug.low), _to_x(aug, aug.high)
+        best = None
+        # A few starts across each parameter's range: these models are not convex in them.
+        starts = [x0] + [low + (high - low) * f for f in (0.25, 0.5, 0.75)]
+        for start in starts:
+            start = np.clip(start, low + 1e-9 * (high - low), high - 1e-9 * (high - low))
+            fit = least_squares(residuals, start, bounds=(low, high), method='trf',
+                                max_nfev=60)
+            if best is None or fit.cost < best.cost:
+                best = fit
+        values = _from_x(aug, best.x)
+        std = _physical_std(aug, values, _statistics(best.jac, best.fun)[0])
+        predicted, chi2_train = predictions_at(values), float(2 * best.cost)
+    else:
+        # Not fitted (the fit would only run to no effect): scored at its initial values,
+        # which the data did not determine.
+        values = np.array(aug.initial, float)
+        std = np.full(len(values), np.nan)
+        predicted = predictions_at(values)
+        chi2_train = _chi2(models, predicted, train, noise, aug.channels)
     k = len(aug.parameters)
     n_held = int(sum(np.sum(held[m.name] & np.isfinite(y)) for m in models
                      for y in m.measured.values()))
     before = _chi2(models, nominal, held, noise)
     after = _chi2(models, predicted, held, noise)
-    return Candidate(aug, values, std, float(2 * best.cost), after,
+    return Candidate(aug, values, std, chi2_train, after,
                      before - after - k * math.log(max(n_held, 2)), predicted)
 
 
