@@ -120,6 +120,7 @@ class SimulatedRig:
                               'are not modelled: keep one')
         self.plant = plant
         self.dead_band_v = float(dead_band_v)
+        self.dead_band_knee_v = self.augmentations.dead_band_knee_v     # [V], 0: sharp
         self.sample_period_s = float(sample_period_s)
         # Beam mode, delay and laser filter: a given path holds them all (rig_from_settings
         # merges the settings' and the augmentations'); else the augmentations' alone
@@ -155,9 +156,9 @@ class SimulatedRig:
         if limit is not None:
             voltage_v = self._within_current_limit(voltage_v, limit)
         output_v = None              # the driver's output: the voltage held, unless a band
-        if self.dead_band_v > 0.0:
+        if self.dead_band_v > 0.0 or self.dead_band_knee_v > 0.0:
             output_v = float(self.plant.driver.apply(np.array([voltage_v]))[0][0])
-            voltage_v = float(dead_band(output_v, self.dead_band_v))
+            voltage_v = float(dead_band(output_v, self.dead_band_v, self.dead_band_knee_v))
         held = step(self.plant, self._state, voltage_v, self.sample_period_s,
                     self.augmentations.input_gain(voltage_v))
         self._state = held.state

@@ -25,6 +25,7 @@ from ipmc_sim.model.augmented import (
     load_model,
     simulate_augmented,
 )
+from ipmc_sim.model.driver import dead_band
 from ipmc_sim.model.parameters import load_parameters, parameters_to_mapping
 from ipmc_sim.model.plant import Plant
 from ipmc_sim.model.sensor import LaserSensor
@@ -43,7 +44,7 @@ CASES = {   # library key -> parameter values
     'beam_inertia': (0.8, 0.3),
     'sensor_delay': (0.25,),
     'driver_current_limit': (0.2,),     # the stair's steps draw up to 0.5 A
-    'driver_dead_band': (0.4,),
+    'driver_dead_band': (0.4, 0.1),     # width, knee [V]
 }
 
 
@@ -236,6 +237,24 @@ def test_a_plain_material_file_has_no_augmentations():
     params, entries = load_model(CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml')
     assert entries == () and params == load_parameters(
         CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml')
+
+
+def test_a_rounded_knee_is_the_hyperbola_on_the_sharp_bands_lines():
+    # Written as the hyperbola it is: y (y - x) = knee^2 / 4 with x = |V| - w, its
+    # asymptotes the sharp band's 0 and |V| - w, shifted to 0 V at 0 V; odd in V.
+    width, knee = 0.3, 0.08
+    v = np.linspace(-3.0, 3.0, 601)
+    got = dead_band(v, width, knee)
+    assert dead_band(np.array([0.0]), width, knee)[0] == 0.0
+    y = np.abs(got) + 0.5 * (np.hypot(width, knee) - width)
+    x = np.abs(v) - width
+    np.testing.assert_allclose(y * (y - x), knee ** 2 / 4, rtol=1e-9, atol=1e-15)
+    np.testing.assert_array_equal(np.sign(got), np.sign(v))
+    assert np.all(np.diff(got) > 0)
+    # Never farther than knee / 2 from the sharp band, and knee 0 is the sharp band.
+    sharp = np.sign(v) * np.maximum(np.abs(v) - width, 0.0)
+    assert np.max(np.abs(got - sharp)) <= knee / 2
+    np.testing.assert_array_equal(dead_band(v, width, 0.0), sharp)
 
 
 def test_a_dead_band_in_a_model_file_runs_the_same_in_simulate_and_in_the_rig(params, tmp_path):

@@ -221,7 +221,9 @@ def test_a_dead_band_of_the_initial_model_file_is_held_and_written_back(params, 
                        plain.predict(params)['displacement_m'])
         assert missed > 0.1, name
     _, held = load_model(out / 'parameters.yaml')
-    assert [(e.name, e.values) for e in held] == [('driver_dead_band', {'width_v': width})]
+    # (a file that leaves the knee out has a sharp one, and says so when written back)
+    assert [(e.name, e.values) for e in held] == [('driver_dead_band',
+                                                   {'width_v': width, 'knee_v': 0.0})]
     assert 'Held: driver_dead_band' in (out / 'report.md').read_text()
     # Any other augmentation is diagnose's: refused, nothing written.
     other = tmp_path / 'delay.yaml'

@@ -75,6 +75,14 @@ def test_the_noise_estimate_and_the_split(params):
     smooth = 1e-3 * (1 - np.exp(-t / 3.0))
     assert noise_rms(smooth + rng.normal(0, 2e-4 * 1e-3, t.size)) == pytest.approx(2e-7,
                                                                                    rel=0.1)
+    # A closed loop on a noisy sensor: the current jumps from sample to sample with the
+    # voltage. That is response, which the model predicts; only the 0.2 mA left is noise.
+    response = 0.02 * np.sign(rng.normal(size=t.size))
+    chattering = response + rng.normal(0, 2e-4, t.size)
+    assert noise_rms(chattering) > 10 * 2e-4
+    assert noise_rms(chattering, response) == pytest.approx(2e-4, rel=0.1)
+    # A model wrong from sample to sample does not raise the estimate above the data's.
+    assert noise_rms(chattering, -response) == pytest.approx(noise_rms(chattering))
     train = block_mask(t, 10.0)
     assert train[:1000].all() and not train[1000:2000].any() and train[2000:].all()
 

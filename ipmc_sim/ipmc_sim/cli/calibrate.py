@@ -50,7 +50,7 @@ def _held(entries, path):
 
 def _through(models, held):
     band = SampleAugmentations(held)
-    if band.dead_band_v == 0.0:
+    if band.dead_band_v == 0.0 and band.dead_band_knee_v == 0.0:
         return models
     return [replace(m, input_v=band.through_dead_band(m.input_v)) for m in models]
 

@@ -155,8 +155,9 @@ def _current_limit(run: NominalRun, p) -> Dict[str, np.ndarray]:
 def _dead_band(run: NominalRun, p) -> Dict[str, np.ndarray]:
     # A dead band between the driver and the strip (a driver stage with a threshold, an
     # overpotential at the clamp contacts): the strip sees 0 V while |V| <= w and |V| - w
-    # beyond, and every channel follows from the circuit on.
-    voltage = dead_band(run.voltage_v, p[0])
+    # beyond, the knee rounded over about +-k (a real threshold is rarely sharp: a diode's
+    # or an electrode reaction's onset), and every channel follows from the circuit on.
+    voltage = dead_band(run.voltage_v, p[0], p[1])
     return run.channels_of(run.plant.simulate(voltage, run.model.sample_period_s))
 
 
@@ -284,14 +285,16 @@ LIBRARY = {a.key: a for a in (
     Augmentation('driver_dead_band',
                  'a dead band between the driver and the strip (a driver stage with a '
                  'threshold, an overpotential at the clamp contacts): 0 V at the strip while '
-                 '|V| is within it, |V| less its width beyond',
+                 '|V| is within it, |V| less its width beyond, the knee between rounded '
+                 'over about +-knee_v',
                  'current, displacement and force all short of the model by the same voltage: '
                  'nothing within +-w of 0 V (a sine\'s response flat about each zero '
                  'crossing, the current there only the strip\'s discharge), the response of '
                  '|V| - w beyond it, a shortfall relatively larger at small |V| (1 V steps '
                  'lose more than 3 V ones); in closed loop, the voltage the controller '
-                 'needed larger by about w',
-                 ('width_v',), (0.1,), (1e-3,), (2.0,),
+                 'needed larger by about w; a rounded knee leaves the response between '
+                 'w - k and w + k neither zero nor |V| - w',
+                 ('width_v', 'knee_v'), (0.1, 0.02), (1e-3, 0.0), (2.0, 1.0),
                  ('current_a', 'displacement_m', 'force_n'), _dead_band, absorbed=True,
                  shows_first_in='current_a', held_fit=False),
 )}

@@ -28,7 +28,7 @@ evaluations of its finite-difference Jacobians.
 """
 from dataclasses import dataclass, field, replace
 import math
-from typing import Dict, List, Sequence
+from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -56,10 +56,16 @@ MAX_REFITS = 3             # the best this many (scoring above SCORE_MIN) are re
 STAGE_EVALUATIONS = 800
 
 
-def noise_rms(values: np.ndarray) -> float:
-    """Noise of a recorded channel from the data alone: the median absolute second
-    difference (a smooth signal's is tiny; white noise's has variance 6 sigma^2), robust
-    to the jumps at voltage steps."""
+def noise_rms(values: np.ndarray, predicted: Optional[np.ndarray] = None) -> float:
+    """Noise of a recorded channel: the median absolute second difference (a smooth
+    signal's is tiny; white noise's has variance 6 sigma^2), robust to the jumps at voltage
+    steps. With `predicted` (the model's run of the same samples), the smaller of that of
+    the data and that of the residual: a closed loop on a noisy sensor makes the voltage,
+    and so the current, jump from sample to sample; that is response, which the model
+    predicts from the logged voltage, and the data's own estimate would count it as noise
+    (the demo's chattering bags: 20 mA for a 0.2 mA sensor)."""
+    if predicted is not None:
+        return min(noise_rms(values), noise_rms(values - predicted))
     y = values[np.isfinite(values)]
     if y.size < 5:
         return math.nan
@@ -343,7 +349,8 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         offsets = operating_offsets(models)
         runs = [NominalRun(m, cal.params, off) for m, off in zip(models, offsets)]
         nominal = {m.name: run.channels for m, run in zip(models, runs)}
-        noise = {(m.name, c): noise_rms(y) for m in models for c, y in m.measured.items()}
+        noise = {(m.name, c): noise_rms(y, nominal[m.name][c]) for m in models
+                 for c, y in m.measured.items()}
         tests_before = _tests(models, runs, nominal, held, noise)
         have = {c for m in models for c in m.measured}
         augmentations = [a for a in library.values() if set(a.channels) & have

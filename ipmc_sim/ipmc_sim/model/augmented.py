@@ -22,7 +22,8 @@ recordings; tests hold the two equal):
   +-current_limit_a (the strip's circuit current; the Faradaic one of electrolysis_current
   is not counted);
 * driver_dead_band: the strip sees the driver's output through a dead band of +-width_v,
-  0 V within it and |V| - width_v beyond (model/driver.py: dead_band); the applied voltage
+  0 V within it and |V| - width_v beyond, its knee rounded over about +-knee_v
+  (model/driver.py: dead_band; knee_v 0, or left out: sharp); the applied voltage
   reported stays the driver's output. `calibrate` also holds it (the recordings' input
   passes through it).
 """
@@ -53,11 +54,12 @@ PARAMETERS = {
     'beam_inertia': {'frequency_hz': (0.01, 1e4), 'damping_ratio': (1e-3, 10.0)},
     'sensor_delay': {'delay_s': (0.0, 10.0)},
     'driver_current_limit': {'current_limit_a': (1e-9, 1e3)},
-    'driver_dead_band': {'width_v': (0.0, 2.0)},
+    'driver_dead_band': {'width_v': (0.0, 2.0), 'knee_v': (0.0, 2.0)},
 }
 # Parameters a model file may leave out (written before they existed), with the value that
 # keeps the physics as it was.
-OPTIONAL = {'electrode_resistance_strain': {'blocked_strain_ratio': 1.0}}
+OPTIONAL = {'electrode_resistance_strain': {'blocked_strain_ratio': 1.0},
+            'driver_dead_band': {'knee_v': 0.0}}
 VARIANTS = {'direction_asymmetry': ('by voltage sign', 'by bending direction'),
             'electrode_resistance_strain': ('resistance in proportion to strain',
                                             'paths lost exponentially with strain')}
@@ -213,10 +215,17 @@ class SampleAugmentations:
         d = self._get('driver_dead_band')
         return 0.0 if d is None else d['width_v']
 
+    @property
+    def dead_band_knee_v(self) -> float:
+        """Over how much the band's knee is rounded [V] (0: sharp)."""
+        d = self._get('driver_dead_band')
+        return 0.0 if d is None else d['knee_v']
+
     def through_dead_band(self, voltage_v):
         """The voltage [V] the strip sees of the driver's output `voltage_v` (no band: it)."""
-        width = self.dead_band_v
-        return dead_band(voltage_v, width) if width > 0 else voltage_v
+        if self._get('driver_dead_band') is None:
+            return voltage_v
+        return dead_band(voltage_v, self.dead_band_v, self.dead_band_knee_v)
 
     @property
     def sensor_delay_s(self) -> float:

@@ -34,13 +34,23 @@ class VoltageDriver:
         return applied, applied != command_v
 
 
-def dead_band(voltage_v, width_v: float):
+def dead_band(voltage_v, width_v: float, knee_v: float = 0.0):
     """The voltage across the strip behind a dead band of +-width_v [V]: 0 within it, moved
     toward 0 by width_v beyond (a Hammerstein input dead zone: a driver stage that passes
     nothing below its threshold, or an overpotential at the clamp contacts; the J of the
-    chapter's rig cannot tell the two apart, docs/chapter-case.md)."""
+    chapter's rig cannot tell the two apart, docs/chapter-case.md).
+
+    knee_v [V] > 0 rounds the knee at |V| = width_v over about +-knee_v, as a diode's or an
+    electrode reaction's onset is: the hyperbola (x + sqrt(x^2 + knee^2)) / 2 of
+    x = |V| - width_v, whose asymptotes are the sharp band's two lines, less its value at
+    0 V so that 0 V stays 0 V (far beyond the knee the strip then sees |V| - width_v less
+    about knee^2 / (4 width_v))."""
     voltage_v = np.asarray(voltage_v, dtype=float)
-    return np.sign(voltage_v) * np.maximum(np.abs(voltage_v) - width_v, 0.0)
+    x = np.abs(voltage_v) - width_v
+    if knee_v == 0.0:
+        return np.sign(voltage_v) * np.maximum(x, 0.0)
+    at_zero = 0.5 * (math.hypot(width_v, knee_v) - width_v)
+    return np.sign(voltage_v) * (0.5 * (x + np.hypot(x, knee_v)) - at_zero)
 
 
 ITERATIONS = 60            # of the bracketing solve, at most
