@@ -135,10 +135,23 @@ class Diagnosis:
     closest_tests: Dict[str, ChannelTest] = field(default_factory=dict)
 
 
-def _segments(model, run, residual, keep, noise) -> List[Segment]:
+def voltage_that_drove(held_v: np.ndarray, index: np.ndarray, at_once: bool) -> np.ndarray:
+    """The voltage [V] that drove each sample's reading, from the voltage held on the grid
+    from each grid sample (held_v) at the recording's grid samples (index): the one held
+    from the sample itself for a reading that follows it at once (a current read after the
+    switch), else the one held up to the sample (0 V before the first: from rest).
+
+    Why not the voltage held from the sample: in closed loop that voltage is worked out
+    from the sample's own reading, so it carries the reading's noise, and a right model's
+    residual would correlate with it at lag 0."""
+    return held_v[index] if at_once else np.concatenate([[0.0], held_v])[index]
+
+
+def _segments(model, run, channel, residual, keep, noise) -> List[Segment]:
     """Held-out stretches of one recording's residual, in noise units, with regimes."""
     t = model.recording.time_s - model.recording.time_s[0]
-    v = run.voltage_v[run.index]
+    at_once = channel == 'current_a' and model.recording.info.current_sampled == 'after_switch'
+    v = voltage_that_drove(run.voltage_v, run.index, at_once)
     regimes = {'voltage_sign': np.sign(v), 'voltage_abs_v': np.abs(v),
                'operating_time_s': run.operating_offset_s + t}
     if 'displacement_m' in run.channels:
@@ -162,7 +175,8 @@ def _tests(models, runs, predictions, keep, noise) -> Dict[str, ChannelTest]:
         for m, run in zip(models, runs):
             if channel in m.measured:
                 r = m.measured[channel] - predictions[m.name][channel]
-                segments += _segments(m, run, r, keep[m.name], noise[m.name, channel])
+                segments += _segments(m, run, channel, r, keep[m.name],
+                                      noise[m.name, channel])
         if segments:
             out[channel] = test_channel(segments, 1.0)
     return out

@@ -30,7 +30,7 @@ class Segment:
 
     time_s: np.ndarray        # since the recording's start [s]
     residual: np.ndarray      # measured - predicted, in the channel's unit
-    input_v: np.ndarray       # the voltage applied at each sample [V]
+    input_v: np.ndarray       # the voltage that drove each sample's reading [V]
     regimes: Dict[str, np.ndarray] = field(default_factory=dict)   # regime -> value per sample
     recording: str = ''       # its name, to say where a window lies
 
