@@ -314,6 +314,44 @@ def test_a_second_experiment_is_refused_while_one_runs(tmp_path):
     assert first_result.status == 5, f'{first_result.result.message}\n{logs}'
 
 
+def test_the_recorder_answers_a_repeated_start_as_the_first(tmp_path):
+    # A start whose answer was lost is sent again (the runner does: call_service attempts);
+    # the same request gets the same answer, not a refusal, and opens nothing new. Another
+    # request while one records is refused, and the first bag closes whole.
+    import rclpy
+
+    from ipmc_interfaces.srv import StartRecording, StopRecording
+
+    with Graph(experiment_config(tmp_path), tmp_path):
+        rclpy.init()
+        node = rclpy.create_node('repeated_start_test')
+        try:
+            start = node.create_client(StartRecording, 'recorder/start')
+            stop = node.create_client(StopRecording, 'recorder/stop')
+            assert start.wait_for_service(timeout_sec=20) and stop.wait_for_service(
+                timeout_sec=20)
+
+            def call(client, request):
+                future = client.call_async(request)
+                rclpy.spin_until_future_complete(node, future, timeout_sec=20)
+                return future.result()
+            request = StartRecording.Request(bag_path=str(tmp_path / 'bags' / 'once'),
+                                             metadata_yaml='label: once', first_sequence=7,
+                                             samples=50)
+            first, again = call(start, request), call(start, request)
+            other = call(start, StartRecording.Request(
+                bag_path=str(tmp_path / 'bags' / 'other'), metadata_yaml='label: once',
+                first_sequence=7, samples=50))
+            closed = call(stop, StopRecording.Request(force=True))
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+    assert first.accepted and again.accepted and again.message == first.message
+    assert not other.accepted and other.message == f'already recording {first.message}'
+    assert closed.closed and closed.bag_path == first.message
+    assert sorted(p.name for p in (tmp_path / 'bags').iterdir()) == ['once']
+
+
 def test_rig_script_loads_a_fitted_schedule_for_the_controller(tmp_path):
     import yaml
 

@@ -144,9 +144,9 @@ class ExperimentRunnerNode(Node):
         while self.readings and self.readings[0][0] < now - self.rest_window_s:
             self.readings.pop(0)
 
-    def call(self, client, request, what: str, timeout_s: float = 10.0):
+    def call(self, client, request, what: str, timeout_s: float = 10.0, attempts: int = 1):
         try:
-            return call_service(client, request, what, timeout_s)
+            return call_service(client, request, what, timeout_s, attempts)
         except CallFailed as err:
             raise ExperimentFailed(str(err)) from err
 
@@ -186,7 +186,7 @@ class ExperimentRunnerNode(Node):
                 sort_keys=False)
             rec = self.call(self.rec_start, StartRecording.Request(
                 bag_path=f'{self.bag_root}/{result.experiment_id}', metadata_yaml=metadata,
-                first_sequence=first, samples=samples), 'recorder')
+                first_sequence=first, samples=samples), 'recorder', attempts=2)
             if not rec.accepted:
                 raise ExperimentFailed(f'recorder refused: {rec.message}')
             recording = rec.message             # the bag's path, as the recorder names it

@@ -49,8 +49,10 @@ class Recording:
     not a range of sequence numbers.
     """
 
-    def __init__(self, writer, first_sequence: int, samples: int, metadata: str):
+    def __init__(self, writer, first_sequence: int, samples: int, metadata: str,
+                 requested_path: str = ''):
         self.writer = writer
+        self.requested_path = requested_path           # the bag path as the start asked it
         self.first = first_sequence
         self.samples = samples
         self.metadata = metadata
@@ -62,6 +64,12 @@ class Recording:
         self.last_error = float('nan')
         self.controller = []      # (experiment_sample, stamp [ns], r, y, u, saturated)
         self.first_write_s = self.last_write_s = None  # steady clock [s]
+
+    def asked_by(self, request) -> bool:
+        """Whether a start request asks for this very recording."""
+        return ((request.bag_path, request.first_sequence, request.samples,
+                 request.metadata_yaml)
+                == (self.requested_path, self.first, self.samples, self.metadata))
 
     @property
     def complete(self) -> bool:
@@ -137,8 +145,12 @@ class RecorderNode(Node):
 
     def on_start(self, request, response):
         if self.recording is not None:
-            response.accepted = False
-            response.message = f'already recording {self.recording.writer.path}'
+            # The same request again is a client whose answer was lost (a DDS service can
+            # send its reply before it has discovered the client's reply reader): the
+            # answer again. Any other is refused.
+            response.accepted = self.recording.asked_by(request)
+            response.message = (str(self.recording.writer.path) if response.accepted
+                                else f'already recording {self.recording.writer.path}')
             return response
         if request.samples == 0:
             response.accepted, response.message = False, "'samples' must be >= 1"
@@ -151,7 +163,7 @@ class RecorderNode(Node):
             response.accepted, response.message = False, str(err)
             return response
         self.recording = Recording(writer, request.first_sequence, request.samples,
-                                   request.metadata_yaml)
+                                   request.metadata_yaml, request.bag_path)
         self.finished = None
         self.get_logger().info(f'recording {request.bag_path} from sequence '
                                f'{request.first_sequence}, {request.samples} samples')

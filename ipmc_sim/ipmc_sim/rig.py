@@ -42,7 +42,9 @@ RIG_SETTINGS = {
     'laser_resolution_m': Setting(3e-6, 'laser quantisation step, LG10A65PU: 3e-6 [m]',
                                   0.0, 1e-3),
     'laser_noise_m': Setting(0.0, 'laser noise standard deviation [m]', 0.0, 1e-3),
-    'seed': Setting(0, 'seed of the laser noise', 0, 2 ** 31 - 1),
+    'current_noise_a': Setting(0.0, 'current reading noise standard deviation (white, '
+                               'Gaussian) [A]', 0.0, 1.0),
+    'seed': Setting(0, 'seed of the laser and current noise', 0, 2 ** 31 - 1),
     'driver_limit_v': Setting(3.0, 'driver output limit [V]', 0.01, 10.0),
     'dead_band_v': Setting(0.0, 'dead band between the driver and the strip: the strip sees '
                            '0 V while |V| is within it and |V| less it beyond; the applied '
@@ -101,7 +103,8 @@ class SimulatedRig:
     the physics a diagnosis added to it (model/augmented.py; none by default)."""
 
     def __init__(self, plant: Plant, sample_period_s: float, path: ReadingPath = None,
-                 augmentations: SampleAugmentations = None, dead_band_v: float = 0.0):
+                 augmentations: SampleAugmentations = None, dead_band_v: float = 0.0,
+                 current_noise_a: float = 0.0):
         if plant.sensor is None:
             raise ValueError('the simulated rig needs a plant with a laser sensor')
         self.augmentations = augmentations or SampleAugmentations()
@@ -121,6 +124,9 @@ class SimulatedRig:
         self.plant = plant
         self.dead_band_v = float(dead_band_v)
         self.dead_band_knee_v = self.augmentations.dead_band_knee_v     # [V], 0: sharp
+        if not 0.0 <= current_noise_a <= 1.0:
+            raise ConfigError(f"'current_noise_a' must be in [0, 1] A, got {current_noise_a!r}")
+        self.current_noise_a = float(current_noise_a)
         self.sample_period_s = float(sample_period_s)
         # Beam mode, delay and laser filter: a given path holds them all (rig_from_settings
         # merges the settings' and the augmentations'); else the augmentations' alone
@@ -137,10 +143,12 @@ class SimulatedRig:
         (and a drying strip keeps drying). The n-th reset draws the laser noise from stream
         n of the seed: experiments after each other get independent noise (IFT's two
         experiments must), and the same seed replays the same series of experiments
-        exactly."""
+        exactly. The current's noise has a stream of its own, so that adding it leaves
+        the laser's series as it was."""
         self._state = PlantState()
         self.resets += 1
         self._rng = np.random.default_rng([self.plant.sensor.seed, self.resets])
+        self._current_rng = np.random.default_rng([self.plant.sensor.seed, self.resets, 1])
         self._sample = self._reading(step(self.plant, self._state, 0.0, 0.0), at_rest=True)
 
     @property
@@ -191,6 +199,8 @@ class SimulatedRig:
             seen = self.path.advance(quasi_static)
         reading = self.plant.sensor.observe(np.array([seen]), self._rng)
         current = held.current_a + extra.extra_current_a(held.voltage_v)
+        if self.current_noise_a > 0:
+            current += self._current_rng.normal(0.0, self.current_noise_a)
         applied = held.voltage_v if applied_v is None else applied_v
         return RigSample(self.sequence, self.sequence * self.sample_period_s, applied, current,
                          float(reading[0]), float(curve.tip_angle[0]))
@@ -225,7 +235,7 @@ def rig_from_settings(settings: dict, params=None) -> SimulatedRig:
                               "'sensor_delay_s' both set the laser delay: keep one")
         delay = extra.sensor_delay_s
     return SimulatedRig(plant, period, ReadingPath(mode, delay, s['sensor_filter_s'], period),
-                        extra, s['dead_band_v'])
+                        extra, s['dead_band_v'], s['current_noise_a'])
 
 
 def beam_mode(s: dict, geometry: Geometry, params) -> BeamMode:

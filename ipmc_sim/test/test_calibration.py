@@ -16,6 +16,7 @@ from ipmc_recordings.csv_format import write_csv_recording
 import numpy as np
 import pytest
 from scipy.optimize._numdiff import approx_derivative
+from threadpoolctl import threadpool_limits
 import yaml
 
 from ipmc_common.errors import ConfigError
@@ -403,9 +404,13 @@ def test_forward_differences_are_scipys_two_point_inside_and_at_the_bounds():
 def test_a_calibration_differenced_in_worker_processes_ends_where_one_process_ends(
         known, params):
     # The Jacobians' points evaluated two workers at a time: the same fit, step by step.
+    # Both with one BLAS thread, as the pool's workers and this process have while it is
+    # open: on some CPUs (an AMD EPYC here) OpenBLAS's sums over two threads differ from
+    # one thread's in the last bits, and the fits' paths part from there.
     _, recordings, _, _ = known
     free = models_of({k: r for k, r in recordings.items() if k.startswith('free')})
-    alone = calibrate(free, params, max_evaluations=200)
+    with threadpool_limits(limits=1, user_api='blas'):
+        alone = calibrate(free, params, max_evaluations=200)
     with Workers(2) as workers:
         assert workers.differences is not None
         shared = calibrate(free, params, max_evaluations=200,

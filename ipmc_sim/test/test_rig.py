@@ -67,6 +67,28 @@ def test_reset_restarts_rest_with_fresh_noise_but_not_the_sequence(params):
     assert [replay.advance(2.0).displacement_m for _ in range(20)] == list(again)
 
 
+def test_current_noise_is_white_of_its_deviation_and_leaves_the_laser_as_it_was(params):
+    # The same experiment on the same seed with and without 0.2 mA of current noise (the
+    # rig's, issue 11): the difference of the currents is the noise alone. 2000 samples
+    # put its standard deviation within 1.6% (sigma / sqrt(2N)) of 0.2 mA and its mean
+    # within 4.5 uA (sigma / sqrt(N)); 10% and 4 of those leave room for one draw.
+    settings = {'parameters_file': str(CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml'),
+                'laser_noise_m': 5e-6, 'seed': 3}
+    plain, noisy = rig_from_settings(settings), rig_from_settings({**settings,
+                                                                   'current_noise_a': 2e-4})
+    v = np.tile(np.repeat([2.0, -1.0, 0.0, 3.0], 25), 20)
+    a = [plain.advance(vk) for vk in v]
+    b = [noisy.advance(vk) for vk in v]
+    noise = np.array([y.current_a - x.current_a for x, y in zip(a, b)])
+    assert abs(np.std(noise) / 2e-4 - 1.0) < 0.1
+    assert abs(np.mean(noise)) < 4 * 2e-4 / np.sqrt(v.size)
+    # white: the lag-1 autocorrelation within 4 / sqrt(N) of 0
+    assert abs(np.corrcoef(noise[1:], noise[:-1])[0, 1]) < 4 / np.sqrt(v.size)
+    assert [x.displacement_m for x in a] == [y.displacement_m for y in b]
+    with pytest.raises(ConfigError, match=r"'current_noise_a' must be in \[0, 1\]"):
+        rig_from_settings({**settings, 'current_noise_a': -1e-3})
+
+
 def test_rig_settings_are_checked():
     with pytest.raises(ConfigError, match='unknown rig setting.*lazer'):
         rig_from_settings({'lazer_position_m': 0.01})
