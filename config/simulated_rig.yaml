@@ -17,6 +17,7 @@ plant_sim:
     laser_position_m: 0.028      # m from the clamp edge
     laser_resolution_m: 3.0e-6   # Banner LG10A65PU
     laser_noise_m: 4.8e-5        # m, standard deviation (fitted to the chapter's J)
+    current_noise_a: 2.0e-4      # A, standard deviation (a current sense of 0.2 mA rms)
     seed: 1
     medium: water
     driver_limit_v: 3.0

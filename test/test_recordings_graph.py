@@ -166,18 +166,26 @@ def test_a_live_closed_loop_bag_calibrates_with_what_it_cannot_tell_named(live_r
     assert done.returncode == 0, done.stderr
     document = json.loads((tmp_path / 'cal' / 'calibration.json').read_text())
     [fit] = document['recordings']['fit'].values()
-    # The laser's noise (the rig's, 3 um steps) sets the floor: NRMSE = noise / spread of y.
-    # The material file's dead band is held by calibrate, so nothing else is left.
-    y = read_bag_recording(result['bag_path']).displacement_m
+    # The rig's noise (the laser's 48 um in 3 um steps, the current's 0.2 mA) sets the
+    # floor: NRMSE = noise / spread of the channel. The material file's dead band is held
+    # by calibrate, so nothing else is left.
+    recording = read_bag_recording(result['bag_path'])
     rig = yaml.safe_load((REPO / 'config' / 'simulated_rig.yaml').read_text())
-    floor = rig['plant_sim']['ros__parameters']['laser_noise_m'] / np.nanstd(y)
-    assert fit['channels']['displacement_m']['nrmse'] < 1.1 * floor
-    assert fit['channels']['current_a']['nrmse'] < 0.01
-    # E for K / E; besides it only C_EM's pole coefficients may be left out: a 1 mm stair
-    # under the rig's 48 um of noise does not pin the slow pole.
+    settings = rig['plant_sim']['ros__parameters']
+    for channel, noise in (('displacement_m', 'laser_noise_m'), ('current_a', 'current_noise_a')):
+        floor = settings[noise] / np.nanstd(getattr(recording, channel))
+        assert fit['channels'][channel]['nrmse'] < 1.1 * floor, channel
+    # E for K / E; besides it only C_EM's pole coefficients may be left out (a 1 mm stair
+    # under the rig's 48 um of noise does not pin the slow pole), the steady current's a
+    # and C_EM's zero Z: the stair holds the strip near 0.5 V, where a V^3 is lost in the
+    # current's 0.2 mA noise and Z trades against the gain K (each with a standard error
+    # far above 0.5 in its coordinate).
     named = document['unidentifiable']
     assert 'K / E' in named['E_Pa']
-    assert {k.split('@')[0].split('.')[0] for k in named} <= {'E_Pa', 'P1_per_s', 'P2_per_s2'}
+    assert {k.split('@')[0].split('.')[0] for k in named} <= {
+        'E_Pa', 'P1_per_s', 'P2_per_s2', 'a_A_per_V3', 'Z_per_s'}
+    for name in ('a_A_per_V3', 'Z_per_s'):
+        assert name not in named or 'standard error' in named[name], named[name]
     # The material file keeps Table 2.2's identification sample; the strip is recorded.
     assert document['identification_geometry']['length_total_m'] == 0.024
     assert [g['length_total_m'] for g in document['recorded_geometries'].values()] == [0.035]
