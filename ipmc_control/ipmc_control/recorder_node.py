@@ -145,9 +145,9 @@ class RecorderNode(Node):
 
     def on_start(self, request, response):
         if self.recording is not None:
-            # The same request again is a client whose answer was lost (a DDS service can
-            # send its reply before it has discovered the client's reply reader): the
-            # answer again. Any other is refused.
+            # The same request again comes from a client whose answer was lost (a DDS
+            # service can send its reply before it has discovered the client's reply
+            # reader): it gets the same answer. Any other is refused.
             response.accepted = self.recording.asked_by(request)
             response.message = (str(self.recording.writer.path) if response.accepted
                                 else f'already recording {self.recording.writer.path}')
