@@ -184,8 +184,9 @@ def test_a_live_closed_loop_bag_calibrates_with_what_it_cannot_tell_named(live_r
     assert 'K / E' in named['E_Pa']
     assert {k.split('@')[0].split('.')[0] for k in named} <= {
         'E_Pa', 'P1_per_s', 'P2_per_s2', 'a_A_per_V3', 'Z_per_s'}
-    for name in ('a_A_per_V3', 'Z_per_s'):
-        assert name not in named or 'standard error' in named[name], named[name]
+    for key, why in named.items():
+        if key.split('@')[0].split('.')[0] in ('a_A_per_V3', 'Z_per_s'):
+            assert 'standard error' in why, (key, why)
     # The material file keeps Table 2.2's identification sample; the strip is recorded.
     assert document['identification_geometry']['length_total_m'] == 0.024
     assert [g['length_total_m'] for g in document['recorded_geometries'].values()] == [0.035]

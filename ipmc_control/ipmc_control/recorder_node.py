@@ -50,7 +50,7 @@ class Recording:
     """
 
     def __init__(self, writer, first_sequence: int, samples: int, metadata: str,
-                 requested_path: str = ''):
+                 requested_path: str):
         self.writer = writer
         self.requested_path = requested_path           # the bag path as the start asked it
         self.first = first_sequence

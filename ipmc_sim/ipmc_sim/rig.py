@@ -124,9 +124,8 @@ class SimulatedRig:
         self.plant = plant
         self.dead_band_v = float(dead_band_v)
         self.dead_band_knee_v = self.augmentations.dead_band_knee_v     # [V], 0: sharp
-        if not 0.0 <= current_noise_a <= 1.0:
-            raise ConfigError(f"'current_noise_a' must be in [0, 1] A, got {current_noise_a!r}")
-        self.current_noise_a = float(current_noise_a)
+        self.current_noise_a = float(RIG_SETTINGS['current_noise_a'].check('current_noise_a',
+                                                                           current_noise_a))
         self.sample_period_s = float(sample_period_s)
         # Beam mode, delay and laser filter: a given path holds them all (rig_from_settings
         # merges the settings' and the augmentations'); else the augmentations' alone
