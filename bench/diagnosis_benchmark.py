@@ -284,6 +284,26 @@ def case(params, rng, effect, with_loop=True):
     return models
 
 
+def refit_times(d) -> str:
+    """The refits' wall times [s], in the order run."""
+    return '+'.join(f"{r['wall_s']:.0f}" for r in d.refits) or '0'
+
+
+def chosen_rank(d) -> str:
+    """Where the kept effect came from: 'held rank k' (the k-th leader by its score
+    with Table 2.2 held, refitted from the nominal result), 'initial' (the second round,
+    from the initial file) or 'nothing' (nothing kept)."""
+    if d.chosen is None:
+        return 'nothing'
+    key = d.chosen.augmentation.key
+    first = [r['key'] for r in d.refits if r['start'] == 'nominal']
+    if key in first and not any(r['key'] == key and r['start'] == 'initial'
+                                and r['score'] > d.refits[first.index(key)]['score']
+                                for r in d.refits):
+        return f'held rank {first.index(key) + 1}'
+    return 'initial'
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--seeds', type=int, default=3)
@@ -293,7 +313,7 @@ def main():
     args = parser.parse_args()
     require_idle()
     base = load_parameters(REPO / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml')
-    results = []
+    results, ranks = [], []
     for seed in range(args.seeds):
         for (truth, severity), effect in EFFECTS.items():
             if args.plain_only and severity == 'subtle':
@@ -311,10 +331,12 @@ def main():
                 before = d.heldout_nrmse_before[channel]
                 cut = (before - d.heldout_nrmse_after[channel]) / before
             results.append((truth, severity, d.verdict, cut, wall))
+            ranks.append(chosen_rank(d))
             print(f'seed {seed} {truth:21s} {severity:6s} -> {d.verdict:21s} '
                   f"{'ok ' if d.verdict == truth else 'MISS'} "
-                  f"cut {'-' if cut is None else f'{cut:.3f}'} {wall:.0f} s "
-                  f'({phase.report()})', flush=True)
+                  f"cut {'-' if cut is None else f'{cut:.3f}'} {wall:.0f} s, "
+                  f'refits {refit_times(d)} s, kept {ranks[-1]} ({phase.report()})',
+                  flush=True)
     names = sorted({r[0] for r in results} | {r[2] for r in results})
     print('\nconfusion (rows truth, columns verdict):')
     print(' ' * 22 + ' '.join(f'{n[:10]:>10s}' for n in names))
@@ -322,6 +344,8 @@ def main():
         row = [sum(1 for r in results if r[0] == truth and r[2] == v) for v in names]
         if any(row):
             print(f'{truth:22s}' + ' '.join(f'{x:10d}' for x in row))
+    print('the kept effect came from (held rank of the leader refitted, or the initial '
+          'file): ' + ', '.join(f'{k} {ranks.count(k)}' for k in sorted(set(ranks))))
     accuracy = sum(r[0] == r[2] for r in results) / len(results)
     false_positives = sum(1 for r in results if r[0] == 'none' and r[2] != 'none')
     cuts = [r[3] for r in results if r[3] is not None]

@@ -15,6 +15,7 @@ from ipmc_sim.calibration.predictions import RecordingModel
 from ipmc_sim.calibration.synthetic import RigNoise, scaled_parameters, synthetic_recording
 from ipmc_sim.diagnosis.augmentations import LIBRARY
 from ipmc_sim.diagnosis.diagnose import (
+    MAX_REFITS,
     _channel_nrmse,
     better_of,
     block_mask,
@@ -140,6 +141,13 @@ def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path):
     assert effect['heldout_nrmse_after']['displacement_m'] < \
         0.5 * effect['heldout_nrmse_before']['displacement_m']
     assert not document['channels']['displacement_m']['before']['passes']
+    # The refits are listed in the order run, the leaders first (from the nominal
+    # result); the kept effect scores the better of its held fit and its refit.
+    first = [r for r in document['refits'] if r['start'] == 'nominal']
+    assert first == document['refits'][:len(first)] and 1 <= len(first) <= MAX_REFITS
+    key = effect['name'] + (f"/{effect['variant']}" if effect['variant'] else '')
+    refit = next(r for r in first if r['name'] == key)
+    assert effect['score'] == pytest.approx(max(refit['score'], refit['held_score']))
     assert document['model_file'] == 'model.yaml' and (out / 'model.yaml').is_file()
     for name in ('report.md', 'before_after.png', 'residual_displacement_m.png'):
         assert (out / name).is_file(), name

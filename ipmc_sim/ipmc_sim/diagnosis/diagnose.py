@@ -28,6 +28,7 @@ evaluations of its finite-difference Jacobians.
 """
 from dataclasses import dataclass, field, replace
 import math
+import time
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
@@ -133,6 +134,9 @@ class Diagnosis:
     # was not kept: not significant, or a channel it changes not explained).
     closest: Candidate = None
     closest_tests: Dict[str, ChannelTest] = field(default_factory=dict)
+    # Every refit, in the order run: the candidate's key, its start ('nominal' or
+    # 'initial'), its score with Table 2.2 held and refitted [BIC], its wall time [s].
+    refits: List[dict] = field(default_factory=list)
 
 
 def voltage_that_drove(held_v: np.ndarray, index: np.ndarray, at_once: bool) -> np.ndarray:
@@ -391,11 +395,18 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
             # One at a time, each sharing its Jacobians' evaluations over the workers: one
             # refit can take five times another's, and shared out whole they would leave
             # a core idle while the longest ends alone.
-            refits = [refit_with(c, start, models, offsets, train, held, noise,
-                                 pool.differences) for c in chosen]
-            for r in refits:
+            refits = []
+            for c in chosen:
+                t0 = time.perf_counter()
+                r = refit_with(c, start, models, offsets, train, held, noise,
+                               pool.differences)
                 r.score = before - r.chi2_heldout - len(r.augmentation.parameters) * math.log(
                     n_held)
+                diagnosis.refits.append({
+                    'key': c.augmentation.key, 'start': 'nominal' if start is cal.params
+                    else 'initial', 'held_score': c.score, 'score': r.score,
+                    'wall_s': time.perf_counter() - t0})
+                refits.append(r)
             return refits
         refitted = better_of(leaders, refitted_from(cal.params, leaders))
         if not _choose(diagnosis, refitted, candidates):

@@ -63,6 +63,10 @@ def diagnosis_document(d: Diagnosis, model_file: str) -> dict:
         'noise': {f'{name}/{c}': json_number(v) for (name, c), v in d.noise.items()},
         'model_file': model_file,
         'closest': _closest(d),
+        'refits': [{'name': r['key'], 'start': r['start'],
+                    'held_score': json_number(r['held_score']),
+                    'score': json_number(r['score']), 'wall_s': round(r['wall_s'], 3)}
+                   for r in d.refits],
     }
 
 
@@ -231,6 +235,12 @@ def report_markdown(d: Diagnosis, document: dict, pictures: Dict[str, str]) -> s
                                                           c.values))
         how = 'Table 2.2 refitted' if c.params is not None else 'Table 2.2 held'
         lines.append(f'| {c.augmentation.key} | {how} | {c.score:.4g} | {values} |')
+    if d.refits:
+        lines += ['', '## Refits with Table 2.2', '',
+                  '| augmentation | from | score, Table 2.2 held | score, refitted | '
+                  'wall time [s] |', '|---|---|---|---|---|']
+        lines += [f"| {r['key']} | {r['start']} | {r['held_score']:.4g} | "
+                  f"{r['score']:.4g} | {r['wall_s']:.1f} |" for r in d.refits]
     lines += ['', '## Pictures', ''] + [f'![{k}]({v})' for k, v in pictures.items()]
     return '\n'.join(lines) + '\n'
 
