@@ -15,7 +15,9 @@ from ipmc_sim.calibration.predictions import RecordingModel
 from ipmc_sim.calibration.synthetic import RigNoise, scaled_parameters, synthetic_recording
 from ipmc_sim.diagnosis.augmentations import LIBRARY
 from ipmc_sim.diagnosis.diagnose import (
+    ALWAYS_REFITTED,
     MAX_REFITS,
+    NOISE_RATIO,
     _channel_nrmse,
     better_of,
     block_mask,
@@ -144,7 +146,11 @@ def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path):
     # The refits are listed in the order run, the leaders first (from the nominal
     # result); the kept effect scores the better of its held fit and its refit.
     first = [r for r in document['refits'] if r['start'] == 'nominal']
-    assert first == document['refits'][:len(first)] and 1 <= len(first) <= MAX_REFITS
+    assert first == document['refits'][:len(first)]
+    # The kept effect leaves every channel as noise, so the leaders after the first two
+    # were not refitted: what they could score more would be the noise's.
+    assert all(c['after']['rms'] <= NOISE_RATIO for c in document['channels'].values())
+    assert len(first) == ALWAYS_REFITTED < MAX_REFITS
     key = effect['name'] + (f"/{effect['variant']}" if effect['variant'] else '')
     refit = next(r for r in first if r['name'] == key)
     assert effect['score'] == pytest.approx(max(refit['score'], refit['held_score']))

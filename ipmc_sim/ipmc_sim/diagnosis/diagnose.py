@@ -12,7 +12,8 @@
    the chi-square it gives, less a BIC penalty k ln(N).
 5. Calibrate the MAX_REFITS best again with Table 2.2 (refit_with), as the nominal model
    was but starting from its result (the held fit stays where the refit scores worse),
-   and rank them again. Keep the best only when its
+   and rank them again; beyond the first ALWAYS_REFITTED, only while none so far is
+   significant and leaves every channel as noise. Keep the best only when its
    score exceeds SCORE_MIN and the held-out residual of each channel it changes becomes
    as noise after (RMS within NOISE_RATIO of the noise), or keeps at most EXCESS_LEFT of
    what it had above the noise. When no leader is kept, the candidates a calibration can
@@ -50,7 +51,12 @@ NOISE_RATIO = 1.3          # held-out residual RMS over noise that still counts 
 # that is not the strip's very own (a rational for an exponential loss), a residual of a
 # few noise RMS: explained all the same when at most this part of its excess is left.
 EXCESS_LEFT = 0.02
-MAX_REFITS = 3             # the best this many (scoring above SCORE_MIN) are refitted
+MAX_REFITS = 3             # the best this many (scoring above SCORE_MIN) are refitted...
+# ...the first this many always. A refit can overtake the leader (a drying strip's held
+# score is often second to an asymmetry's, and its refit five times that), so two; a
+# later leader could only win by what the first two left, and once one of them leaves
+# every channel as noise that is the noise's.
+ALWAYS_REFITTED = 2
 # Model evaluations per calibration stage. A strip the nominal model fits converges in a
 # few hundred; one with an effect the model lacks wanders up to calibrate's 2000 (76 s of a
 # 108 s case with an electrolysis current) for a fit the refit redoes anyway.
@@ -112,6 +118,7 @@ class Candidate:
     score: float                      # held-out chi-square drop less k ln(N)
     predictions: Dict[str, Dict[str, np.ndarray]] = field(default_factory=dict)
     params: MaterialParameters = None          # Table 2.2 refitted with it (refit_with)
+    evaluations: List[int] = field(default_factory=list)   # a refit's, per stage
 
 
 @dataclass
@@ -135,7 +142,8 @@ class Diagnosis:
     closest: Candidate = None
     closest_tests: Dict[str, ChannelTest] = field(default_factory=dict)
     # Every refit, in the order run: the candidate's key, its start ('nominal' or
-    # 'initial'), its score with Table 2.2 held and refitted [BIC], its wall time [s].
+    # 'initial'), its score with Table 2.2 held and refitted [BIC], its wall time [s] and
+    # its model runs per calibration stage.
     refits: List[dict] = field(default_factory=list)
 
 
@@ -350,7 +358,8 @@ def refit_with(candidate: Candidate, start: MaterialParameters, models, offsets,
     predicted = {m.name: extension.predict(m, cal.params, cal.extension_values, m.channels)
                  for m in models}
     return replace(candidate, values=values, std_error=std, predictions=predicted,
-                   chi2_heldout=_chi2(models, predicted, held, noise), params=cal.params)
+                   chi2_heldout=_chi2(models, predicted, held, noise), params=cal.params,
+                   evaluations=[s.evaluations for s in cal.stages])
 
 
 def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
@@ -391,12 +400,14 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         n_held = int(sum(np.sum(held[m.name] & np.isfinite(y)) for m in models
                          for y in m.measured.values()))
 
-        def refitted_from(start, chosen):
+        def refitted_from(start, chosen, enough=lambda refits: False):
             # One at a time, each sharing its Jacobians' evaluations over the workers: one
             # refit can take five times another's, and shared out whole they would leave
             # a core idle while the longest ends alone.
             refits = []
             for c in chosen:
+                if enough(refits):
+                    break
                 t0 = time.perf_counter()
                 r = refit_with(c, start, models, offsets, train, held, noise,
                                pool.differences)
@@ -405,10 +416,17 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
                 diagnosis.refits.append({
                     'key': c.augmentation.key, 'start': 'nominal' if start is cal.params
                     else 'initial', 'held_score': c.score, 'score': r.score,
-                    'wall_s': time.perf_counter() - t0})
+                    'wall_s': time.perf_counter() - t0, 'evaluations': r.evaluations})
                 refits.append(r)
             return refits
-        refitted = better_of(leaders, refitted_from(cal.params, leaders))
+        def noise_left(refits):
+            if len(refits) < ALWAYS_REFITTED:
+                return False
+            best = max(better_of(leaders, refits), key=lambda c: c.score)
+            return best.score > SCORE_MIN and all(
+                t.rms <= NOISE_RATIO
+                for t in _tests(models, runs, best.predictions, held, noise).values())
+        refitted = better_of(leaders, refitted_from(cal.params, leaders, noise_left))
         if not _choose(diagnosis, refitted, candidates):
             # None of the leaders explains it: the candidates a calibration can hide (the
             # nominal entries took part or all of their effect, so their held fits score

@@ -65,7 +65,8 @@ def diagnosis_document(d: Diagnosis, model_file: str) -> dict:
         'closest': _closest(d),
         'refits': [{'name': r['key'], 'start': r['start'],
                     'held_score': json_number(r['held_score']),
-                    'score': json_number(r['score']), 'wall_s': round(r['wall_s'], 3)}
+                    'score': json_number(r['score']), 'wall_s': round(r['wall_s'], 3),
+                    'evaluations': r['evaluations']}
                    for r in d.refits],
     }
 
