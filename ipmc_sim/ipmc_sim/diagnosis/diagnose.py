@@ -53,9 +53,9 @@ NOISE_RATIO = 1.3          # held-out residual RMS over noise that still counts 
 EXCESS_LEFT = 0.02
 MAX_REFITS = 3             # the best this many (scoring above SCORE_MIN) are refitted...
 # ...the first this many always. A refit can overtake the leader (a drying strip's held
-# score is often second to an asymmetry's, and its refit five times that), so two; a
-# later leader could only win by what the first two left, and once one of them leaves
-# every channel as noise that is the noise's.
+# score is often second to an asymmetry's, and a refit raised it five to eight times), so
+# two; a later leader could only win by what the first two left, and once one of them
+# leaves every channel as noise that is the noise's.
 ALWAYS_REFITTED = 2
 # Model evaluations per calibration stage. A strip the nominal model fits converges in a
 # few hundred; one with an effect the model lacks wanders up to calibrate's 2000 (76 s of a
@@ -419,14 +419,16 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
                     'wall_s': time.perf_counter() - t0, 'evaluations': r.evaluations})
                 refits.append(r)
             return refits
-        def noise_left(refits):
+
+        def only_noise_left(refits):
+            # Stops the leaders' refits (see ALWAYS_REFITTED).
             if len(refits) < ALWAYS_REFITTED:
                 return False
             best = max(better_of(leaders, refits), key=lambda c: c.score)
             return best.score > SCORE_MIN and all(
                 t.rms <= NOISE_RATIO
                 for t in _tests(models, runs, best.predictions, held, noise).values())
-        refitted = better_of(leaders, refitted_from(cal.params, leaders, noise_left))
+        refitted = better_of(leaders, refitted_from(cal.params, leaders, only_noise_left))
         if not _choose(diagnosis, refitted, candidates):
             # None of the leaders explains it: the candidates a calibration can hide (the
             # nominal entries took part or all of their effect, so their held fits score
