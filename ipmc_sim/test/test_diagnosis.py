@@ -18,6 +18,7 @@ from ipmc_sim.diagnosis.diagnose import (
     ALWAYS_REFITTED,
     MAX_REFITS,
     NOISE_RATIO,
+    SCORE_MIN,
     _channel_nrmse,
     better_of,
     block_mask,
@@ -143,17 +144,22 @@ def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path):
     assert effect['heldout_nrmse_after']['displacement_m'] < \
         0.5 * effect['heldout_nrmse_before']['displacement_m']
     assert not document['channels']['displacement_m']['before']['passes']
+    def key_of(e):          # an effect entry's Augmentation.key
+        return e['name'] + (f"/{e['variant']}" if e['variant'] else '')
     # The refits are listed in the order run, the leaders first (from the nominal
     # result); the kept effect scores the better of its held fit and its refit.
     first = [r for r in document['refits'] if r['start'] == 'nominal']
     assert first == document['refits'][:len(first)]
+    refit = next(r for r in first if r['name'] == key_of(effect))
+    assert effect['score'] == pytest.approx(max(refit['score'], refit['held_score']))
     # The kept effect leaves every channel as noise, so the leaders after the first two
-    # were not refitted: what they could score more would be the noise's.
+    # were not refitted (what they could score more would be the noise's), though a
+    # third was there: a candidate not refitted scoring above SCORE_MIN with Table 2.2 held.
     assert all(c['after']['rms'] <= NOISE_RATIO for c in document['channels'].values())
     assert len(first) == ALWAYS_REFITTED < MAX_REFITS
-    key = effect['name'] + (f"/{effect['variant']}" if effect['variant'] else '')
-    refit = next(r for r in first if r['name'] == key)
-    assert effect['score'] == pytest.approx(max(refit['score'], refit['held_score']))
+    refitted = {r['name'] for r in first}
+    assert any(e['score'] > SCORE_MIN for e in document['effects']
+               if key_of(e) not in refitted)
     assert document['model_file'] == 'model.yaml' and (out / 'model.yaml').is_file()
     for name in ('report.md', 'before_after.png', 'residual_displacement_m.png'):
         assert (out / name).is_file(), name
