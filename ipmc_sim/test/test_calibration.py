@@ -227,13 +227,59 @@ def test_a_dead_band_of_the_initial_model_file_is_held_and_written_back(params, 
                                                    {'width_v': width, 'knee_v': 0.0})]
     assert 'Held: driver_dead_band' in (out / 'report.md').read_text()
     # Any other augmentation is diagnose's: refused, nothing written.
-    other = tmp_path / 'delay.yaml'
+    other = tmp_path / 'mode.yaml'
     other.write_text(yaml.safe_dump({**mapping, 'augmentations': [
-        {'name': 'sensor_delay', 'parameters': {'delay_s': 0.1}}]}))
+        {'name': 'beam_inertia', 'parameters': {'frequency_hz': 2.0, 'damping_ratio': 0.2}}]}))
     again = tmp_path / 'cal2'
     assert cli.main(paths + ['--initial', str(other), '--out', str(again)]) == 2
-    assert "calibrate holds only driver_dead_band; ['sensor_delay']" in capsys.readouterr().err
+    assert ("calibrate holds only driver_dead_band, sensor_delay; ['beam_inertia']"
+            in capsys.readouterr().err)
     assert not again.exists()
+
+
+def test_a_laser_delay_of_the_initial_model_file_is_held_and_written_back(params, tmp_path):
+    # Recordings whose laser reading lags the strip by 0.25 s (2.5 samples: the linear
+    # interpolation between samples counts), delayed here by np.interp, independently of
+    # the model's reading path: from a model file with the delay, the fit starts at the
+    # noise (NRMSE = noise / spread, 0.002-0.003 here); the plain model on the same
+    # recordings misses by 17 (the step) and 46 (the sine) times that, so 10.
+    from ipmc_sim.calibration.predictions import nrmse
+    from ipmc_sim.calibration.synthetic import RigNoise
+    from ipmc_sim.cli import calibrate as cli
+    from ipmc_sim.model.augmented import load_model
+    from ipmc_sim.model.parameters import parameters_to_mapping
+    delay, rate, laser_std = 0.25, 10.0, 0.5e-6
+    t = np.arange(600) / rate
+    inputs = {'step_2V': np.full(600, 2.0), 'sine': 2.5 * np.sin(2 * np.pi * 0.1 * t)}
+    paths, logged = [], {}
+    for i, (name, v) in enumerate(inputs.items()):
+        rng = np.random.default_rng(i)
+        clean = synthetic_recording(params, SAMPLE, LASER_M, v, rate, 'free', rng,
+                                    RigNoise(0.0, 0.0, 0.2e-3))
+        lagged = np.interp(t - delay, t, clean.displacement_m, left=0.0)   # from rest
+        logged[name] = clean.__class__.of(
+            t, clean.info, voltage_v=v, current_a=clean.current_a,
+            displacement_m=lagged + rng.normal(0.0, laser_std, t.size))
+        write_csv_recording(logged[name], tmp_path / name)
+        paths += ['--recording', str(tmp_path / name)]
+    model_file = tmp_path / 'model.yaml'
+    model_file.write_text(yaml.safe_dump({**parameters_to_mapping(params, 'test'),
+                                          'augmentations': [{'name': 'sensor_delay',
+                                                             'parameters': {'delay_s': delay}}]}))
+    out = tmp_path / 'cal'
+    assert cli.main(paths + ['--initial', str(model_file), '--out', str(out),
+                             '--max-evaluations', '20']) == 0
+    document = json.loads((out / 'calibration.json').read_text())
+    for name in inputs:
+        measured = logged[name].displacement_m
+        floor = laser_std / np.std(measured)
+        channels = document['recordings']['fit'][name]['channels']
+        assert channels['displacement_m']['nrmse_initial'] < 1.5 * floor, name
+        plain = RecordingModel.of(name, logged[name])
+        missed = nrmse(measured, plain.predict(params)['displacement_m'])
+        assert missed > 10 * floor, name
+    _, held = load_model(out / 'parameters.yaml')
+    assert [(e.name, e.values) for e in held] == [('sensor_delay', {'delay_s': delay})]
 
 
 def test_bad_input_stops_before_anything_is_written(params, tmp_path, capsys):

@@ -7,7 +7,8 @@ next, from rest. Channels compared with the model:
 * `current_a`, every recording that measured it, read the recording's way (before or after
   the voltage change at each sample, RecordingInfo.current_sampled);
 * `force_n`, blocked recordings: the force on the stop holding the tip at y = 0;
-* `displacement_m`, free recordings: the laser reading at laser_position_m.
+* `displacement_m`, free recordings: the laser reading at laser_position_m (delayed by
+  `reading_delay_s` when the model file holds a laser delay).
 """
 from dataclasses import dataclass
 import functools
@@ -21,6 +22,7 @@ from scipy.interpolate import CubicSpline
 from ipmc_common.errors import ConfigError
 
 from ..model.beam import Beam
+from ..model.dynamics import BeamMode, ReadingPath
 from ..model.parameters import MaterialParameters
 from ..model.plant import Plant
 from ..model.sensor import LaserSensor
@@ -92,6 +94,7 @@ class RecordingModel:
     grid_index: np.ndarray          # sample i of the recording is grid sample grid_index[i]
     input_v: np.ndarray             # held input on the grid [V]
     measured: Dict[str, np.ndarray]  # channel -> recorded values (NaN: not measured)
+    reading_delay_s: float = 0.0    # the laser's reading lags the strip by this [s]
 
     @classmethod
     def of(cls, name: str, recording: Recording) -> 'RecordingModel':
@@ -150,7 +153,13 @@ class RecordingModel:
             out['force_n'] = (force_table.force_n(moment, plant.beam) if force_table
                               else plant.beam.blocked_force(moment))
         if 'displacement_m' in channels:
-            out['displacement_m'] = result.sensor_m[self.grid_index]
+            reading = result.sensor_m
+            if self.reading_delay_s > 0:
+                # The laser above has neither noise nor steps: delaying its reading is
+                # delaying the displacement, as the rig's reading path does.
+                path = ReadingPath(BeamMode(), self.reading_delay_s, 0.0, self.sample_period_s)
+                reading = path.through(reading)
+            out['displacement_m'] = reading[self.grid_index]
         return out
 
 

@@ -9,9 +9,10 @@ the currents, the coupling on the forces, E on the displacements, then all joint
 (ipmc_sim.calibration.fit). The model's input is the voltage recorded at the strip, the
 command where that is all a recording has, so closed-loop recordings serve too. --holdout
 recordings (any geometry: the 30 and 35 mm samples of Fig. 2.12) are predicted with the
-result, not fitted. An initial model file with a driver_dead_band has it held: every
-recording's input passes through the band, and parameters.yaml carries it (any other
-augmentation is refused: diagnose fits those). Writes DIR/parameters.yaml (the material
+result, not fitted. An initial model file's driver_dead_band and sensor_delay are held:
+every recording's input passes through the band, every predicted laser reading lags by the
+delay, and parameters.yaml carries both (any other augmentation is refused: diagnose fits
+those). Writes DIR/parameters.yaml (the material
 file format, identification geometry the fitted strip's), DIR/calibration.json,
 DIR/report.md and a PNG per recording, all at once at the end. Exit 2 on bad input
 (nothing written).
@@ -34,12 +35,14 @@ from ..parallel import Workers
 from ..report import OutputFolder
 
 DEFAULT_INITIAL = 'config/materials/nafion_pt_table_2_2.yaml'
-HELD = ('driver_dead_band',)     # augmentations of an initial model file calibrate holds
+# Augmentations of an initial model file that calibrate holds: what stands between the
+# strip and the recording (the driver's band before it, the laser's delay after it), so
+# the strip's own physics is fitted behind them.
+HELD = ('driver_dead_band', 'sensor_delay')
 
 
 def _held(entries, path):
-    """The initial file's augmentations, refused unless calibrate can hold them (an input
-    dead band: the recordings' input through it, the strip's physics fitted behind it)."""
+    """The initial file's augmentations, refused unless calibrate can hold them."""
     others = sorted(e.name for e in entries if e.name not in HELD)
     if others:
         raise ConfigError(f'{path}: calibrate holds only {", ".join(HELD)}; {others} are '
@@ -49,10 +52,11 @@ def _held(entries, path):
 
 
 def _through(models, held):
-    band = SampleAugmentations(held)
-    if band.dead_band_v == 0.0 and band.dead_band_knee_v == 0.0:
-        return models
-    return [replace(m, input_v=band.through_dead_band(m.input_v)) for m in models]
+    """The recordings as the held physics makes the model see them: the input through
+    the band, the laser reading delayed."""
+    extra = SampleAugmentations(held)
+    return [replace(m, input_v=extra.through_dead_band(m.input_v),
+                    reading_delay_s=extra.sensor_delay_s) for m in models]
 
 
 def _models(paths, taken):
