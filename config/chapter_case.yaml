@@ -12,7 +12,7 @@ chapter_case:
     # The report's "before" is the first variant, its "after" the last.
     variants: [chapter_model, noise_floor, thin_membrane, thin_membrane_noise_floor,
                electrode_resistance_noise_floor, thin_membrane_noise_floor_dead_band,
-               simulated_rig]
+               compliant_strip_loop_delay, simulated_rig]
     # Table 2.2 scaled by the chapter's laws (times independent of thickness), laser 2 um.
     chapter_model: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
                     laser_noise_m: 2.0e-6}
@@ -38,6 +38,16 @@ chapter_case:
                                           laser_noise_m: [1.0e-6, 1.0e-4],
                                           transport_thickness_exponent: [0.0, 2.5],
                                           dead_band_v: [0.01, 1.0]}
+    # Two more on top of these three: a strip more compliant than Table 2.2's E [Pa] (free
+    # deflection sees K / E only: equally a larger C_EM gain), and a delay between the strip
+    # and the controller's reading [s] (the laser's averaging, a sample of computation: the
+    # J cannot tell where in the loop). Better on the held-out J, worse on IFT's trends: not
+    # the default (docs/chapter-case.md section 2b).
+    compliant_strip_loop_delay: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
+                                 laser_noise_m: [1.0e-6, 1.0e-4],
+                                 transport_thickness_exponent: [0.0, 2.5],
+                                 dead_band_v: [0.01, 1.0], E_Pa: [5.0e+7, 5.0e+8],
+                                 sensor_delay_s: [0.0, 0.5]}
     # The default rig of config/simulated_rig.yaml (the dead-band fit above, rounded): n 0.90,
     # 48 um, 0.27 V.
     simulated_rig: {}

@@ -11,6 +11,7 @@ from ipmc_control.errors import ConfigError
 from ipmc_control.pid import PidConfig
 from ipmc_control.studies.chapter_case import (
     Variant,
+    build_rig,
     chapter_runs,
     fit_variant,
     load_case,
@@ -59,6 +60,11 @@ def test_bad_variants_stop_before_any_run():
     fitted = {v.name: v.free for v in plan.variants}
     assert fitted['chapter_model'] == {}
     assert fitted['thin_membrane']['transport_thickness_exponent'] == (0.0, 2.5)
+    assert fitted['compliant_strip_loop_delay']['E_Pa'] == (5e7, 5e8)
+    assert fitted['compliant_strip_loop_delay']['sensor_delay_s'] == (0.0, 0.5)
+    # E_Pa is the material's Young's modulus, in the rig's plant.
+    stiff = Variant('stiff', {'parameters_file': MATERIAL}, {}, {}).with_values({'E_Pa': 2e8})
+    assert build_rig(stiff).plant.params.youngs_modulus_pa == 2e8
     params['thin_membrane']['transport_thickness_exponent'] = [2.0, 1.0]
     with pytest.raises(ConfigError, match=r"'thin_membrane.transport_thickness_exponent' must "
                        r'be a number or \[low, high\] with low < high'):

@@ -9,7 +9,8 @@ from ipmc_control.run_check import check_run
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 RIG_FILES = ['pid_stairs_1mm.yaml', 'ift_tune_1p5mm.yaml', 'ift_sweep.yaml', 'gs_vs_pid.yaml',
-             'rig_study.yaml', 'simulated_rig.yaml', 'schedule_simulated_rig.yaml']
+             'rig_study.yaml', 'rig_study_seeds.yaml', 'simulated_rig.yaml',
+             'schedule_simulated_rig.yaml']
 
 
 @pytest.mark.parametrize('name', RIG_FILES)

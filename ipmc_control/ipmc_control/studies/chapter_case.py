@@ -16,8 +16,9 @@ compared as the ratio J simulated / J chapter:
   10 J are held out and only scored.
 
 A variant is plant_sim settings laid over the document's plant_sim section, plus the
-material's `transport_thickness_exponent` (model/parameters.py) or electrode sheet
-resistance `R_S_ohm_per_square`, varied here without writing a material file.
+material's `transport_thickness_exponent` (model/parameters.py), electrode sheet
+resistance `R_S_ohm_per_square` or Young's modulus `E_Pa`, varied here without writing a
+material file.
 docs/chapter-case.md has the results.
 """
 from dataclasses import dataclass, replace
@@ -47,7 +48,8 @@ SECTION = 'chapter_case'
 # Material keys a variant may set (parameter-file key: field, accepted range).
 MATERIAL_KEYS = {'transport_thickness_exponent': ('transport_thickness_exponent',
                                                   *TRANSPORT_EXPONENT_RANGE),
-                 'R_S_ohm_per_square': ('sheet_resistance_ohm_per_square', 0.1, 1000.0)}
+                 'R_S_ohm_per_square': ('sheet_resistance_ohm_per_square', 0.1, 1000.0),
+                 'E_Pa': ('youngs_modulus_pa', 1e6, 1e11)}
 WITHIN = 1.3                     # the issue's goal: J within 30% of the chapter's
 MICRO_M = 0.5e-3                 # targets up to here are micro (the chapter's word)
 INITIAL = Gains(1000.0, 500.0, 0.0)                  # section 2.4.4
