@@ -170,7 +170,7 @@ def plot_chapter_case(results, png_path) -> pathlib.Path:
     with the 30% band: where each variant departs from the chapter's rig."""
     names = list(results)
     rows = results[names[0]]['rows']
-    fig, ax = plt.subplots(figsize=(11, 5))
+    fig, ax = plt.subplots(figsize=(13, 5))
     x = np.arange(len(rows))
     ax.axhspan(1 / 1.3, 1.3, color='g', alpha=0.12, label='within 30%')
     ax.axhline(1.0, color='g', lw=0.8)
@@ -185,5 +185,6 @@ def plot_chapter_case(results, png_path) -> pathlib.Path:
     ax.set_title('The chapter\'s closed-loop J against the simulated rig (left: Table 2.3, '
                  'fitted on; right: section 2.4.6, held out)', fontsize=9)
     ax.grid(True, which='both', axis='y', alpha=0.3)
-    ax.legend(fontsize=7, loc='upper left')
+    # Outside the axes: inside, it hid the Table 2.3 points of the first targets.
+    ax.legend(fontsize=7, loc='upper left', bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     return _save(fig, png_path)
