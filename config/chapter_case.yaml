@@ -12,7 +12,8 @@ chapter_case:
     # The report's "before" is the first variant, its "after" the last.
     variants: [chapter_model, noise_floor, thin_membrane, thin_membrane_noise_floor,
                electrode_resistance_noise_floor, thin_membrane_noise_floor_dead_band,
-               compliant_strip_loop_delay, simulated_rig]
+               compliant_strip_loop_delay, first_order_delay, first_order_delay_all,
+               simulated_rig]
     # Table 2.2 scaled by the chapter's laws (times independent of thickness), laser 2 um.
     chapter_model: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
                     laser_noise_m: 2.0e-6}
@@ -48,6 +49,18 @@ chapter_case:
                                  transport_thickness_exponent: [0.0, 2.5],
                                  dead_band_v: [0.01, 1.0], E_Pa: [5.0e+7, 5.0e+8],
                                  sensor_delay_s: [0.0, 0.5]}
+    # The yardstick, not an IPMC: a strip with one time constant [s] and a static gain
+    # [m/V] behind the rig's driver limit and a dead band, read after a delay [s] with
+    # white noise [m] (ipmc_control/studies/first_order_rig.py). Fitted on Table 2.3 as the
+    # others, then on all 24 J (nothing held out): what a plant of that shape can reach at
+    # best, and which runs none reproduces (docs/chapter-case.md section 2c).
+    first_order_delay: {plant_model: first_order_delay, gain_m_per_v: [2.0e-4, 2.0e-2],
+                        time_constant_s: [0.05, 20.0], dead_band_v: [0.01, 1.0],
+                        laser_noise_m: [1.0e-6, 1.0e-4], sensor_delay_s: [0.0, 0.5]}
+    first_order_delay_all: {plant_model: first_order_delay, fit_on: all,
+                            gain_m_per_v: [2.0e-4, 2.0e-2], time_constant_s: [0.05, 20.0],
+                            dead_band_v: [0.01, 1.0], laser_noise_m: [1.0e-6, 1.0e-4],
+                            sensor_delay_s: [0.0, 0.5]}
     # The default rig of config/simulated_rig.yaml (the dead-band fit above, rounded): n 0.90,
     # 48 um, 0.27 V.
     simulated_rig: {}

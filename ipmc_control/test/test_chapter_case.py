@@ -99,6 +99,6 @@ def test_the_fit_recovers_a_known_thickness_exponent_from_j_alone():
     start = Variant('fit', plant, {}, {'transport_thickness_exponent': (0.0, 2.0)})
     fitted, record = fit_variant(start, CONFIG, 30, runs=runs)
     assert fitted.material['transport_thickness_exponent'] == pytest.approx(0.8, abs=0.05)
-    assert record['log_rms_table_2_3'] < 0.05
+    assert record['log_rms_fitted'] < 0.05
     nominal = run_all(Variant('chapter', plant, {}, {}), CONFIG, runs=runs)
     assert max(abs(math.log(r['ratio'])) for r in nominal) > math.log(1.5)   # a real change

@@ -18,7 +18,10 @@ compared as the ratio J simulated / J chapter:
 A variant is plant_sim settings laid over the document's plant_sim section, plus the
 material's `transport_thickness_exponent` (model/parameters.py), electrode sheet
 resistance `R_S_ohm_per_square` or Young's modulus `E_Pa`, varied here without writing a
-material file.
+material file. With `plant_model: first_order_delay` the strip is the yardstick of
+first_order_rig instead (its `gain_m_per_v` and `time_constant_s`, and the rig's driver
+limit, dead band, delay and laser); `fit_on: all` fits a variant to all 24 J (nothing held
+out: what the plant can reach at best), `table_2_3` (the default) to Table 2.3's.
 docs/chapter-case.md has the results.
 """
 from dataclasses import dataclass, replace
@@ -43,6 +46,7 @@ from ..experiment_file import section_with_named_entries
 from ..pid import Gains, Pid, PidConfig, config_from_parameters
 from ..reference import Reference
 from ..schedule import LogGainSchedule
+from .first_order_rig import FIRST_ORDER_SETTINGS, first_order_rig_from_settings
 
 SECTION = 'chapter_case'
 # Material keys a variant may set (parameter-file key: field, accepted range).
@@ -50,6 +54,8 @@ MATERIAL_KEYS = {'transport_thickness_exponent': ('transport_thickness_exponent'
                                                   *TRANSPORT_EXPONENT_RANGE),
                  'R_S_ohm_per_square': ('sheet_resistance_ohm_per_square', 0.1, 1000.0),
                  'E_Pa': ('youngs_modulus_pa', 1e6, 1e11)}
+PLANT_MODELS = ('ipmc', 'first_order_delay')
+FIT_ON = ('table_2_3', 'all')
 WITHIN = 1.3                     # the issue's goal: J within 30% of the chapter's
 MICRO_M = 0.5e-3                 # targets up to here are micro (the chapter's word)
 INITIAL = Gains(1000.0, 500.0, 0.0)                  # section 2.4.4
@@ -106,6 +112,8 @@ class Variant:
     plant: dict
     material: dict
     free: Dict[str, Tuple[float, float]]
+    plant_model: str = 'ipmc'          # or 'first_order_delay' (first_order_rig)
+    fit_on: str = 'table_2_3'          # the J the free settings are fitted to, or 'all'
 
     def with_values(self, values: Dict[str, float]) -> 'Variant':
         plant, material = dict(self.plant), dict(self.material)
@@ -140,11 +148,16 @@ def load_case(document) -> CasePlan:
         entry = params.get(name) or {}
         if not isinstance(entry, dict):
             raise ConfigError(f"'{name}' must be a mapping of plant_sim settings")
+        entry = dict(entry)
+        plant_model = _choice(f'{name}.plant_model', entry.pop('plant_model', 'ipmc'),
+                              PLANT_MODELS)
+        fit_on = _choice(f'{name}.fit_on', entry.pop('fit_on', 'table_2_3'), FIT_ON)
+        own = FIRST_ORDER_SETTINGS if plant_model == 'first_order_delay' else MATERIAL_KEYS
         plant, material, free = dict(base), {}, {}
         for key, value in entry.items():
-            if key not in RIG_SETTINGS and key not in MATERIAL_KEYS:
+            if key not in RIG_SETTINGS and key not in own:
                 raise ConfigError(f"'{name}.{key}' is neither a plant_sim setting nor one of "
-                                  f'{sorted(MATERIAL_KEYS)}')
+                                  f'{sorted(own)} (plant_model {plant_model})')
             if isinstance(value, list):
                 free[key] = low, high = _bounds(f'{name}.{key}', value)
                 value = math.sqrt(low * high) if low > 0 else 0.5 * (low + high)
@@ -152,9 +165,9 @@ def load_case(document) -> CasePlan:
                 if key in MATERIAL_KEYS:
                     check_range(f'{name}.{key}', v, *MATERIAL_KEYS[key][1:], '')
                 else:
-                    RIG_SETTINGS[key].check(f'{name}.{key}', v)
+                    (own.get(key) or RIG_SETTINGS[key]).check(f'{name}.{key}', v)
             _place(key, value, plant, material)
-        variant = Variant(name, plant, material, free)
+        variant = Variant(name, plant, material, free, plant_model, fit_on)
         try:
             build_rig(variant)
         except ConfigError as err:
@@ -164,6 +177,12 @@ def load_case(document) -> CasePlan:
                                   1, 1000, 'evaluations'))
     return CasePlan(variants, config_from_parameters(section(document, 'controller')),
                     evaluations)
+
+
+def _choice(where: str, value, allowed) -> str:
+    if value not in allowed:
+        raise ConfigError(f"'{where}' must be one of {', '.join(allowed)}, got {value!r}")
+    return value
 
 
 def _bounds(where: str, value) -> Tuple[float, float]:
@@ -176,7 +195,9 @@ def _bounds(where: str, value) -> Tuple[float, float]:
 
 def build_rig(variant: Variant):
     """The SimulatedRig of a variant (its material changes applied to the parameter file's
-    material)."""
+    material), or its first_order_rig."""
+    if variant.plant_model == 'first_order_delay':
+        return first_order_rig_from_settings(variant.plant)
     params = None
     if variant.material:
         file = variant.plant.get('parameters_file', RIG_DEFAULTS['parameters_file'])
@@ -234,10 +255,12 @@ def regimes(rows) -> List[dict]:
 
 def fit_variant(variant: Variant, config: PidConfig, max_evaluations: int, pool=None,
                 on_step=None, runs=None) -> Tuple[Variant, dict]:
-    """Fit a variant's free settings to Table 2.3 (or to the table_2_3 ones of `runs`) by
-    least squares on ln ratios, each setting kept in its bounds by a logistic map (in log
-    for positive bounds); returns the fitted variant and the fit's record."""
-    runs = [r for r in (chapter_runs() if runs is None else runs) if r.table == 'table_2_3']
+    """Fit a variant's free settings to Table 2.3 (or to the table_2_3 ones of `runs`; to
+    all of them with fit_on 'all') by least squares on ln ratios, each setting kept in its
+    bounds by a logistic map (in log for positive bounds); returns the fitted variant and
+    the fit's record."""
+    runs = [r for r in (chapter_runs() if runs is None else runs)
+            if variant.fit_on == 'all' or r.table == 'table_2_3']
     names = sorted(variant.free)
     logs = [variant.free[n][0] > 0 for n in names]
 
@@ -264,7 +287,8 @@ def fit_variant(variant: Variant, config: PidConfig, max_evaluations: int, pool=
                       options={'maxfev': max_evaluations, 'xatol': 0.02, 'fatol': 1e-3,
                                'initial_simplex': _simplex(len(names))})
     best = min(evaluations, key=lambda e: e[1])
-    return variant.with_values(best[0]), {'fitted': best[0], 'log_rms_table_2_3': best[1],
+    return variant.with_values(best[0]), {'fitted': best[0], 'fit_on': variant.fit_on,
+                                          'log_rms_fitted': best[1],
                                           'evaluations': len(evaluations),
                                           'converged': bool(result.success)}
 
@@ -303,6 +327,8 @@ def case_markdown(results) -> str:
     for name, res in results.items():
         s, fit = res['summary'], res['fit']
         fitted = ', '.join(f'{k} = {v:.4g}' for k, v in fit['fitted'].items()) if fit else '-'
+        if fit and fit['fit_on'] == 'all':
+            fitted = f'on all 24 (nothing held out): {fitted}'
         lines.append(f"| {name} | {s['within_30_percent']}/{s['runs']} | "
                      f"{s['log_rms_table_2_3']:.3f} | {s['log_rms_section_2_4_6']:.3f} | "
                      f"{s['worst_ratio']:.3g} | {fitted} |")
