@@ -13,7 +13,7 @@ chapter_case:
     variants: [chapter_model, noise_floor, thin_membrane, thin_membrane_noise_floor,
                electrode_resistance_noise_floor, thin_membrane_noise_floor_dead_band,
                compliant_strip_loop_delay, first_order_delay, first_order_delay_all,
-               simulated_rig]
+               small_capacitance_loop_delay, simulated_rig]
     # Table 2.2 scaled by the chapter's laws (times independent of thickness), laser 2 um.
     chapter_model: {parameters_file: config/materials/nafion_pt_table_2_2.yaml,
                     laser_noise_m: 2.0e-6}
@@ -61,6 +61,12 @@ chapter_case:
                             gain_m_per_v: [2.0e-4, 2.0e-2], time_constant_s: [0.05, 20.0],
                             dead_band_v: [0.01, 1.0], laser_noise_m: [1.0e-6, 1.0e-4],
                             sensor_delay_s: [0.0, 0.5]}
+    # The IPMC moved toward the yardstick (section 2c, fitted in scratch and rounded into
+    # the model file): a capacitance 0.021 times the 1/t law's, C_EM at its 1 V values with
+    # K x 1.30, a 0.36 V band and a 0.20 s delay (in the file), 30 um. Better held out, but
+    # IFT on it loses the falling Kp: not the default.
+    small_capacitance_loop_delay: {parameters_file: config/materials/nafion_pt_small_capacitance_candidate.yaml,
+                                   laser_noise_m: 3.0e-5}
     # The default rig of config/simulated_rig.yaml (the dead-band fit above, rounded): n 0.90,
     # 48 um, 0.27 V.
     simulated_rig: {}

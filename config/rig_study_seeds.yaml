@@ -1,5 +1,6 @@
-# IFT's trends across noise seeds on the default rig and on the compliant-strip, loop-delay
-# candidate (issue 11, docs/chapter-case.md section 2b): the sweep of config/ift_sweep.yaml
+# IFT's trends across noise seeds on the default rig, on the compliant-strip, loop-delay
+# candidate (issue 11, docs/chapter-case.md section 2b) and on the small-capacitance,
+# loop-delay one (section 2c): the sweep of config/ift_sweep.yaml
 # in-process, each target on a fresh rig, with the default tune (effort weight 3e-8
 # m^2/V^2, derivative filter 0.3 s). The laser noise seeds the gains depend on.
 #   ros2_ws/run.sh ipmc_control rig_study --config config/rig_study_seeds.yaml --out DIR
@@ -10,7 +11,9 @@ rig_study:
   ros__parameters:
     targets_m: [1.0e-4, 2.0e-4, 3.0e-4, 5.0e-4, 1.0e-3, 1.5e-3, 2.0e-3, 2.5e-3, 3.0e-3]
     variants: [default_seed_1, default_seed_2, default_seed_3, default_seed_4,
-               candidate_seed_1, candidate_seed_2, candidate_seed_3, candidate_seed_4]
+               candidate_seed_1, candidate_seed_2, candidate_seed_3, candidate_seed_4,
+               small_capacitance_seed_1, small_capacitance_seed_2, small_capacitance_seed_3,
+               small_capacitance_seed_4]
     default_seed_1: {seed: 1}
     default_seed_2: {seed: 2}
     default_seed_3: {seed: 3}
@@ -23,3 +26,11 @@ rig_study:
                        laser_noise_m: 3.0e-5, seed: 3}
     candidate_seed_4: {parameters_file: config/materials/nafion_pt_compliant_delay_candidate.yaml,
                        laser_noise_m: 3.0e-5, seed: 4}
+    small_capacitance_seed_1: {parameters_file: config/materials/nafion_pt_small_capacitance_candidate.yaml,
+                               laser_noise_m: 3.0e-5, seed: 1}
+    small_capacitance_seed_2: {parameters_file: config/materials/nafion_pt_small_capacitance_candidate.yaml,
+                               laser_noise_m: 3.0e-5, seed: 2}
+    small_capacitance_seed_3: {parameters_file: config/materials/nafion_pt_small_capacitance_candidate.yaml,
+                               laser_noise_m: 3.0e-5, seed: 3}
+    small_capacitance_seed_4: {parameters_file: config/materials/nafion_pt_small_capacitance_candidate.yaml,
+                               laser_noise_m: 3.0e-5, seed: 4}
