@@ -18,6 +18,7 @@ from ipmc_control.studies.chapter_case import (
     load_case,
     log_rms,
     run_all,
+    step_response,
 )
 from ipmc_control.studies.first_order_rig import FirstOrderDelayRig, first_order_rig_from_settings
 
@@ -141,3 +142,17 @@ def test_a_case_file_keeps_each_plant_models_keys_apart():
     params['first_order_delay']['time_constant_s'] = [0.0, 5.0]
     with pytest.raises(ConfigError, match="'first_order_delay.time_constant_s' must be in"):
         load_case(doc)
+
+
+def test_the_case_probes_each_variant_open_loop_with_the_noise_off():
+    # A noisy yardstick variant: the probe must read the closed form, noise off, at
+    # 0.5-10 s after 1 V and 3 V steps (3 V: the driver's limit, so 3 V less the band).
+    noisy = Variant('ruler', {'gain_m_per_v': 1.2e-3, 'time_constant_s': 0.9,
+                              'dead_band_v': 0.2, 'sensor_delay_s': 0.25,
+                              'laser_noise_m': 5e-5, 'laser_resolution_m': 0.0}, {}, {},
+                    'first_order_delay')
+    probe = step_response(noisy)
+    t = np.array([0.5, 1.0, 2.0, 3.0, 5.0, 10.0])
+    for key, volts in (('1 V', 1.0), ('3 V', 3.0)):
+        np.testing.assert_allclose(probe[key], delayed_step(t, 1.2e-3, 0.9, 0.25, volts - 0.2),
+                                   rtol=1e-9)

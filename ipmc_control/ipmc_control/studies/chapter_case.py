@@ -11,6 +11,8 @@ compared as the ratio J simulated / J chapter:
 - `run_all(variant, ...)`: a rig variant's J for every one;
 - `regimes(rows)`: where the variant departs (geometric-mean ratio per table, target size
   and gains), the "locate" step;
+- `step_response(variant)`: its open-loop laser reading after 1 V and 3 V steps, noise
+  off: the shape the J judge, side by side with the yardstick's;
 - `fit_variant(...)`: a variant's free settings fitted to Table 2.3's 14 J (least squares
   on log ratios, Nelder-Mead in log coordinates within the bounds given); section 2.4.6's
   10 J are held out and only scored.
@@ -253,6 +255,24 @@ def regimes(rows) -> List[dict]:
             for (t, s, c), v in groups.items()]
 
 
+STEP_VOLTAGES_V = (1.0, 3.0)
+STEP_TIMES_S = (0.5, 1.0, 2.0, 3.0, 5.0, 10.0)
+
+
+def step_response(variant: Variant, period_s: float = 0.1) -> Dict[str, List[float]]:
+    """The variant's laser reading [m] at STEP_TIMES_S after a step of each of
+    STEP_VOLTAGES_V from rest, open loop, with the laser's noise off (NaN: off its range).
+    Keys: '1 V', '3 V'."""
+    out = {}
+    samples = int(round(max(STEP_TIMES_S) / period_s))
+    for volts in STEP_VOLTAGES_V:
+        rig = build_rig(variant.with_values({'laser_noise_m': 0.0}))
+        readings = [rig.advance(volts).displacement_m for _ in range(samples)]
+        out[f'{volts:g} V'] = [float(readings[int(round(t / period_s)) - 1])
+                               for t in STEP_TIMES_S]
+    return out
+
+
 def fit_variant(variant: Variant, config: PidConfig, max_evaluations: int, pool=None,
                 on_step=None, runs=None) -> Tuple[Variant, dict]:
     """Fit a variant's free settings to Table 2.3 (or to the table_2_3 ones of `runs`; to
@@ -312,7 +332,9 @@ def run_case(plan: CasePlan, jobs: int = 2, on_step=None) -> dict:
             results[variant.name] = {'fit': fit, 'material': variant.material,
                                      'settings': dict(variant.plant),
                                      'rows': rows, 'summary': summary(rows),
-                                     'regimes': regimes(rows)}
+                                     'regimes': regimes(rows),
+                                     'step_response_m': step_response(
+                                         variant, plan.controller.period_s)}
     return results
 
 
@@ -338,6 +360,15 @@ def case_markdown(results) -> str:
     for a, b in zip(results[first]['rows'], results[last]['rows']):
         lines.append(f"| {a['name']} | {a['chapter_j']:.3g} | {a['simulated_j']:.3g} | "
                      f"{a['ratio']:.2f} | {b['simulated_j']:.3g} | {b['ratio']:.2f} |")
+    lines += ['', '## Open loop: the laser reading after a voltage step from rest [mm]', '',
+              'Noise off; "-": off the laser\'s range. A rig the J accept and a rig they '
+              'reject differ here in shape: how far in the first second, whether it settles.',
+              '', '| variant | step | ' + ' | '.join(f'{t:g} s' for t in STEP_TIMES_S) + ' |',
+              '|' + '---|' * (2 + len(STEP_TIMES_S))]
+    for name, res in results.items():
+        for step, ys in res['step_response_m'].items():
+            cells = ['-' if not math.isfinite(y) else f'{y * 1e3:.2f}' for y in ys]
+            lines.append(f'| {name} | {step} | ' + ' | '.join(cells) + ' |')
     lines += ['', '## Where they depart: geometric-mean ratio per regime', '',
               '| table | size | controller | runs | ' + ' | '.join(names) + ' |',
               '|' + '---|' * (4 + len(names))]
