@@ -11,13 +11,16 @@ from ipmc_common.parameter_files import load_document
 from ipmc_control.errors import ConfigError
 from ipmc_control.pid import PidConfig
 from ipmc_control.studies.chapter_case import (
+    CasePlan,
     Variant,
     build_rig,
+    case_markdown,
     chapter_runs,
     fit_variant,
     load_case,
     log_rms,
     run_all,
+    run_case,
     step_response,
 )
 from ipmc_control.studies.first_order_rig import FirstOrderDelayRig, first_order_rig_from_settings
@@ -156,3 +159,21 @@ def test_the_case_probes_each_variant_open_loop_with_the_noise_off():
     for key, volts in (('1 V', 1.0), ('3 V', 3.0)):
         np.testing.assert_allclose(probe[key], delayed_step(t, 1.2e-3, 0.9, 0.25, volts - 0.2),
                                    rtol=1e-9)
+
+
+def test_the_case_report_names_what_was_fitted_on_and_shows_the_probes():
+    ruler = {'gain_m_per_v': 2e-3, 'time_constant_s': 1.0, 'laser_noise_m': 0.0}
+    plan = CasePlan([Variant('fixed', ruler, {}, {}, 'first_order_delay'),
+                     Variant('all', ruler, {}, {'time_constant_s': (0.5, 2.0)},
+                             'first_order_delay', 'all')], CONFIG, 3)
+    results = run_case(plan, jobs=1)
+    assert results['all']['fit']['evaluations'] == 3
+    assert len(results['fixed']['rows']) == 24
+    report = case_markdown(results)
+    fixed_row = next(line for line in report.splitlines() if line.startswith('| fixed |'))
+    all_row = next(line for line in report.splitlines() if line.startswith('| all |'))
+    assert fixed_row.endswith('| - |')
+    assert 'on all 24 (nothing held out): time_constant_s = ' in all_row
+    # The probe of the unfitted ruler, 1 s after 1 V: 2 mm/V (1 - e^-1).
+    probe = f"| fixed | 1 V | {2.0 * (1 - math.exp(-0.5)):.2f} | {2.0 * (1 - math.exp(-1)):.2f} |"
+    assert probe in report
