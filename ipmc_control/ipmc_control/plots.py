@@ -176,7 +176,13 @@ def plot_chapter_case(results, png_path) -> pathlib.Path:
     ax.axhline(1.0, color='g', lw=0.8)
     for k, name in enumerate(names):
         ratios = [r['ratio'] for r in results[name]['rows']]
-        ax.semilogy(x + 0.08 * (k - len(names) / 2), ratios, 'o', ms=4, label=name)
+        fit = results[name].get('fit') or {}
+        label = name + (' (fitted on all 24)' if fit.get('fit_on') == 'all' else '')
+        # tab20's dark shades for the first ten, then its light ones with another marker:
+        # the default cycle of ten repeats, and the eleventh variant took the first's colour.
+        color = plt.cm.tab20((2 * k + k // 10) % 20)
+        ax.semilogy(x + 0.08 * (k - len(names) / 2), ratios, 'os'[(k // 10) % 2], ms=4,
+                    color=color, label=label)
     ax.axvline(sum(r['table'] == 'table_2_3' for r in rows) - 0.5, color='k', lw=0.6)
     ax.set_xticks(x)
     ax.set_xticklabels([r['name'].replace('table_2_3 ', '') for r in rows], rotation=70,

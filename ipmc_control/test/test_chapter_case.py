@@ -102,3 +102,20 @@ def test_the_fit_recovers_a_known_thickness_exponent_from_j_alone():
     assert record['log_rms_fitted'] < 0.05
     nominal = run_all(Variant('chapter', plant, {}, {}), CONFIG, runs=runs)
     assert max(abs(math.log(r['ratio'])) for r in nominal) > math.log(1.5)   # a real change
+
+
+def test_the_case_plot_gives_every_variant_its_own_look(monkeypatch, tmp_path):
+    # The default colour cycle has ten colours: an eleventh variant took the first's.
+    from ipmc_control import plots
+    figures = []
+    monkeypatch.setattr(plots, '_save', lambda fig, path: figures.append(fig))
+    rows = [{'name': f'table_2_3 {k} mm initial', 'table': 'table_2_3', 'ratio': 1.0 + k}
+            for k in range(3)]
+    results = {f'v{k}': {'rows': rows, 'fit': {'fit_on': 'all' if k == 11 else 'table_2_3'}}
+               for k in range(12)}
+    plots.plot_chapter_case(results, tmp_path / 'case.png')
+    lines = [line for line in figures[0].axes[0].get_lines() if line.get_marker() != 'None']
+    looks = {(tuple(line.get_color()), line.get_marker()) for line in lines}
+    assert len(lines) == 12 and len(looks) == 12
+    labels = [line.get_label() for line in lines]
+    assert labels[11] == 'v11 (fitted on all 24)' and labels[0] == 'v0'
