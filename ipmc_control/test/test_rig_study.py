@@ -1,4 +1,5 @@
 """The rig study's trend checks and its config validation (pure)."""
+from dataclasses import replace
 import pathlib
 
 import pytest
@@ -6,7 +7,8 @@ import pytest
 from ipmc_common.parameter_files import load_document
 from ipmc_control.chapter import TABLE_2_3
 from ipmc_control.errors import ConfigError
-from ipmc_control.studies.rig_study import load_study, trends
+from ipmc_control.studies.first_order_rig import FirstOrderDelayRig
+from ipmc_control.studies.rig_study import load_study, run_study, study_rig, trends
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 
@@ -85,3 +87,28 @@ def test_the_comparison_plan_names_what_is_missing(tmp_path):
     doc['compare']['ros__parameters']['schedule_file'] = str(tmp_path / 'no_schedule.yaml')
     with pytest.raises(ConfigError, match="cannot read parameter file"):
         load_compare(doc)
+
+
+def test_a_yardstick_variant_tunes_on_the_first_order_strip():
+    doc = load_document(REPO / 'config' / 'rig_study_seeds.yaml')
+    plan = load_study(doc)
+    rig = study_rig(plan.variants['yardstick_seed_2'])
+    assert isinstance(rig, FirstOrderDelayRig)
+    assert (rig.gain_m_per_v, rig.time_constant_s, rig.delay_s, rig.dead_band_v) == (
+        2.46e-3, 1.38, 0.22, 0.27)
+    assert rig.sensor.seed == 2
+    # Two IFT iterations at 1 mm on it: the session runs and moves the gains (a strip that
+    # did not respond, or a reading that did not reach the tuner, would leave them).
+    one = replace(plan, variants={'y': plan.variants['yardstick_seed_2']},
+                  overrides={'y': {}}, targets_m=[1e-3],
+                  tuning=replace(plan.tuning, iterations=2))
+    row = run_study(one, jobs=1)['y']['rows'][0]
+    assert row['kp'] != 1000.0 and row['improvement_percent'] > 5.0
+    doc['rig_study']['ros__parameters']['yardstick_seed_1']['E_Pa'] = 1e8
+    with pytest.raises(ConfigError, match="variant 'yardstick_seed_1': unknown "
+                       'first_order_delay setting'):
+        load_study(doc)
+    doc['rig_study']['ros__parameters']['yardstick_seed_1'] = {'plant_model': 'fopdt'}
+    with pytest.raises(ConfigError, match="'plant_model' must be one of ipmc, "
+                       'first_order_delay'):
+        load_study(doc)

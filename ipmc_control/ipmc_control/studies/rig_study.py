@@ -1,7 +1,9 @@
 """Which features of the rig make IFT tune as it did on the chapter's rig (pure, offline).
 
 For every variant of a `rig_study:` section (plant_sim settings laid over the document's
-plant_sim section: beam mode, laser delay and filter, noise, sample rate...) the IFT
+plant_sim section: beam mode, laser delay and filter, noise, sample rate...; with
+`plant_model: first_order_delay`, the chapter case's yardstick strip instead of the IPMC,
+first_order_rig) the IFT
 session of the `tune:` section runs in-process (the same Tuner and SimulatedRig the graph
 runs, so the results equal a graph sweep with the same seed) at every target, and the
 chapter's trends are checked on the tuned gains:
@@ -18,7 +20,7 @@ from typing import Callable, Dict, List
 from ipmc_common.checks import check_range
 from ipmc_common.parameter_files import section
 from ipmc_sim.parallel import Workers
-from ipmc_sim.rig import rig_from_plant_section
+from ipmc_sim.rig import PLANT_NODE_SETTINGS, RIG_SETTINGS, rig_from_plant_section
 
 from ..closed_loop import loop_runner
 from ..errors import ConfigError
@@ -27,6 +29,7 @@ from ..pid import Gains, PidConfig, config_from_parameters
 from ..schedule import fit_log_schedule
 from ..tuning import Tuner, TuningSettings, TuningStopped
 from ..tuning_file import load_tune
+from .first_order_rig import FIRST_ORDER_SETTINGS, first_order_rig_from_settings
 
 SECTION = 'rig_study'
 TREND_NAMES = ('kp_falls', 'kp_range', 'ki_falls', 'kd_hundreds', 'improves', 'low_snr')
@@ -60,7 +63,7 @@ def load_study(document) -> StudyPlan:
         variants[name] = {**plant, **changes}
         overrides[name] = {k: v for k, v in changes.items() if plant.get(k) != v}
         try:
-            rig_from_plant_section(variants[name])
+            study_rig(variants[name])
         except ConfigError as err:
             raise ConfigError(f"variant '{name}': {err}") from err
     return StudyPlan(variants, overrides, targets,
@@ -68,10 +71,31 @@ def load_study(document) -> StudyPlan:
                      load_tune(document).settings)
 
 
+PLANT_MODELS = ('ipmc', 'first_order_delay')
+
+
+def study_rig(settings: dict):
+    """The rig of a variant's settings: the SimulatedRig, or with `plant_model:
+    first_order_delay` the yardstick (its own keys and the rig's it shares)."""
+    settings = dict(settings)
+    model = settings.pop('plant_model', 'ipmc')
+    if model not in PLANT_MODELS:
+        raise ConfigError(f"'plant_model' must be one of {', '.join(PLANT_MODELS)}, got "
+                          f'{model!r}')
+    if model == 'ipmc':
+        return rig_from_plant_section(settings)
+    unknown = sorted(set(settings) - set(RIG_SETTINGS) - set(FIRST_ORDER_SETTINGS)
+                     - set(PLANT_NODE_SETTINGS))
+    if unknown:
+        raise ConfigError(f"unknown first_order_delay setting(s): {', '.join(unknown)} "
+                          f"(its own: {', '.join(FIRST_ORDER_SETTINGS)}, and the rig's)")
+    return first_order_rig_from_settings(settings)
+
+
 def tune_one(job):
     """One IFT session in-process: (variant, target, Table 2.3 row, or why it stopped)."""
     variant, settings, target, config, base = job
-    rig = rig_from_plant_section(settings)
+    rig = study_rig(settings)
     s = replace(base, target_m=target)
     tuner = Tuner(s, config)
     try:
