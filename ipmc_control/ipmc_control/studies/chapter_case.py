@@ -48,7 +48,7 @@ from ..experiment_file import section_with_named_entries
 from ..pid import Gains, Pid, PidConfig, config_from_parameters
 from ..reference import Reference
 from ..schedule import LogGainSchedule
-from .first_order_rig import FIRST_ORDER_SETTINGS, first_order_rig_from_settings
+from .first_order_rig import FIRST_ORDER_SETTINGS, PLANT_MODELS, first_order_rig_from_settings
 
 SECTION = 'chapter_case'
 # Material keys a variant may set (parameter-file key: field, accepted range).
@@ -56,7 +56,6 @@ MATERIAL_KEYS = {'transport_thickness_exponent': ('transport_thickness_exponent'
                                                   *TRANSPORT_EXPONENT_RANGE),
                  'R_S_ohm_per_square': ('sheet_resistance_ohm_per_square', 0.1, 1000.0),
                  'E_Pa': ('youngs_modulus_pa', 1e6, 1e11)}
-PLANT_MODELS = ('ipmc', 'first_order_delay')
 FIT_ON = ('table_2_3', 'all')
 WITHIN = 1.3                     # the goal: J within 30% of the chapter's
 MICRO_M = 0.5e-3                 # targets up to here are micro (the chapter's word)

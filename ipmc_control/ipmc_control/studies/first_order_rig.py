@@ -31,6 +31,9 @@ FIRST_ORDER_SETTINGS = {
                             1e-6, 1.0),
     'time_constant_s': Setting(1.0, 'time constant tau of the response [s]', 1e-3, 1e3),
 }
+# The plants a study variant may name (`plant_model`): the IPMC of the simulated rig, or
+# this yardstick.
+PLANT_MODELS = ('ipmc', 'first_order_delay')
 SHARED_SETTINGS = ('driver_limit_v', 'dead_band_v', 'sensor_delay_s', 'laser_noise_m',
                    'laser_resolution_m', 'seed', 'sample_rate_hz')
 

@@ -29,7 +29,7 @@ from ..pid import Gains, PidConfig, config_from_parameters
 from ..schedule import fit_log_schedule
 from ..tuning import Tuner, TuningSettings, TuningStopped
 from ..tuning_file import load_tune
-from .first_order_rig import FIRST_ORDER_SETTINGS, first_order_rig_from_settings
+from .first_order_rig import FIRST_ORDER_SETTINGS, PLANT_MODELS, first_order_rig_from_settings
 
 SECTION = 'rig_study'
 TREND_NAMES = ('kp_falls', 'kp_range', 'ki_falls', 'kd_hundreds', 'improves', 'low_snr')
@@ -71,7 +71,6 @@ def load_study(document) -> StudyPlan:
                      load_tune(document).settings)
 
 
-PLANT_MODELS = ('ipmc', 'first_order_delay')
 
 
 def study_rig(settings: dict):
