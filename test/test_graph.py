@@ -296,9 +296,13 @@ def test_a_second_experiment_is_refused_while_one_runs(tmp_path):
         try:
             first = send_stairs_goal(node, 600.0, 150.0, 'first', lambda f: None)
             client = ActionClient(node, RunExperiment, 'run_experiment')
+            # A goal sent by a client that has not yet matched the server can be lost on
+            # the wire (seen once in a full run: no answer in 20 s): match first.
+            assert client.wait_for_server(timeout_sec=20), 'no run_experiment server'
             second = client.send_goal_async(RunExperiment.Goal(
                 duration_s=1.0, sample_rate_hz=10.0, mode='pid', kp=1.0, label='second'))
             rclpy.spin_until_future_complete(node, second, timeout_sec=20)
+            assert second.done(), 'the second goal got no answer in 20 s'
             refused = not second.result().accepted
             cancel = first.cancel_goal_async()
             rclpy.spin_until_future_complete(node, cancel, timeout_sec=20)
