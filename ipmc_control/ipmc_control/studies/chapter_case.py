@@ -33,7 +33,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 from scipy.optimize import minimize
 
-from ipmc_common.checks import check_range
+from ipmc_common.checks import check_choice, check_range
 from ipmc_common.parameter_files import section
 from ipmc_sim.model.augmented import load_model
 from ipmc_sim.model.parameters import TRANSPORT_EXPONENT_RANGE
@@ -150,9 +150,9 @@ def load_case(document) -> CasePlan:
         if not isinstance(entry, dict):
             raise ConfigError(f"'{name}' must be a mapping of plant_sim settings")
         entry = dict(entry)
-        plant_model = _choice(f'{name}.plant_model', entry.pop('plant_model', 'ipmc'),
-                              PLANT_MODELS)
-        fit_on = _choice(f'{name}.fit_on', entry.pop('fit_on', 'table_2_3'), FIT_ON)
+        plant_model = check_choice(f'{name}.plant_model', entry.pop('plant_model', 'ipmc'),
+                                   PLANT_MODELS)
+        fit_on = check_choice(f'{name}.fit_on', entry.pop('fit_on', 'table_2_3'), FIT_ON)
         own = FIRST_ORDER_SETTINGS if plant_model == 'first_order_delay' else MATERIAL_KEYS
         plant, material, free = dict(base), {}, {}
         for key, value in entry.items():
@@ -178,12 +178,6 @@ def load_case(document) -> CasePlan:
                                   1, 1000, 'evaluations'))
     return CasePlan(variants, config_from_parameters(section(document, 'controller')),
                     evaluations)
-
-
-def _choice(where: str, value, allowed) -> str:
-    if value not in allowed:
-        raise ConfigError(f"'{where}' must be one of {', '.join(allowed)}, got {value!r}")
-    return value
 
 
 def _bounds(where: str, value) -> Tuple[float, float]:
@@ -258,16 +252,18 @@ STEP_VOLTAGES_V = (1.0, 3.0)
 STEP_TIMES_S = (0.5, 1.0, 2.0, 3.0, 5.0, 10.0)
 
 
-def step_response(variant: Variant, period_s: float = 0.1) -> Dict[str, List[float]]:
+def step_response(variant: Variant) -> Dict[str, List[float]]:
     """The variant's laser reading [m] at STEP_TIMES_S after a step of each of
-    STEP_VOLTAGES_V from rest, open loop, with the laser's noise off (NaN: off its range).
-    Keys: '1 V', '3 V'."""
+    STEP_VOLTAGES_V from rest, open loop, with the laser's noise off (NaN: off its range),
+    at the rig's own sample rate. Keys: '1 V', '3 V'. A fresh rig per step: a reset one
+    keeps its operating time (a drying strip would have dried)."""
     out = {}
-    samples = int(round(max(STEP_TIMES_S) / period_s))
     for volts in STEP_VOLTAGES_V:
         rig = build_rig(variant.with_values({'laser_noise_m': 0.0}))
-        readings = [rig.advance(volts).displacement_m for _ in range(samples)]
-        out[f'{volts:g} V'] = [float(readings[int(round(t / period_s)) - 1])
+        period = rig.sample_period_s
+        readings = [rig.advance(volts).displacement_m
+                    for _ in range(int(round(max(STEP_TIMES_S) / period)))]
+        out[f'{volts:g} V'] = [float(readings[int(round(t / period)) - 1])
                                for t in STEP_TIMES_S]
     return out
 
@@ -332,8 +328,7 @@ def run_case(plan: CasePlan, jobs: int = 2, on_step=None) -> dict:
                                      'settings': dict(variant.plant),
                                      'rows': rows, 'summary': summary(rows),
                                      'regimes': regimes(rows),
-                                     'step_response_m': step_response(
-                                         variant, plan.controller.period_s)}
+                                     'step_response_m': step_response(variant)}
     return results
 
 

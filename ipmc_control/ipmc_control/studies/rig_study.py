@@ -17,7 +17,7 @@ chapter's trends are checked on the tuned gains:
 from dataclasses import dataclass, replace
 from typing import Callable, Dict, List
 
-from ipmc_common.checks import check_range
+from ipmc_common.checks import check_choice, check_range
 from ipmc_common.parameter_files import section
 from ipmc_sim.parallel import Workers
 from ipmc_sim.rig import PLANT_NODE_SETTINGS, RIG_SETTINGS, rig_from_plant_section
@@ -77,10 +77,7 @@ def study_rig(settings: dict):
     """The rig of a variant's settings: the SimulatedRig, or with `plant_model:
     first_order_delay` the yardstick (its own keys and the rig's it shares)."""
     settings = dict(settings)
-    model = settings.pop('plant_model', 'ipmc')
-    if model not in PLANT_MODELS:
-        raise ConfigError(f"'plant_model' must be one of {', '.join(PLANT_MODELS)}, got "
-                          f'{model!r}')
+    model = check_choice('plant_model', settings.pop('plant_model', 'ipmc'), PLANT_MODELS)
     if model == 'ipmc':
         return rig_from_plant_section(settings)
     unknown = sorted(set(settings) - set(RIG_SETTINGS) - set(FIRST_ORDER_SETTINGS)
