@@ -203,7 +203,8 @@ fi
 # The job runs in the background so that this script hears a signal at once (bash runs no
 # trap while a foreground command runs): INT or TERM to this script, from Ctrl-C, kill or
 # timeout, is passed on to the job as TERM, which cancels its experiment (0 V, bag closed)
-# and writes a result that says so; then the nodes are stopped.
+# and writes a result that says so; then the nodes are stopped. (Started in the background
+# without job control, this script ignores SIGINT and bash cannot trap it: TERM still works.)
 "$WS/run.sh" ipmc_control "$job" --config "$config" --out "$out" "${job_args[@]}" &
 job_pid=$!
 trap 'kill -TERM "$job_pid" 2>/dev/null || true' INT TERM

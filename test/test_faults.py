@@ -67,17 +67,31 @@ def lines_until(proc, text, timeout_s=60):
     return ''
 
 
+@pytest.fixture
+def sigint_heard():
+    """rig.sh started as from a terminal: a suite run in the background without job control
+    ignores SIGINT, every child inherits that, and bash cannot trap a signal ignored at its
+    start. A handler in this process is reset to the default in the child at exec."""
+    kept = signal.getsignal(signal.SIGINT)
+    if kept == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, kept)
+
+
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
-def test_a_signal_to_rig_sh_alone_cancels_the_experiment(tmp_path, sig):
+def test_a_signal_to_rig_sh_alone_cancels_the_experiment(tmp_path, sig, sigint_heard):
     config = experiment_config(tmp_path, run_experiment={'duration_s': 600.0})
     rig = subprocess.Popen([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out')],
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=REPO,
                            start_new_session=True)
     assert '  sample ' in lines_until(rig, '  sample ')
     rig.send_signal(sig)                        # its own PID only, as kill or timeout does
-    rig.communicate(timeout=60)
-    assert rig.returncode != 0
-    result = json.loads((tmp_path / 'out' / 'result.json').read_text())
+    output = rig.communicate(timeout=60)[0]
+    assert rig.returncode != 0, f'rig.sh said:\n{output}'
+    result_file = tmp_path / 'out' / 'result.json'
+    assert result_file.exists(), f'no result.json; rig.sh said:\n{output}'
+    result = json.loads(result_file.read_text())
     assert 'canceled' in result['message'] and not result['success']
     assert 0 < result['samples_recorded'] < 6000
     time.sleep(0.5)
