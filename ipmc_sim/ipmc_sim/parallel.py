@@ -9,6 +9,8 @@ arithmetic."""
 from concurrent.futures import ProcessPoolExecutor
 import multiprocessing
 import os
+import threading
+import time
 from typing import Callable, Iterator, List, Optional
 
 from threadpoolctl import threadpool_limits
@@ -20,6 +22,36 @@ def default_workers() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:            # not on Linux
         return os.cpu_count() or 1
+
+
+def _opener_gone(pid: int) -> bool:
+    """Whether process `pid` has ended (on Linux a zombie has too: its parent may not reap
+    it while it waits on pipes the workers hold)."""
+    if os.path.exists('/proc/self/stat'):
+        try:
+            with open(f'/proc/{pid}/stat') as f:
+                return f.read().rsplit(') ', 1)[1][:1] == 'Z'
+        except FileNotFoundError:
+            return True
+    try:                                                # no /proc (macOS): ask the kernel
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:
+        pass
+    return False
+
+
+def _end_with(opener_pid: int, period_s: float = 1.0):
+    """Worker initializer: a thread that ends the worker once the process that opened the
+    pool has ended. The workers are the forkserver's children, and the forkserver outlives
+    a killed opener, so without this a diagnose killed with SIGTERM left its two workers
+    computing their fits to the end (minutes, on both cores)."""
+    def watch():
+        while not _opener_gone(opener_pid):
+            time.sleep(period_s)
+        os._exit(1)
+    threading.Thread(target=watch, name='end-with-opener', daemon=True).start()
 
 
 def _evaluate_each(function: Callable, points: list) -> list:
@@ -53,7 +85,8 @@ class Workers:
             self.saved = {k: os.environ.get(k) for k in self.BLAS_THREADS}
             os.environ.update({k: '1' for k in self.BLAS_THREADS})
             self.pool = ProcessPoolExecutor(self.workers,
-                                            mp_context=multiprocessing.get_context('forkserver'))
+                                            mp_context=multiprocessing.get_context('forkserver'),
+                                            initializer=_end_with, initargs=(os.getpid(),))
             self.blas_limit = threadpool_limits(limits=1, user_api='blas')
         return self
 

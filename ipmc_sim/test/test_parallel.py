@@ -1,6 +1,14 @@
 """parallel.Workers: the results of the tasks, in order, whether run in worker processes or
-in this one."""
+in this one; and no worker left running when the process that opened them is killed."""
 import math
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
 
 from ipmc_sim.parallel import Workers
 
@@ -15,3 +23,52 @@ def test_map_and_imap_give_each_task_s_result_in_order_in_workers_and_alone():
             results = workers.imap(math.pow, bases, exponents)
             assert next(results) == want[0]          # an iterator: results as they come
             assert [want[0]] + list(results) == want
+
+
+SLEEPER = '''
+import os, sys, time
+from ipmc_sim.parallel import Workers
+
+def nap(path):
+    with open(path, 'w') as f:
+        f.write(str(os.getpid()))
+    time.sleep(120.0)
+
+if __name__ == '__main__':
+    with Workers(2) as workers:
+        workers.map(nap, [sys.argv[1] + '.0', sys.argv[1] + '.1'])
+'''
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f'/proc/{pid}/stat') as f:
+            return f.read().split(') ')[1][0] != 'Z'          # a zombie has ended
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux'),
+                    reason='reads /proc to see the workers end')
+def test_workers_end_when_the_process_that_opened_the_pool_is_killed(tmp_path):
+    # Each worker sleeps 120 s in its task; the opener is killed with SIGTERM as soon as
+    # both are in it. The workers must be gone within seconds, not at the end of the task.
+    script = tmp_path / 'sleeper.py'
+    script.write_text(SLEEPER)
+    stem = tmp_path / 'pid'
+    opener = subprocess.Popen([sys.executable, str(script), str(stem)],
+                              env={**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path)})
+    files = [pathlib.Path(f'{stem}.{k}') for k in (0, 1)]
+    deadline = time.monotonic() + 60.0
+    while not all(f.exists() and f.read_text() for f in files):
+        assert time.monotonic() < deadline, 'the workers did not start'
+        assert opener.poll() is None, 'the opener ended on its own'
+        time.sleep(0.1)
+    pids = [int(f.read_text()) for f in files]
+    assert all(map(_alive, pids))
+    opener.send_signal(signal.SIGTERM)
+    opener.wait(timeout=30)
+    deadline = time.monotonic() + 15.0
+    while any(map(_alive, pids)) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not any(map(_alive, pids)), 'a worker outlived the opener'
