@@ -18,6 +18,7 @@ from ipmc_sim.calibration.predictions import RecordingModel
 from ipmc_sim.diagnosis.augmentations import LIBRARY
 from ipmc_sim.diagnosis.nominal import NominalRun
 from ipmc_sim.model.augmented import (
+    OPTIONAL,
     AugmentationEntry,
     SampleAugmentations,
     augmentation_from_mapping,
@@ -40,7 +41,8 @@ CASES = {   # library key -> parameter values
     'direction_asymmetry/by bending direction': (1.2, 0.7),
     'electrode_resistance_strain/resistance in proportion to strain': (300.0, 0.5),
     'electrode_resistance_strain/paths lost exponentially with strain': (300.0, 0.5),
-    'electrolysis_current': (0.01, 1.5),
+    'electrolysis_current/linear above its onset': (0.01, 1.5),
+    'electrolysis_current/Tafel kinetics behind a resistance': (0.05, 0.12, 1e-4),
     'beam_inertia': (0.8, 0.3),
     'sensor_delay': (0.25,),
     'driver_current_limit': (0.2,),     # the stair's steps draw up to 0.5 A
@@ -168,14 +170,22 @@ def test_a_model_file_from_before_the_blocked_ratio_loads_with_ratio_one():
     assert entry.values == {'strain_sensitivity': 50.0, 'blocked_strain_ratio': 1.0}
 
 
+def test_a_model_file_from_before_the_tafel_form_loads_as_the_linear_branch():
+    entry = augmentation_from_mapping({'name': 'electrolysis_current', 'parameters': {
+        'conductance_s': 0.01, 'decomposition_voltage_v': 1.5}}, 'old')
+    assert entry.variant == 'linear above its onset'
+    assert entry['tafel_slope_v'] == 0.0
+
+
 @pytest.mark.parametrize('key', LIBRARY)
 def test_whatever_diagnose_can_fit_a_model_file_accepts(key):
-    # Every library member at both ends of its fitting range loads as a model file entry.
+    # Every library member at both ends of its fitting range loads as a model file entry
+    # (with the values of what it does not fit that keep the physics as fitted).
     aug = LIBRARY[key]
     for values in (aug.low, aug.high):
         entry = augmentation_from_mapping({'name': aug.name, 'variant': aug.variant,
                                            'parameters': aug.parameters_of(values)}, key)
-        assert entry.values == aug.parameters_of(values)
+        assert entry.values == {**OPTIONAL.get(aug.name, {}), **aug.parameters_of(values)}
 
 
 def test_no_augmentation_leaves_the_rig_as_it_was(params):
@@ -220,6 +230,10 @@ def test_a_model_file_drives_the_rig_and_only_the_rig(params, tmp_path):
                                             r"'magic'; accepted: dehydration_drift"),
     ([{'name': 'direction_asymmetry', 'parameters': {'gain_positive': 1, 'gain_negative': 1}}],
      r"augmentations\[0\].variant: direction_asymmetry needs one of 'by voltage sign'"),
+    ([{'name': 'electrolysis_current', 'variant': 'Butler', 'parameters': {
+        'conductance_s': 0.01, 'decomposition_voltage_v': 1.5}}],
+     r"augmentations\[0\].variant: electrolysis_current needs one of 'linear above its "
+     r"onset', 'Tafel kinetics behind a resistance', got 'Butler'"),
     ([{'name': 'sensor_delay', 'parameters': {'delay_s': -0.1}}],
      r"augmentations\[0\].parameters.delay_s must be in \[0, 10\], got -0.1"),
     ([{'name': 'sensor_delay', 'parameters': {'delay': 0.1}}],

@@ -11,6 +11,7 @@ from scipy.signal import lfilter
 
 from ..model.driver import current_limited_input, dead_band
 from ..model.dynamics import BeamMode
+from ..model.electrolysis import faradaic_current
 from .nominal import NominalRun
 
 
@@ -33,7 +34,9 @@ class Augmentation:
     variant: str = ''                    # one of several forms of the same physics
     # A calibration can take up its effect (a loss with strain is, in steady steps, nearly
     # a loss with |V|, which the voltage-dependent K takes; a loss with operating time in
-    # recordings made in order of rising voltage, too): with the nominal model held it
+    # recordings made in order of rising voltage, too; a Faradaic current rising linearly
+    # from its onset, which the steady-state coefficient a of a V^3 takes in large part,
+    # moving the conductances and K with it): with the nominal model held it
     # scores little or nothing, so diagnose also calibrates it with Table 2.2 from the
     # initial parameters when no leader explains the residual. A dead band, too: the
     # calibration lowers the strip's conductances and K for its shortfall, and with them
@@ -50,13 +53,16 @@ class Augmentation:
     # Whether a recording can show it at all (None: every recording that has one of its
     # channels); diagnose does not fit it where none can.
     shows_in: Optional[Callable[[object], bool]] = None
+    # Parameters of the model file's entry that physics sets and this form does not fit.
+    fixed: Tuple[Tuple[str, float], ...] = ()
 
     @property
     def key(self) -> str:
         return f'{self.name}/{self.variant}' if self.variant else self.name
 
     def parameters_of(self, values) -> Dict[str, float]:
-        return dict(zip(self.parameters, map(float, values)))
+        """The model file's parameters: the fitted `values`, and the fixed ones."""
+        return {**dict(self.fixed), **dict(zip(self.parameters, map(float, values)))}
 
 
 def _dehydration(run: NominalRun, p) -> Dict[str, np.ndarray]:
@@ -116,18 +122,36 @@ def _electrode_cracks(run: NominalRun, p) -> Dict[str, np.ndarray]:
         run.result.stress_pa * np.exp(-p[0] * _electrode_strain_of(run, p[1])))
 
 
-def _electrolysis(run: NominalRun, p) -> Dict[str, np.ndarray]:
-    # Faradaic current of water splitting, which bends nothing: a branch across the strip
-    # that conducts once |V| exceeds its decomposition voltage (1.23 V plus the electrodes'
-    # overpotential), through its own resistance: I_F = G_F sign(V) max(|V| - V_d, 0).
-    conductance, onset = p
-    extra = conductance * np.sign(run.voltage_v) * np.clip(np.abs(run.voltage_v) - onset,
-                                                            0.0, None)
+# The equilibrium voltage of water splitting at 25 C [V]: where a Tafel overpotential counts
+# from (the chapter's strips work in de-ionized water).
+WATER_SPLITTING_V = 1.23
+
+
+def _with_faradaic(run: NominalRun, extra: np.ndarray) -> Dict[str, np.ndarray]:
     # It follows the voltage at once: read before the switch, a sample shows the current of
     # the voltage held before it.
     if run.model.recording.info.current_sampled == 'before_switch':
         extra = np.concatenate([[0.0], extra[:-1]])
     return {'current_a': run.current_a[run.index] + extra[run.index]}
+
+
+def _electrolysis(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # Faradaic current of water splitting, which bends nothing: a branch across the strip
+    # that conducts once |V| exceeds its decomposition voltage (1.23 V plus the electrodes'
+    # overpotential), through its own resistance: G_F sign(V) max(|V| - V_d, 0).
+    conductance, onset = p
+    return _with_faradaic(run, faradaic_current(run.voltage_v, conductance, onset))
+
+
+def _tafel_electrolysis(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # The same branch with the reaction's kinetics in it (model/electrolysis.py): from the
+    # equilibrium voltage on, exponential in the overpotential while the current is small
+    # (Tafel slope b, exchange current i0), linear once the resistance takes most of it.
+    # The overpotential at which a current shows is set by i0 and b: a free onset as well
+    # would trade off against i0 exactly wherever the current is above i0.
+    conductance, slope, exchange = p
+    return _with_faradaic(run, faradaic_current(run.voltage_v, conductance, WATER_SPLITTING_V,
+                                                slope, exchange))
 
 
 def current_limited_voltage_of(run: NominalRun, limit_a: float):
@@ -210,6 +234,10 @@ STRAIN_SIGNATURE = ('displacement and force residual against the response, growi
                     'deflection, whatever the voltage that made it); current nearly '
                     'unaffected')
 
+ELECTROLYSIS_SIGNATURE = ('current residual of the sign of V, only above a decomposition '
+                          'voltage of 1.23 V or more, following the voltage at once '
+                          '(displacement and force unaffected), growing with |V|')
+
 LIBRARY = {a.key: a for a in (
     Augmentation('dehydration_drift',
                  'actuation gain falling with operating time (solvent loss, in air)',
@@ -251,12 +279,23 @@ LIBRARY = {a.key: a for a in (
     Augmentation('electrolysis_current',
                  'extra Faradaic current above about 1.23 V (water splitting) that makes no '
                  'bending',
-                 'current residual of the sign of V, only above a decomposition voltage of '
-                 '1.23 V or more, growing with |V| and following the voltage at once; '
-                 'displacement and force unaffected',
+                 ELECTROLYSIS_SIGNATURE + ', linearly',
                  ('conductance_s', 'decomposition_voltage_v'), (1e-3, 1.5), (1e-7, 1.0),
                  (10.0, 2.9),
-                 ('current_a',), _electrolysis),
+                 ('current_a',), _electrolysis, variant='linear above its onset',
+                 absorbed=True, shows_first_in='current_a'),
+    Augmentation('electrolysis_current',
+                 "extra Faradaic current from water's equilibrium voltage (1.23 V) on "
+                 "(water splitting) that makes no bending, limited by the reaction's "
+                 "kinetics at first and by the branch's resistance once large",
+                 ELECTROLYSIS_SIGNATURE + ', exponentially at first (a decade per few tenths '
+                 'of a volt), then linearly',
+                 ('conductance_s', 'tafel_slope_v', 'exchange_current_a'), (1e-2, 0.1, 1e-5),
+                 (1e-7, 1e-3, 1e-12), (10.0, 1.0, 1.0),
+                 ('current_a',), _tafel_electrolysis,
+                 variant='Tafel kinetics behind a resistance', absorbed=True,
+                 shows_first_in='current_a',
+                 fixed=(('decomposition_voltage_v', WATER_SPLITTING_V),)),
     Augmentation('beam_inertia',
                  "the strip's first bending mode in its medium (mass, added mass, damping), "
                  'which the quasi-static beam lacks',

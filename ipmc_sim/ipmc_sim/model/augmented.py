@@ -14,7 +14,11 @@ recordings; tests hold the two equal):
   1 + beta eps (cracking electrodes at the surface strain eps = |sigma / E| of a free
   strip, r |sigma / E| of a blocked one); paths lost exponentially with strain: the
   stress times exp(-beta eps);
-* electrolysis_current: the current plus G_F sign(V) max(|V| - V_d, 0), bending nothing;
+* electrolysis_current: the current plus a Faradaic one of the sign of V from the
+  decomposition voltage V_d on, bending nothing: through the branch's conductance G_F
+  behind Tafel kinetics of slope b and exchange current i0 (model/electrolysis.py); linear
+  above its onset, G_F max(|V| - V_d, 0), with b = 0 (or left out). The variant says which
+  form diagnose fitted; the equation is the same;
 * beam_inertia: the first bending mode (frequency, damping) before the laser;
 * sensor_delay: the laser reading delayed by delay_s;
 * driver_current_limit: over each sample the driver holds the command, or, when the
@@ -37,6 +41,7 @@ from ipmc_common.parameter_files import read_yaml_file
 
 from .driver import current_limited_input, dead_band
 from .dynamics import BeamMode, ReadingPath
+from .electrolysis import faradaic_current
 from .errors import ConfigError
 from .parameters import MaterialParameters, parameters_from_mapping
 from .plant import Plant, SimulationResult
@@ -50,7 +55,9 @@ PARAMETERS = {
     'electrode_resistance_strain': {'strain_sensitivity': (0.0, 1e6),
                                     'blocked_strain_ratio': (0.0, 10.0)},
     'electrolysis_current': {'conductance_s': (0.0, 10.0),
-                             'decomposition_voltage_v': (0.0, 10.0)},
+                             'decomposition_voltage_v': (0.0, 10.0),
+                             'tafel_slope_v': (0.0, 1.0),
+                             'exchange_current_a': (1e-15, 10.0)},
     'beam_inertia': {'frequency_hz': (0.01, 1e4), 'damping_ratio': (1e-3, 10.0)},
     'sensor_delay': {'delay_s': (0.0, 10.0)},
     'driver_current_limit': {'current_limit_a': (1e-9, 1e3)},
@@ -59,10 +66,15 @@ PARAMETERS = {
 # Parameters a model file may leave out (written before they existed), with the value that
 # keeps the physics as it was.
 OPTIONAL = {'electrode_resistance_strain': {'blocked_strain_ratio': 1.0},
+            'electrolysis_current': {'tafel_slope_v': 0.0, 'exchange_current_a': 1.0},
             'driver_dead_band': {'knee_v': 0.0}}
 VARIANTS = {'direction_asymmetry': ('by voltage sign', 'by bending direction'),
             'electrode_resistance_strain': ('resistance in proportion to strain',
-                                            'paths lost exponentially with strain')}
+                                            'paths lost exponentially with strain'),
+            'electrolysis_current': ('linear above its onset',
+                                     'Tafel kinetics behind a resistance')}
+# The variant of an entry that leaves it out (written when its name had only one form).
+DEFAULT_VARIANT = {'electrolysis_current': 'linear above its onset'}
 
 
 @dataclass(frozen=True)
@@ -75,6 +87,9 @@ class AugmentationEntry:
     std_error: Dict[str, float] = field(default_factory=dict)
 
     def __getitem__(self, key: str) -> float:
+        # An entry made in code may leave out what a file may (OPTIONAL): the same value.
+        if key not in self.values and key in OPTIONAL.get(self.name, {}):
+            return OPTIONAL[self.name][key]
         return self.values[key]
 
 
@@ -90,7 +105,7 @@ def augmentation_from_mapping(entry, where: str) -> AugmentationEntry:
     if unknown:
         raise ConfigError(f"{where}: unknown key(s) {unknown}; accepted: name, variant, "
                           'parameters, std_error')
-    variant = entry.get('variant') or ''
+    variant = entry.get('variant') or DEFAULT_VARIANT.get(name, '')
     if name in VARIANTS and variant not in VARIANTS[name]:
         raise ConfigError(f"{where}.variant: {name} needs one of "
                           f"{', '.join(repr(v) for v in VARIANTS[name])}, got {variant!r}")
@@ -194,9 +209,8 @@ class SampleAugmentations:
         e = self._get('electrolysis_current')
         if e is None:
             return 0.0
-        voltage_v = np.asarray(voltage_v)
-        over = np.maximum(np.abs(voltage_v) - e['decomposition_voltage_v'], 0.0)
-        return np.sign(voltage_v) * e['conductance_s'] * over
+        return faradaic_current(voltage_v, e['conductance_s'], e['decomposition_voltage_v'],
+                                e['tafel_slope_v'], e['exchange_current_a'])
 
     @property
     def beam_mode(self) -> Optional[BeamMode]:
