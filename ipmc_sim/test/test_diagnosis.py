@@ -35,10 +35,12 @@ RATE_HZ, N = 100.0, 4000
 
 
 def recordings(params, rng, effect=lambda name, t, y: y, on_force=lambda name, t, f: f,
-               driver=None, strip_sees=None):
+               driver=None, strip_sees=None, on_current=lambda v, i: i):
     """Free and blocked steps at 1-3 V, a +-3 V sine and a -2 V to +2 V step, 40 s each;
     `effect` changes the clean laser reading of free recordings before the noise,
-    `on_force` the clean force of blocked ones. With `driver` (the command -> the voltage
+    `on_force` the clean force of blocked ones, `on_current` (the voltage held from each
+    sample, the current read just after its switch) the clean current of every
+    recording. With `driver` (the command -> the voltage
     at the strip) the recordings log the command only; with `strip_sees` (the voltage
     logged -> the one at the strip) they log the voltage as ever."""
     t = np.arange(N) / RATE_HZ
@@ -57,7 +59,7 @@ def recordings(params, rng, effect=lambda name, t, y: y, on_force=lambda name, t
         y = clean.displacement_m if condition == 'blocked' else \
             effect(name, t, clean.displacement_m)
         laser = np.round((y + rng.normal(0, noise.laser_std_m, N)) / 3e-6) * 3e-6
-        signals = dict(voltage_v=v, current_a=clean.current_a
+        signals = dict(voltage_v=v, current_a=on_current(v, clean.current_a)
                        + rng.normal(0, noise.current_std_a, N), displacement_m=laser)
         if condition == 'blocked':
             signals['force_n'] = on_force(name, t, clean.force_n) + rng.normal(
@@ -87,6 +89,19 @@ def test_the_noise_estimate_and_the_split(params):
     assert noise_rms(chattering, response) == pytest.approx(2e-4, rel=0.1)
     # A model wrong from sample to sample does not raise the estimate above the data's.
     assert noise_rms(chattering, -response) == pytest.approx(noise_rms(chattering))
+    # A settled strip through the rig's laser (1 um of noise, 3 um steps): most samples
+    # read one value, and the residual against a model that is right but for the rounding
+    # is no smoother than the rounding. Its error is about 1 um RMS; the estimate is kept
+    # at or above the rounding's own 3 um / sqrt(12) = 0.87 um (it was 0.2 nm).
+    # 60 s, still for the last 45 at 1.2 mm: on a step, so the noise seldom crosses one.
+    settled = 1.2e-3 * (1 - np.exp(-np.arange(6000) / 100.0 / 3.0))
+    reading = np.round((settled + rng.normal(0, 1e-6, settled.size)) / 3e-6) * 3e-6
+    error = float(np.std(reading - settled))
+    assert 0.6 * error < noise_rms(reading, settled) < 1.5 * error
+    assert noise_rms(reading, settled) >= 3e-6 / np.sqrt(12.0) * (1 - 1e-9)
+    # An unquantised reading's estimate does not move (its smallest changes are tiny).
+    noisy = smooth + rng.normal(0, 1e-6, t.size)
+    assert noise_rms(noisy, smooth) == pytest.approx(1e-6, rel=0.1)
     train = block_mask(t, 10.0)
     assert train[:1000].all() and not train[1000:2000].any() and train[2000:].all()
 
@@ -247,6 +262,29 @@ def test_cracking_electrodes_hidden_by_the_calibration_are_found_again(params, s
         assert all(row['rms_after'] < row['rms_before'] for row in why['channels'].values())
     else:
         assert d.closest is None
+
+
+def test_a_faradaic_current_the_calibration_took_is_found_again(params, strip):
+    # Water splitting drawn as a plain conductance from 1.23 V on, 5 mS (G (|V| - 1.23)
+    # with its sign, the library's form with the onset where thermodynamics puts it: not
+    # the benchmark's smooth onset at 1.5 V). The nominal calibration takes much of it into
+    # the steady-state coefficient a (a V^3 rises as fast between 2 and 3 V), and the
+    # conductances and K move with it: with that held the Faradaic branch has nothing left
+    # to add, its held fit runs to its lower bound and scores nothing. Calibrated with
+    # Table 2.2 from the initial parameters (the second round) it is named, its
+    # conductance and onset measured, and the current's held-out NRMSE falls by half.
+    conductance, onset = 5e-3, 1.23
+
+    def splitting(v, i):
+        return i + conductance * np.sign(v) * np.clip(np.abs(v) - onset, 0.0, None)
+    d = diagnose(recordings(strip, np.random.default_rng(8), on_current=splitting), params)
+    assert d.verdict == 'electrolysis_current'
+    assert d.chosen.values[0] == pytest.approx(conductance, rel=0.1)
+    assert d.chosen.values[1] == pytest.approx(onset, abs=0.1)
+    assert d.chosen.augmentation.variant == 'linear above its onset'
+    assert [r['start'] for r in d.refits
+            if r['key'] == 'electrolysis_current/linear above its onset'] == ['initial']
+    assert d.heldout_nrmse_after['current_a'] < 0.5 * d.heldout_nrmse_before['current_a']
 
 
 def _current_limited(params, limit_a):

@@ -70,9 +70,33 @@ def noise_rms(values: np.ndarray, predicted: Optional[np.ndarray] = None) -> flo
     the data and that of the residual: a closed loop on a noisy sensor makes the voltage,
     and so the current, jump from sample to sample; that is response, which the model
     predicts from the logged voltage, and the data's own estimate would count it as noise
-    (the demo's chattering bags: 20 mA for a 0.2 mA sensor)."""
+    (the demo's chattering bags: 20 mA for a 0.2 mA sensor).
+
+    Never below the reading's quantisation, step / sqrt(12): a laser with 3 um steps and
+    1 um of noise reads a settled strip as one value most of the time, so that more than
+    half of the second differences are 0 and their median absolute value says nothing;
+    against the model's run (which still creeps by nanometres) the residual's then gave
+    0.2 nm for a reading whose error is about 1 um, and every channel looked structured."""
     if predicted is not None:
-        return min(noise_rms(values), noise_rms(values - predicted))
+        return max(min(_second_difference_rms(values),
+                       _second_difference_rms(values - predicted)), resolution_rms(values))
+    return max(_second_difference_rms(values), resolution_rms(values))
+
+
+def resolution_rms(values: np.ndarray) -> float:
+    """The RMS error of rounding to the reading's step, step / sqrt(12), the step taken as
+    the 5th percentile of the nonzero sample-to-sample changes (a quantised reading's
+    smallest change is one step; for an unquantised one this is a few percent of its
+    noise, and changes nothing)."""
+    y = values[np.isfinite(values)]
+    change = np.abs(np.diff(y))
+    change = change[change > 0]
+    if change.size < 20:
+        return 0.0
+    return float(np.percentile(change, 5)) / math.sqrt(12.0)
+
+
+def _second_difference_rms(values: np.ndarray) -> float:
     y = values[np.isfinite(values)]
     if y.size < 5:
         return math.nan
