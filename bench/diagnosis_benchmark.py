@@ -34,8 +34,8 @@ matrix, false positives on null cases, the median held-out NRMSE reduction where
 is present ((before - after) / before, on the channel it acts on), the median wall time.
 Last line: accuracy=<x> false_positives=<n> median_nrmse_cut=<y> case_wall_s=<w>.
 
-    ros2_ws/.venv/bin/python bench/diagnosis_benchmark.py [--seeds N] [--plain-only]
-        [--open-loop-only]
+    ros2_ws/.venv/bin/python bench/diagnosis_benchmark.py [--seeds N] [--first-seed K]
+        [--plain-only] [--open-loop-only]
 """
 import argparse
 from collections import deque
@@ -169,11 +169,17 @@ class Cracking(Effect):
     def start_strip(self, params):
         self.rigidity = params.youngs_modulus_pa * SAMPLE.second_moment_m4
 
-    def __call__(self, t_op, v, y, i, f):
+    def strain(self, y, f):
+        """The surface strain, from the reading y [m] or the blocked force f [N]."""
         half = SAMPLE.thickness_m / 2.0
-        strain = max(half * 2.0 * abs(y) / LASER_M ** 2,
-                     half * (2.0 * abs(f) * SAMPLE.length_beam_m / 3.0) / self.rigidity)
-        g = math.exp(-strain / self.critical)
+        return max(half * 2.0 * abs(y) / LASER_M ** 2,
+                   half * (2.0 * abs(f) * SAMPLE.length_beam_m / 3.0) / self.rigidity)
+
+    def gain(self, strain):
+        return math.exp(-strain / self.critical)
+
+    def __call__(self, t_op, v, y, i, f):
+        g = self.gain(self.strain(y, f))
         return y * g, i, f * g
 
 
@@ -307,18 +313,22 @@ def chosen_rank(d) -> str:
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--seeds', type=int, default=3)
+    parser.add_argument('--first-seed', type=int, default=0,
+                        help='start at this seed (its cases are those of a run from 0)')
     parser.add_argument('--plain-only', action='store_true')
     parser.add_argument('--open-loop-only', action='store_true',
                         help='leave out the closed-loop stair step')
     args = parser.parse_args()
     require_idle()
     base = load_parameters(REPO / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml')
+    cases = [(key, effect) for key, effect in EFFECTS.items()
+              if not (args.plain_only and key[1] == 'subtle')]
     results, ranks = [], []
-    for seed in range(args.seeds):
-        for (truth, severity), effect in EFFECTS.items():
-            if args.plain_only and severity == 'subtle':
-                continue
-            rng = np.random.default_rng([seed, len(results)])
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
+        for k, ((truth, severity), effect) in enumerate(cases):
+            # The case's number in a run from seed 0 seeds its draws, so that a run from
+            # a later seed repeats that run's cases.
+            rng = np.random.default_rng([seed, seed * len(cases) + k])
             strip = scaled_parameters(base, rng)
             models = case(strip, rng, effect(), not args.open_loop_only)
             with Phase() as phase:
@@ -332,7 +342,9 @@ def main():
                 cut = (before - d.heldout_nrmse_after[channel]) / before
             results.append((truth, severity, d.verdict, cut, wall))
             ranks.append(chosen_rank(d))
-            print(f'seed {seed} {truth:21s} {severity:6s} -> {d.verdict:21s} '
+            form = f' ({d.chosen.augmentation.variant})' if d.chosen is not None \
+                and d.chosen.augmentation.variant else ''
+            print(f'seed {seed} {truth:21s} {severity:6s} -> {d.verdict:21s}{form} '
                   f"{'ok ' if d.verdict == truth else 'MISS'} "
                   f"cut {'-' if cut is None else f'{cut:.3f}'} {wall:.0f} s, "
                   f'refits {refit_times(d)} s, kept {ranks[-1]} ({phase.report()})',
