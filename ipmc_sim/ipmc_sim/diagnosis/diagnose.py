@@ -77,10 +77,10 @@ def noise_rms(values: np.ndarray, predicted: Optional[np.ndarray] = None) -> flo
     half of the second differences are 0 and their median absolute value says nothing;
     against the model's run (which still creeps by nanometres) the residual's then gave
     0.2 nm for a reading whose error is about 1 um, and every channel looked structured."""
+    estimate = _second_difference_rms(values)
     if predicted is not None:
-        return max(min(_second_difference_rms(values),
-                       _second_difference_rms(values - predicted)), resolution_rms(values))
-    return max(_second_difference_rms(values), resolution_rms(values))
+        estimate = min(estimate, _second_difference_rms(values - predicted))
+    return max(estimate, resolution_rms(values))
 
 
 def resolution_rms(values: np.ndarray) -> float:
