@@ -35,7 +35,7 @@ is present ((before - after) / before, on the channel it acts on), the median wa
 Last line: accuracy=<x> false_positives=<n> median_nrmse_cut=<y> case_wall_s=<w>.
 
     ros2_ws/.venv/bin/python bench/diagnosis_benchmark.py [--seeds N] [--first-seed K]
-        [--plain-only] [--open-loop-only]
+        [--plain-only] [--open-loop-only] [--effects TRUTH ...]
 """
 import argparse
 from collections import deque
@@ -318,14 +318,24 @@ def main():
     parser.add_argument('--plain-only', action='store_true')
     parser.add_argument('--open-loop-only', action='store_true',
                         help='leave out the closed-loop stair step')
+    parser.add_argument('--effects', nargs='+', metavar='TRUTH',
+                        help='only the cases of these truths (their seeds those of a '
+                             'whole run)')
     args = parser.parse_args()
     require_idle()
     base = load_parameters(REPO / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml')
     cases = [(key, effect) for key, effect in EFFECTS.items()
               if not (args.plain_only and key[1] == 'subtle')]
+    truths = sorted({truth for (truth, _), _ in cases})
+    unknown = set(args.effects or ()) - set(truths)
+    if unknown:
+        parser.error(f"--effects: no cases of {', '.join(sorted(unknown))} (accepted: "
+                     f"{', '.join(truths)})")
     results, ranks = [], []
     for seed in range(args.first_seed, args.first_seed + args.seeds):
         for k, ((truth, severity), effect) in enumerate(cases):
+            if args.effects and truth not in args.effects:
+                continue
             # The case's number in a run from seed 0 seeds its draws, so that a run from
             # a later seed repeats that run's cases.
             rng = np.random.default_rng([seed, seed * len(cases) + k])

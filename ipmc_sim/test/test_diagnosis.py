@@ -3,6 +3,7 @@ and the rig's noise, the effect put in by code of its own here (not the library'
 formulas): nothing when nothing is there, the right name and size when it is."""
 from dataclasses import replace
 import json
+from types import SimpleNamespace
 
 from ipmc_recordings.csv_format import write_csv_recording
 from ipmc_recordings.recording import Recording
@@ -19,10 +20,12 @@ from ipmc_sim.diagnosis.diagnose import (
     MAX_REFITS,
     NOISE_RATIO,
     SCORE_MIN,
+    Candidate,
     _channel_nrmse,
     better_of,
     block_mask,
     diagnose,
+    hidden_candidates,
     noise_rms,
     why_not_kept,
 )
@@ -113,6 +116,45 @@ def test_a_refit_that_scores_worse_held_out_gives_way_to_the_held_fit():
     held = [Fit('drying held', 80.0), Fit('delay held', 40.0)]
     refits = [Fit('drying refit', -5e10), Fit('delay refit', 60.0)]   # the first wandered off
     assert [f.name for f in better_of(held, refits)] == ['drying held', 'delay refit']
+
+
+def test_the_second_round_takes_first_what_changes_every_failing_channel():
+    # Held scores as a dead band's case gives them (its band the lowest of all: with the
+    # nominal model held it is only scored, at 0.1 V).
+    score = {'electrolysis_current': 6e5, 'direction_asymmetry': 2.5e5,
+             'electrode_resistance_strain': -2e3, 'dehydration_drift': -1.1e4,
+             'driver_dead_band': -1.3e8}
+    candidates = sorted(
+        (Candidate(a, np.zeros(len(a.parameters)), np.zeros(len(a.parameters)), 0.0, 0.0,
+                   score.get(a.name, 0.0)) for a in LIBRARY.values()),
+        key=lambda c: -c.score)
+
+    def order(**rms):
+        tests = {channel: SimpleNamespace(rms=value) for channel, value in rms.items()}
+        return [c.augmentation.key for c in hidden_candidates(candidates, tests)]
+
+    # Every channel fails: the band first (it changes all three), then those changing the
+    # displacement and the force, then the current alone, each group by its held score.
+    assert order(current_a=24.0, displacement_m=8.9, force_n=6.7) == [
+        'driver_dead_band',
+        'electrode_resistance_strain/resistance in proportion to strain',
+        'electrode_resistance_strain/paths lost exponentially with strain',
+        'dehydration_drift',
+        'electrolysis_current/linear above its onset',
+        'electrolysis_current/Tafel kinetics behind a resistance']
+    # The current recorded and noise: not the band nor a Faradaic current, which change it
+    # first; never a candidate the calibration cannot hide.
+    assert order(current_a=1.1, displacement_m=8.9, force_n=6.7) == [
+        'electrode_resistance_strain/resistance in proportion to strain',
+        'electrode_resistance_strain/paths lost exponentially with strain',
+        'dehydration_drift']
+    # No current recorded: the band may still be what the displacement lacks (last here:
+    # it changes no more of the failing channels than the others, and its held score is
+    # the lowest).
+    assert order(displacement_m=8.9)[-1] == 'driver_dead_band'
+    assert order(current_a=1.0, displacement_m=1.2, force_n=0.9) == []
+    for c in hidden_candidates(candidates, {'displacement_m': SimpleNamespace(rms=5.0)}):
+        assert list(c.values) == list(c.augmentation.initial)
 
 
 def test_nothing_is_named_where_nothing_is_left_out(params, strip):
@@ -339,12 +381,15 @@ def test_a_dead_band_between_driver_and_strip_is_named_and_its_width_measured(pa
     # less 0.25 beyond). The nominal calibration takes the shortfall into the strip's
     # conductances and K, so with them held the band scores nothing; calibrated with Table
     # 2.2 from the initial parameters (diagnose's second round) it is named, with its
-    # width, and the held-out current and displacement NRMSE fall by more than half.
+    # width, and the held-out current and displacement NRMSE fall by more than half. It
+    # changes every failing channel, the only hidden candidate that does, so it is the
+    # round's first refit, and its last: it leaves every channel as noise.
     width = 0.25
     models = recordings(strip, np.random.default_rng(7),
                         strip_sees=lambda v: v - np.clip(v, -width, width))
     d = diagnose(models, params)
     assert d.verdict == 'driver_dead_band'
+    assert [r['key'] for r in d.refits if r['start'] == 'initial'] == ['driver_dead_band']
     assert d.chosen.values[0] == pytest.approx(width, rel=0.03)
     for channel in ('current_a', 'displacement_m'):
         assert d.heldout_nrmse_after[channel] < 0.5 * d.heldout_nrmse_before[channel]

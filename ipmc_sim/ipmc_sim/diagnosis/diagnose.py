@@ -19,8 +19,9 @@
    what it had above the noise. When no leader is kept, the candidates a calibration can
    hide (Augmentation.absorbed) are calibrated with Table 2.2 from the initial parameters
    (where a channel they change is not noise, and their first one, if recorded, is not
-   either), and all refitted ones ranked again. Otherwise `none`, or `unexplained` when
-   the nominal residual is not noise.
+   either; those changing more of the failing channels first, until one leaves every
+   channel as noise), and all refitted ones ranked again. Otherwise `none`, or
+   `unexplained` when the nominal residual is not noise.
 
 The fits run on `workers` processes (ipmc_sim.parallel; the recordings and the nominal
 result are sent to them, nothing is shared): step 4's are independent and shared out
@@ -444,35 +445,48 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
                 refits.append(r)
             return refits
 
-        def only_noise_left(refits):
-            # Stops the leaders' refits (see ALWAYS_REFITTED).
-            if len(refits) < ALWAYS_REFITTED:
-                return False
-            best = max(better_of(leaders, refits), key=lambda c: c.score)
+        def only_noise_left(fits):
+            # The best scoring of `fits` is significant and leaves every channel as noise:
+            # a later refit could then win only by what the noise holds.
+            best = max(fits, key=lambda c: c.score)
             return best.score > SCORE_MIN and all(
                 t.rms <= NOISE_RATIO
                 for t in _tests(models, runs, best.predictions, held, noise).values())
-        refitted = better_of(leaders, refitted_from(cal.params, leaders, only_noise_left))
+        refitted = better_of(leaders, refitted_from(
+            cal.params, leaders, lambda refits: len(refits) >= ALWAYS_REFITTED
+            and only_noise_left(better_of(leaders, refits))))
         if not _choose(diagnosis, refitted, candidates):
             # None of the leaders explains it: the candidates a calibration can hide (the
             # nominal entries took part or all of their effect, so their held fits score
             # little or nothing, and a refit from there can stay in that valley) are
             # calibrated with Table 2.2 from where nothing was taken, the initial file.
-            # Not one whose first channel was recorded and is noise.
-            failing = {c for c, t in tests_before.items() if t.rms > NOISE_RATIO}
-            passing = set(tests_before) - failing
-            hidden = [replace(c, values=np.array(c.augmentation.initial, float))
-                      for c in candidates if c.augmentation.absorbed
-                      and set(c.augmentation.channels) & failing
-                      and c.augmentation.shows_first_in not in passing]
-            _choose(diagnosis, _best_per_key(refitted + refitted_from(initial, hidden)),
-                    candidates)
+            # The round stops at the first refit that leaves every channel as noise.
+            again = refitted_from(initial, hidden_candidates(candidates, tests_before),
+                                  lambda refits: bool(refits) and only_noise_left(refits))
+            _choose(diagnosis, _best_per_key(refitted + again), candidates)
     if not diagnosis.mismatch_found and any(t.rms > NOISE_RATIO for t in tests_before.values()):
         diagnosis.verdict, diagnosis.mismatch_found = 'unexplained', True
     if diagnosis.chosen is None:
         diagnosis.tests_after = tests_before
         diagnosis.heldout_nrmse_after = dict(diagnosis.heldout_nrmse_before)
     return diagnosis
+
+
+def hidden_candidates(candidates: Sequence[Candidate],
+                      tests_before: Dict[str, ChannelTest]) -> List[Candidate]:
+    """The second round's candidates, at the library's initial values, in the order it
+    calibrates them: those a calibration can hide (Augmentation.absorbed) that change a
+    channel whose nominal residual is not noise, and not one whose first channel was
+    recorded and is noise. Their held scores say little (what the calibration took, it took
+    whole: a dead band's is the lowest of all), so those that change more of the failing
+    channels go first, in the order of `candidates` among equals."""
+    failing = {c for c, t in tests_before.items() if t.rms > NOISE_RATIO}
+    passing = set(tests_before) - failing
+    hidden = [replace(c, values=np.array(c.augmentation.initial, float))
+              for c in candidates if c.augmentation.absorbed
+              and set(c.augmentation.channels) & failing
+              and c.augmentation.shows_first_in not in passing]
+    return sorted(hidden, key=lambda c: -len(set(c.augmentation.channels) & failing))
 
 
 def _best_per_key(refits: List[Candidate]) -> List[Candidate]:
