@@ -322,8 +322,6 @@ def main():
                         help='only the cases of these truths (their seeds those of a '
                              'whole run)')
     args = parser.parse_args()
-    require_idle()
-    base = load_parameters(REPO / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml')
     cases = [(key, effect) for key, effect in EFFECTS.items()
               if not (args.plain_only and key[1] == 'subtle')]
     truths = sorted({truth for (truth, _), _ in cases})
@@ -331,6 +329,8 @@ def main():
     if unknown:
         parser.error(f"--effects: no cases of {', '.join(sorted(unknown))} (accepted: "
                      f"{', '.join(truths)})")
+    require_idle()
+    base = load_parameters(REPO / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml')
     results, ranks = [], []
     for seed in range(args.first_seed, args.first_seed + args.seeds):
         for k, ((truth, severity), effect) in enumerate(cases):
