@@ -189,8 +189,9 @@ class SimulatedRig:
         moment = held.moment_nm * extra.stress_gain(held.stress_pa,
                                                     self.sequence * self.sample_period_s,
                                                     self.plant.params.youngs_modulus_pa)
-        curve = self.plant.beam.shape(np.array([moment]))
-        quasi_static = float(curve.displacement_at_x(self.plant.sensor.position_m)[0])
+        beam = self.plant.beam
+        quasi_static = float(beam.displacement_at_x(np.array([moment]),
+                                                    self.plant.sensor.position_m)[0])
         if at_rest:
             self.path.reset(quasi_static)
             seen = quasi_static
@@ -202,7 +203,7 @@ class SimulatedRig:
             current += self._current_rng.normal(0.0, self.current_noise_a)
         applied = held.voltage_v if applied_v is None else applied_v
         return RigSample(self.sequence, self.sequence * self.sample_period_s, applied, current,
-                         float(reading[0]), float(curve.tip_angle[0]))
+                         float(reading[0]), float(beam.free_tip(moment)[2][0]))
 
 
 def rig_from_settings(settings: dict, params=None) -> SimulatedRig:

@@ -1,11 +1,11 @@
-"""The discretisation helpers against quadrature, scipy and a plain loop."""
+"""The discretisation helpers and the compiled loops against quadrature and scipy."""
 import numpy as np
 import pytest
 from scipy.integrate import quad
 from scipy.linalg import expm
 from scipy.special import exprel as scipy_exprel
 
-from ipmc_sim.model import lti
+from ipmc_sim.model import kernels, lti
 from ipmc_sim.model.runs import Runs
 
 
@@ -38,16 +38,31 @@ def test_transition_equals_matrix_exponential():
                                    rtol=1e-12, atol=1e-300)
 
 
-@pytest.mark.parametrize('n', [1, 31, 32, 33, 100, 1001])
-def test_affine_scan_equals_a_loop(n):
-    rng = np.random.default_rng(n)
-    Phi = rng.uniform(-0.9, 0.9, (2, 2, n)) / 1.5
-    g = rng.normal(size=(2, n))
-    x = np.empty((2, n + 1))
-    x[:, 0] = [0.3, -1.2]
-    for k in range(n):
-        x[:, k + 1] = Phi[:, :, k] @ x[:, k] + g[:, k]
-    np.testing.assert_allclose(lti.affine_scan(Phi, g, x[:, 0]), x, rtol=1e-12, atol=1e-12)
+def test_section_kernel_steps_every_run_with_its_own_matrix():
+    # Runs of 1, 3 and 7 samples, each with its own A: stepping sample by sample with
+    # scipy's expm(A h) (x - x_ss) + x_ss must give the kernel's states, current d V + e . x
+    # and polymer voltage v V + w . x.
+    rng = np.random.default_rng(3)
+    length = np.array([1, 3, 7])
+    h = 0.2
+    A = [np.array([[-2.0, 0.5], [0.3, -0.4]]) * f for f in (1.0, 0.3, 2.5)]
+    lam = np.stack([lti.eigenvalues_2x2(a[:, :, None], 'test')[:, 0] for a in A], axis=-1)
+    P = np.stack([lti.spectral_projectors(a[:, :, None], lam[:, [r]])[..., 0]
+                  for r, a in enumerate(A)], axis=-1)
+    x_ss, voltage = rng.normal(size=3), rng.normal(size=3)
+    d, v = rng.normal(size=3), rng.normal(size=3)
+    e, w = rng.normal(size=(2, 3)), rng.normal(size=(2, 3))
+    states, current, polymer = kernels.section_response(
+        lti.transition(P, lam, h), x_ss, length, np.array([0.4, -0.1]), voltage, d, e, v, w)
+    x, k = np.array([0.4, -0.1]), 0
+    for r in range(3):
+        for _ in range(length[r]):
+            np.testing.assert_allclose(states[:, k], x, rtol=1e-13, atol=1e-15)
+            assert current[k] == pytest.approx(d[r] * voltage[r] + e[:, r] @ x, rel=1e-12)
+            assert polymer[k] == pytest.approx(v[r] * voltage[r] + w[:, r] @ x, rel=1e-12)
+            x = x_ss[r] + expm(A[r] * h) @ (x - x_ss[r])
+            k += 1
+    np.testing.assert_allclose(states[:, -1], x, rtol=1e-13, atol=1e-15)
 
 
 def test_runs_of_a_held_series():
@@ -55,7 +70,7 @@ def test_runs_of_a_held_series():
     runs = Runs.of(v, 0.5)
     np.testing.assert_array_equal(runs.voltage, [1.0, -1.0, 2.0, 1.0])
     np.testing.assert_array_equal(runs.duration_s, [1.0, 1.5, 0.5, 0.5])
-    np.testing.assert_array_equal(runs.offset_s, [0.0, 0.5, 0.0, 0.5, 1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(runs.start, [0, 2, 5, 6])
     # |V| levels: +1 and -1 share their coefficients.
     np.testing.assert_array_equal(runs.levels_v[runs.level_of_run], np.abs(runs.voltage))
     assert runs.levels_v.size == 2

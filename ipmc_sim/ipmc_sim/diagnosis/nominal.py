@@ -81,7 +81,7 @@ class NominalRun:
         moment = self.plant.beam.moment_from_stress(stress_pa)[self.index]
         out = {}
         if 'displacement_m' in self.model.channels:
-            out['displacement_m'] = self.plant.sensor.measure(self.plant.beam.shape(moment))
+            out['displacement_m'] = self.plant.sensor.measure(self.plant.beam, moment)
         if 'force_n' in self.model.channels:
             out['force_n'] = self.force_table.force_n(moment, self.plant.beam)
         return out

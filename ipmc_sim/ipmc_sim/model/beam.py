@@ -23,6 +23,7 @@ import numpy as np
 
 from ipmc_common.geometry import Geometry
 
+from . import kernels
 from .errors import ConfigError, ConvergenceError
 
 _SHAPE_TOL_M = 1e-13      # fixed point on the deformed x coordinates
@@ -143,6 +144,15 @@ class Beam:
                              np.sin(0.5 * count * phi) / np.sin(0.5 * phi))
         tip = chord * np.exp(0.5j * (count - 1) * phi) * ratio
         return tip.real, tip.imag, count * phi
+
+    def displacement_at_x(self, moment_nm, x_m: float) -> np.ndarray:
+        """y [m] where the curve under the moment alone [N m] (per sample) crosses the line
+        x = x_m (a fixed laser spot); NaN where it does not reach it. The same numbers as
+        shape(moment_nm).displacement_at_x(x_m), without building the curve (kernels.py)."""
+        moment = np.atleast_1d(np.asarray(moment_nm, dtype=float))
+        s = self.nodes()
+        return kernels.displacement_at_x(moment, s[1] - s[0], s.size - 1,
+                                         self.flexural_rigidity, float(x_m))
 
     def _chain_uniform(self, s, moment) -> ElasticCurve:
         """The same chaining under the moment alone: with equal segments every one turns by

@@ -21,9 +21,9 @@ import numpy as np
 
 from ipmc_common.geometry import Geometry
 
-from . import lti
+from . import kernels, lti
 from .parameters import MaterialParameters
-from .runs import Runs, held_states
+from .runs import Runs
 from .segments import ExponentialSegments
 
 
@@ -96,33 +96,16 @@ class ElectrodeSection:
         # From here on, one entry per run.
         v_gain, v_state, d, e, lam, P, steady_gain = (
             runs.per_run(q) for q in (v_gain, v_state, d, e, lam, P, steady_gain))
-        x_ss = np.broadcast_to(runs.voltage * steady_gain, (2, runs.voltage.size))
-
-        def step(duration):
-            # x(s) = x_ss + exp(A s) (x(0) - x_ss)
-            Phi = lti.transition(P, lam, duration)
-            return Phi, lti.matvec(np.eye(2)[:, :, None] - Phi, x_ss)
-
-        def modes(x_start):
-            # (mode j, component, run): P_j (x_start - x_ss)
-            return np.stack([lti.matvec(P[j], x_start - x_ss) for j in (0, 1)])
-
-        def fill(x_start):
-            c = runs.per_sample(modes(x_start))
-            decay = np.exp(runs.per_sample(lam) * runs.offset_s)
-            return runs.per_sample(x_ss) + decay[0] * c[0] + decay[1] * c[1]
-
-        at_runs, states = held_states(step, fill, runs, x0)
+        x_ss = runs.voltage * steady_gain
+        # x(s) = x_ss + exp(A s) (x(0) - x_ss), over one sample at a time.
+        states, current, section_voltage = kernels.section_response(
+            lti.transition(P, lam, runs.sample_period_s), x_ss, runs.length,
+            np.asarray(x0, dtype=float), runs.voltage, d, e, v_gain, v_state)
         # I(s) = d V + e . (x_ss + sum_j exp(lam_j s) P_j (x_run_start - x_ss)) over each run.
-        c = modes(at_runs[:, :-1])
+        start = runs.at_starts(states)[:, :-1] - x_ss
+        c = np.stack([lti.matvec(P[j], start) for j in (0, 1)])   # (mode, component, run)
         amplitude = e[0] * c[:, 0] + e[1] * c[:, 1]
-        segments = ExponentialSegments(d * runs.voltage + (e[0] + e[1]) * x_ss[0], amplitude, lam)
-
-        voltage, v_gain, v_state, d, e = (
-            runs.per_sample(q) for q in (runs.voltage, v_gain, v_state, d, e))
-        x = states[:, :-1]
-        current = d * voltage + e[0] * x[0] + e[1] * x[1]
-        section_voltage = v_gain * voltage + v_state[0] * x[0] + v_state[1] * x[1]
+        segments = ExponentialSegments(d * runs.voltage + (e[0] + e[1]) * x_ss, amplitude, lam)
         return SectionResponse(states, current, section_voltage, segments)
 
 

@@ -22,10 +22,10 @@ import numpy as np
 
 from ipmc_common.geometry import Geometry
 
-from . import lti
+from . import kernels, lti
 from .errors import ModelError
 from .parameters import MaterialParameters
-from .runs import Runs, held_states
+from .runs import Runs
 from .segments import ExponentialSegments
 
 
@@ -69,34 +69,12 @@ class Coupling:
 
         Returns (states (2, n + 1), stress (n,) [Pa] at every sample).
         """
-        mu, residues = (np.stack(q) for q in self.modes(runs.levels_v))
-        A = np.zeros((2, 2, runs.levels_v.size))
-        A[0, 0], A[1, 1] = mu                # diagonal: the two parts of the stress
-        P = lti.spectral_projectors(A, mu)
-        mu, P, b = (runs.per_run(q) for q in (mu, P, residues))
-        Pb = np.stack([lti.matvec(P[i], b) for i in (0, 1)])   # P_i b, per mode
-
-        def forcing(per_run, s):
-            # weight_i = integral over [0, s] of exp(mu_i (s - r)) u(r) dr, mode by mode;
-            # per_run maps run values onto the intervals s is given for.
-            m = per_run(mu)
-            weight = lti.exp_convolution(m, 0.0, s) * per_run(u.constant)
-            amplitude, rate = per_run(u.amplitude), per_run(u.rate)
-            for j in range(rate.shape[0]):
-                weight += amplitude[j] * lti.exp_convolution(m, rate[j], s)
-            return weight
-
-        def step(duration):
-            weight = forcing(lambda q: q, duration)
-            return lti.transition(P, mu, duration), weight[0] * Pb[0] + weight[1] * Pb[1]
-
-        def fill(q_start):
-            s = runs.offset_s
-            decay, weight = np.exp(runs.per_sample(mu) * s), forcing(runs.per_sample, s)
-            free = runs.per_sample(np.stack([lti.matvec(P[i], q_start) for i in (0, 1)]))
-            pb = runs.per_sample(Pb)
-            return (decay[0] * free[0] + decay[1] * free[1]
-                    + weight[0] * pb[0] + weight[1] * pb[1])
-
-        _, states = held_states(step, fill, runs, q0)
+        mu, residues = (runs.per_run(np.stack(q)) for q in self.modes(runs.levels_v))
+        h = runs.sample_period_s
+        # Over one sample from s: q_i -> exp(m_i h) q_i + A_i (the integral over it of
+        # exp(m_i (h - t)) u(s + t)), u = c + sum_j a_j exp(r_j s) exp(r_j t).
+        states = kernels.modal_states(
+            np.exp(mu * h), residues, lti.exp_convolution(mu, 0.0, h), u.constant,
+            lti.exp_convolution(mu[:, None, :], u.rate[None, :, :], h), u.amplitude,
+            np.exp(u.rate * h), runs.length, np.asarray(q0, dtype=float))
         return states, states[0, :-1] + states[1, :-1]

@@ -10,8 +10,8 @@ with the spectral projectors P_1 = (A - lam_2 I)/(lam_1 - lam_2), P_2 = I - P_1.
 
 Everything here works on stacks over the n intervals of a series, stored component-major so
 that each matrix entry is one contiguous array: vectors (2, n), matrices (2, 2, n), and
-projector pairs (2, 2, 2, n). The time-varying affine recurrence that results is solved by a
-parallel prefix scan instead of a Python loop over samples.
+projector pairs (2, 2, 2, n). The recurrence from sample to sample that results is run by
+the compiled loops of kernels.py.
 """
 import numpy as np
 
@@ -76,28 +76,3 @@ def exp_convolution(a: np.ndarray, b: np.ndarray, h) -> np.ndarray:
     h = np.broadcast_to(h, gap.shape)
     ratio = np.divide(-np.expm1(-gap * h), gap, out=np.array(h, dtype=float), where=gap != 0.0)
     return ratio * np.exp(np.maximum(a, b) * h)
-
-
-def affine_scan(Phi: np.ndarray, g: np.ndarray, x0: np.ndarray) -> np.ndarray:
-    """Solve x[k+1] = Phi[k] x[k] + g[k] for k = 0..n-1; returns x (2, n + 1).
-
-    A work-efficient prefix scan: consecutive pairs of steps are fused into one affine map,
-    the half-length problem is solved recursively, and the odd states are filled in. The work
-    is about 2n small matrix products, done as array operations.
-    """
-    n = Phi.shape[-1]
-    x = np.empty((x0.shape[0], n + 1))
-    x[:, 0] = x0
-    if n <= 32:
-        for k in range(n):
-            x[:, k + 1] = Phi[:, :, k] @ x[:, k] + g[:, k]
-        return x
-    half = n // 2
-    even, odd = slice(0, 2 * half, 2), slice(1, 2 * half, 2)
-    Phi_pair = matmul(Phi[..., odd], Phi[..., even])
-    g_pair = matvec(Phi[..., odd], g[:, even]) + g[:, odd]
-    x[:, 0:2 * half + 1:2] = affine_scan(Phi_pair, g_pair, x0)
-    x[:, 1:2 * half:2] = matvec(Phi[..., even], x[:, 0:2 * half - 1:2]) + g[:, even]
-    if n % 2:
-        x[:, n] = Phi[:, :, n - 1] @ x[:, n - 1] + g[:, n - 1]
-    return x

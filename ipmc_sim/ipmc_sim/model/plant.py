@@ -58,13 +58,31 @@ class SimulationResult:
     energy_j: float                  # exact integral of V I over the run [J]
     stress_pa: np.ndarray            # induced stress along the free section [Pa]
     moment_nm: np.ndarray            # electrically induced moment EIM [N m]
-    tip_displacement_m: np.ndarray   # free tip, perpendicular to the undeformed beam [m]
-    tip_angle_rad: np.ndarray        # free tip slope [rad]
-    tip_x_m: np.ndarray              # free tip along the undeformed beam [m]
     sensor_m: Optional[np.ndarray]   # laser reading [m] (None without a sensor)
     blocked_force_n: Optional[np.ndarray]  # force on a stop holding the tip at 0 [N]
     states: tuple                    # (clamped, beam, coupling) state arrays, each (2, n + 1)
     beam: Beam                       # the beam the curve belongs to
+
+    # The free tip follows from the moment; worked out on first use (a fit reads the laser
+    # and the force, not the tip).
+    @cached_property
+    def _free_tip(self):
+        return self.beam.free_tip(self.moment_nm)
+
+    @property
+    def tip_displacement_m(self) -> np.ndarray:
+        """Free tip, perpendicular to the undeformed beam [m]."""
+        return self._free_tip[1]
+
+    @property
+    def tip_angle_rad(self) -> np.ndarray:
+        """Free tip slope [rad]."""
+        return self._free_tip[2]
+
+    @property
+    def tip_x_m(self) -> np.ndarray:
+        """Free tip along the undeformed beam [m]."""
+        return self._free_tip[0]
 
     def state_at(self, k: int) -> PlantState:
         """The plant state at t_k (k = n: after the last sample), to continue from there."""
@@ -163,17 +181,14 @@ class Plant:
     def outputs_of_moment(self, moment_nm: np.ndarray, blocked_force: bool = False,
                           reading=None) -> dict:
         """The beam's outputs of an induced moment series [N m], by SimulationResult field:
-        moment, free tip, laser reading (None without a laser), blocked force (None unless
-        asked). `reading(displacement)` (optional) maps the quasi-static displacement at
-        the laser to what reaches its output (a beam mode, a delay: model/dynamics.py),
-        before the laser's noise."""
-        tip_x, tip_y, tip_angle = self.beam.free_tip(moment_nm)
+        moment, laser reading (None without a laser), blocked force (None unless asked; the
+        free tip follows from the moment). `reading(displacement)` (optional) maps the
+        quasi-static displacement at the laser to what reaches its output (a beam mode, a
+        delay: model/dynamics.py), before the laser's noise."""
         sensor = None
         if self.sensor is not None:
-            curve = self.beam.shape(moment_nm)
-            sensor = (self.sensor.measure(curve) if reading is None else
-                      self.sensor.observe(reading(curve.displacement_at_x(
-                          self.sensor.position_m))))
-        return {'moment_nm': moment_nm, 'tip_displacement_m': tip_y, 'tip_angle_rad': tip_angle,
-                'tip_x_m': tip_x, 'sensor_m': sensor,
+            sensor = (self.sensor.measure(self.beam, moment_nm) if reading is None else
+                      self.sensor.observe(reading(self.beam.displacement_at_x(
+                          moment_nm, self.sensor.position_m))))
+        return {'moment_nm': moment_nm, 'sensor_m': sensor,
                 'blocked_force_n': self.beam.blocked_force(moment_nm) if blocked_force else None}

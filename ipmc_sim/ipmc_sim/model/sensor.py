@@ -5,7 +5,7 @@ from typing import Optional
 
 import numpy as np
 
-from .beam import ElasticCurve
+from .beam import Beam
 from .errors import ConfigError
 
 
@@ -32,13 +32,15 @@ class LaserSensor:
                 bound = '(0, L_B]' if name == 'position_m' else '[0, inf)'
                 raise ConfigError(f"'{name}' must be in {bound} m, got {value!r}")
 
-    def measure(self, curve: ElasticCurve, rng: Optional[np.random.Generator] = None) -> np.ndarray:
-        """Readings [m], one per sample; NaN where the beam has curled away from the spot.
+    def measure(self, beam: Beam, moment_nm: np.ndarray,
+                rng: Optional[np.random.Generator] = None) -> np.ndarray:
+        """Readings [m] of `beam` under a uniform moment [N m], one per sample; NaN where the
+        beam has curled away from the spot.
 
         The noise comes from `rng`, or from a generator seeded with `seed` when none is given
         (a whole run at once); a caller reading sample by sample passes one generator along.
         """
-        return self.observe(curve.displacement_at_x(self.position_m), rng)
+        return self.observe(beam.displacement_at_x(moment_nm, self.position_m), rng)
 
     def observe(self, displacement_m: np.ndarray,
                 rng: Optional[np.random.Generator] = None) -> np.ndarray:
