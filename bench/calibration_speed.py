@@ -12,10 +12,15 @@ as a baseline of the same run, the wall time of one plain simulation of the six 
 (Plant.simulate with the exact blocked force), so that the calibration's cost reads as a
 number of such simulations on any machine.
 
+The calibration shares its Jacobians' model runs over --workers processes, as the
+calibrate CLI does (default: the cores available; the fit is the same on any number).
+Progress (set k of n, the stage, elapsed, time left) on stderr; --quiet leaves it out.
+
 Last line: param_err_median=<x> param_err_max=<y> heldout_nrmse=<z> calib_wall_s=<w>
 (medians over the sets). Goals: 0.02, 0.10, 0.02, 60 s.
 
-    ros2_ws/.venv/bin/python bench/calibration_speed.py [--sets N] [--seed S]
+    ros2_ws/.venv/bin/python bench/calibration_speed.py [--sets N] [--seed S] [--workers N]
+        [--quiet]
 """
 import argparse
 import pathlib
@@ -32,6 +37,7 @@ for pkg in ('ipmc_common', 'ipmc_recordings', 'ipmc_sim'):
 from machine import Phase, require_idle  # noqa: E402
 
 from ipmc_common.geometry import Geometry  # noqa: E402
+from ipmc_common.progress import Progress  # noqa: E402
 from ipmc_sim.calibration.fit import calibrate, relative_errors  # noqa: E402
 from ipmc_sim.calibration.predictions import RecordingModel  # noqa: E402
 from ipmc_sim.calibration.synthetic import (  # noqa: E402
@@ -40,6 +46,7 @@ from ipmc_sim.calibration.synthetic import (  # noqa: E402
     synthetic_recording,
 )
 from ipmc_sim.model.parameters import load_parameters  # noqa: E402
+from ipmc_sim.parallel import Workers  # noqa: E402
 
 SAMPLE = Geometry(0.024, 0.005, 0.010, 0.0007)
 LASER_M = 0.017
@@ -65,8 +72,12 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--sets', type=int, default=5)
     parser.add_argument('--seed', type=int, default=2026)
+    parser.add_argument('--workers', type=int, default=None,
+                        help='processes sharing the Jacobians (default: the cores available)')
+    parser.add_argument('--quiet', action='store_true', help='no progress lines on stderr')
     args = parser.parse_args()
     require_idle()
+    progress = Progress('calibration_speed', enabled=not args.quiet)
     base = load_parameters(REPO / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml')
     rng = np.random.default_rng(args.seed)
     medians, worsts, heldouts, walls = [], [], [], []
@@ -77,8 +88,9 @@ def main():
             for m in models:
                 m.predict(truth)
             one_eval = time.perf_counter() - t0
-        with Phase() as phase:
-            cal = calibrate(models, base, [sine] + longer)
+        with Phase() as phase, Workers(args.workers) as pool:
+            cal = calibrate(models, base, [sine] + longer, differences=pool.differences,
+                            progress=progress.within(f'set {k + 1} of {args.sets}'))
         identified = {cal.parametrization.entry_of(i) for i in np.flatnonzero(cal.fitted)}
         errors = relative_errors(cal.params, truth, identified)
         worst = max(errors, key=errors.get)
@@ -102,5 +114,5 @@ def main():
           f'calib_wall_s={statistics.median(walls):.1f}')
 
 
-if __name__ == '__main__':
+if __name__ == '__main__':          # the workers import this module: guarded
     main()

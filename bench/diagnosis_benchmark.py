@@ -32,10 +32,12 @@ stop that holds the laser reading within 0.5 mm of rest.
 Prints per case the verdict against the truth and the wall time, then the confusion
 matrix, false positives on null cases, the median held-out NRMSE reduction where an effect
 is present ((before - after) / before, on the channel it acts on), the median wall time.
-Last line: accuracy=<x> false_positives=<n> median_nrmse_cut=<y> case_wall_s=<w>.
+Last line: accuracy=<x> false_positives=<n> median_nrmse_cut=<y> median_case_wall_s=<w>
+max_case_wall_s=<m>. Progress (case k of n, elapsed, time left) on stderr; --quiet leaves
+it out.
 
     ros2_ws/.venv/bin/python bench/diagnosis_benchmark.py [--seeds N] [--first-seed K]
-        [--plain-only] [--open-loop-only] [--effects TRUTH ...]
+        [--plain-only] [--open-loop-only] [--effects TRUTH ...] [--quiet]
 """
 import argparse
 from collections import deque
@@ -55,6 +57,7 @@ from ipmc_recordings.recording import Recording, RecordingInfo  # noqa: E402
 from machine import Phase, require_idle  # noqa: E402
 
 from ipmc_common.geometry import Geometry  # noqa: E402
+from ipmc_common.progress import Progress  # noqa: E402
 from ipmc_control.pid import Gains, Pid, PidConfig  # noqa: E402
 from ipmc_sim.calibration.predictions import RecordingModel  # noqa: E402
 from ipmc_sim.calibration.synthetic import (  # noqa: E402
@@ -321,6 +324,7 @@ def main():
     parser.add_argument('--effects', nargs='+', metavar='TRUTH',
                         help='only the cases of these truths (their seeds those of a '
                              'whole run)')
+    parser.add_argument('--quiet', action='store_true', help='no progress lines on stderr')
     args = parser.parse_args()
     cases = [(key, effect) for key, effect in EFFECTS.items()
               if not (args.plain_only and key[1] == 'subtle')]
@@ -332,6 +336,10 @@ def main():
     require_idle()
     base = load_parameters(REPO / 'config' / 'materials' / 'nafion_pt_table_2_2.yaml')
     results, ranks = [], []
+    todo = args.seeds * sum(1 for (truth, _), _ in cases
+                            if not args.effects or truth in args.effects)
+    progress = Progress('diagnosis_benchmark', enabled=not args.quiet)
+    progress.stage('cases', total=todo)
     for seed in range(args.first_seed, args.first_seed + args.seeds):
         for k, ((truth, severity), effect) in enumerate(cases):
             if args.effects and truth not in args.effects:
@@ -359,6 +367,8 @@ def main():
                   f"cut {'-' if cut is None else f'{cut:.3f}'} {wall:.0f} s, "
                   f'refits {refit_times(d)} s, kept {ranks[-1]} ({phase.report()})',
                   flush=True)
+            progress.advance(detail=f'seed {seed} {truth} {severity}'.rstrip())
+    progress.done()
     names = sorted({r[0] for r in results} | {r[2] for r in results})
     print('\nconfusion (rows truth, columns verdict):')
     print(' ' * 22 + ' '.join(f'{n[:10]:>10s}' for n in names))
@@ -373,7 +383,8 @@ def main():
     cuts = [r[3] for r in results if r[3] is not None]
     print(f'accuracy={accuracy:.3f} false_positives={false_positives} '
           f'median_nrmse_cut={statistics.median(cuts) if cuts else float("nan"):.3f} '
-          f'case_wall_s={statistics.median(r[4] for r in results):.0f}')
+          f'median_case_wall_s={statistics.median(r[4] for r in results):.0f} '
+          f'max_case_wall_s={max(r[4] for r in results):.0f}')
 
 
 if __name__ == '__main__':

@@ -32,10 +32,12 @@ only the stamps show.
                         either name is taken as right
 
     ros2_ws/setup.sh && ros2_ws/.venv/bin/python bench/diagnosis_other_forms.py \
-        [--keep DIR] [CASE ...]
+        [--keep DIR] [--quiet] [CASE ...]
 
 Prints per case the verdict, the effect's fitted parameters, the held-out RMS of each
-channel before and after [noise units] and the wall time; last line `right=<n>/<cases>`.
+channel before and after [noise units] and the wall time; last line `right=<n>/<cases>
+median_case_wall_s=<x> max_case_wall_s=<y>`. Progress (case k of n, elapsed, time left)
+on stderr; --quiet leaves it out (the CLI runs --quiet either way).
 """
 import argparse
 import dataclasses
@@ -43,6 +45,7 @@ import datetime
 import json
 import math
 import pathlib
+import statistics
 import subprocess
 import tempfile
 import time
@@ -54,6 +57,7 @@ from machine import load_report
 import numpy as np
 
 from ipmc_common.geometry import Geometry
+from ipmc_common.progress import Progress
 from ipmc_sim.calibration.predictions import RecordingModel
 from ipmc_sim.model.parameters import load_parameters
 
@@ -200,7 +204,7 @@ def run_case(name, number, folder: pathlib.Path):
         args += ['--recording', str(stem)]
     t0 = time.perf_counter()
     done = subprocess.run([str(REPO / 'ros2_ws' / 'run.sh'), 'ipmc_sim', 'diagnose', *args,
-                           '--out', str(folder / 'diagnosis')], cwd=REPO,
+                           '--out', str(folder / 'diagnosis'), '--quiet'], cwd=REPO,
                           capture_output=True, text=True)
     wall = time.perf_counter() - t0
     if done.returncode != 0:
@@ -227,12 +231,15 @@ def main():
                         help=f'some of: {", ".join(CASES)} (default: all)')
     parser.add_argument('--keep', type=pathlib.Path, default=None,
                         help='folder to keep the recordings and diagnoses in')
+    parser.add_argument('--quiet', action='store_true', help='no progress lines on stderr')
     args = parser.parse_args()
     unknown = [n for n in args.cases if n not in CASES]
     if unknown:
         parser.error(f'unknown case {unknown[0]!r}; the cases: {", ".join(CASES)}')
     names = args.cases or list(CASES)
-    right = 0
+    right, walls = 0, []
+    progress = Progress('diagnosis_other_forms', enabled=not args.quiet)
+    progress.stage('cases', total=len(names))
     with tempfile.TemporaryDirectory() as scratch:
         root = args.keep or pathlib.Path(scratch)
         for name in names:
@@ -243,7 +250,11 @@ def main():
             print(f"{name:24s} {'/'.join(answers):28s} -> {d['verdict']:28s} "
                   f"{'ok  ' if ok else 'MISS'}{summary(d)}; {wall:.0f} s ({load_report()})",
                   flush=True)
-    print(f'right={right}/{len(names)}')
+            walls.append(wall)
+            progress.advance(detail=name)
+    progress.done()
+    print(f'right={right}/{len(names)} median_case_wall_s={statistics.median(walls):.0f} '
+          f'max_case_wall_s={max(walls):.0f}')
 
 
 if __name__ == '__main__':

@@ -4,15 +4,23 @@
 on the chapter's identification sample. The reference integrates the same circuit and
 coupling equations, written out again here from the chapter (not imported from the model),
 with solve_ivp (LSODA, rtol 1e-8) under the same held input, and maps stress to tip
-displacement with the same beam. Both sides are timed as medians of repeated runs (the
-reference is repeated only while that costs under ~3 s). Prints per case: wall times, their
-ratio, the real-time factor, the NRMSE of the tip displacement and current against the
-reference, and the load average (a busy machine is refused: bench/machine.py).
+displacement with the same beam. C_EM is continuous across voltage changes
+(docs/model-note.md, section 6): the stress is the sum of C_EM's two partial fractions,
+sigma = sigma_s + sigma_f with dsigma_i/dt = m_i sigma_i + A_i u, m_i the roots of
+s^2 + P1 s + P2 and A_i its residues at them, u = I_B / L_B; each part keeps its value when
+the voltage, and with it m_i and A_i, changes. (The controllable form K (Z q + q') with
+q'' + P1 q' + P2 q = u, which this reference used before, is the same C_EM while V is
+held but jumps the stress when K or Z does: on the sine it differs by 4%.) Both sides are
+timed as medians of repeated runs (the reference is repeated only while that costs under
+~3 s). Prints per case: wall times, their ratio, the real-time factor, the NRMSE of the tip
+displacement and current against the reference, and the load average (a busy machine is
+refused: bench/machine.py).
 
 Last line: speedup_vs_solve_ivp=<x> realtime_factor=<y> nrmse=<z> (worst case of the two).
 
     ros2_ws/.venv/bin/python bench/model_speed.py     (after ros2_ws/setup.sh; sources nothing)
 """
+import math
 import pathlib
 import statistics
 import sys
@@ -35,9 +43,19 @@ RATE_HZ, DURATION_S = 1000.0, 60.0
 METHOD = 'LSODA'   # Radau needs minutes here: it restarts its Newton iteration at every input step
 
 
+def partial_fractions(K, Z, P1, P2):
+    """C_EM(s) = K (s + Z) / (s^2 + P1 s + P2) = A_s / (s - m_s) + A_f / (s - m_f): the
+    roots m_s > m_f of the denominator and the residues A_i = K (m_i + Z) / (m_i - m_j)
+    (the numerator over the other factor, at the root)."""
+    half, disc = -0.5 * P1, 0.25 * P1 * P1 - P2
+    root = math.sqrt(disc)
+    m_s, m_f = half + root, half - root
+    return (m_s, m_f), (K * (m_s + Z) / (m_s - m_f), K * (m_f + Z) / (m_f - m_s))
+
+
 def reference_rhs(params, geo):
     """The chapter's circuit (Fig. 2.6) and C_EM, as one ODE with states
-    [v1, v2, v3, v4, q1, q2]; returns rhs(t, x, V) and outputs(x, V)."""
+    [v1, v2, v3, v4, sigma_s, sigma_f]; returns rhs(t, x, V) and outputs(x, V)."""
     w, t = geo.width_m, geo.thickness_m
     gC, gB = geo.length_clamped_m * w / t, geo.length_beam_m * w / t
     R_e = params.sheet_resistance_ohm_per_square * geo.length_beam_m / w
@@ -76,13 +94,15 @@ def reference_rhs(params, geo):
         e = elements(V)
         s, rf, rs, ef, es, K, Z, P1, P2 = e
         iC1, iC2, Vb, _, iB = currents(x, V, e)
+        (m_s, m_f), (A_s, A_f) = partial_fractions(K, Z, P1, P2)
+        u = iB / geo.length_beam_m
         return [iC1 / (gC * ef), iC2 / (gC * es), (Vb - x[2]) / (rf * ef), (Vb - x[3]) / (rs * es),
-                x[5], -P2 * x[4] - P1 * x[5] + iB / geo.length_beam_m]
+                m_s * x[4] + A_s * u, m_f * x[5] + A_f * u]
 
     def outputs(x, V):
         e = elements(V)
         _, _, _, iC, iB = currents(x, V, e)
-        return iC + iB, e[5] * (e[6] * x[4] + x[5])
+        return iC + iB, x[4] + x[5]
     return rhs, outputs
 
 

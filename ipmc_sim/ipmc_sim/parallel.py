@@ -9,6 +9,7 @@ arithmetic."""
 from concurrent.futures import ProcessPoolExecutor
 import multiprocessing
 import os
+import pickle
 import threading
 import time
 from typing import Callable, Iterator, List, Optional
@@ -17,7 +18,11 @@ from threadpoolctl import threadpool_limits
 
 
 def default_workers() -> int:
-    """The cores this process may use."""
+    """The cores this process may use, or IPMC_WORKERS where that is set (a batch job's
+    share of a machine; the tests' runner gives each of its workers one)."""
+    given = os.environ.get('IPMC_WORKERS', '')
+    if given.isdigit() and int(given) >= 1:
+        return int(given)
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:            # not on Linux
@@ -54,7 +59,17 @@ def _end_with(opener_pid: int, period_s: float = 1.0):
     threading.Thread(target=watch, name='end-with-opener', daemon=True).start()
 
 
-def _evaluate_each(function: Callable, points: list) -> list:
+# In a worker: the function of the fit whose differences it takes now, by token. A fit's
+# stages run one after another, so one is kept.
+_SENT = {}
+
+
+def _evaluate_sent(token: int, payload: bytes, points: list) -> list:
+    function = _SENT.get(token)
+    if function is None:
+        function = pickle.loads(payload)
+        _SENT.clear()
+        _SENT[token] = function
     return [function(x) for x in points]
 
 
@@ -79,6 +94,8 @@ class Workers:
         self.pool = None
         self.saved = {}
         self.blas_limit = None
+        self._sent = None          # (owner, function, token, payload) last sent
+        self._tokens = 0
 
     def __enter__(self):
         if self.workers > 1:
@@ -122,11 +139,29 @@ class Workers:
         return None if self.pool is None else self._map_in_shares
 
     def _map_in_shares(self, function: Callable, points) -> List:
+        # This process takes the first share itself (it would only wait), the workers the
+        # others. The function is pickled once per fit stage and unpickled once per
+        # worker (its token says whether the worker has it): sent and unpickled with every
+        # Jacobian, a stage fitting the currents of nine recordings took twice as long on
+        # two processes as on one.
         points = list(points)
         shares = min(self.workers, len(points))
         if shares <= 1:
             return [function(x) for x in points]
+        token, payload = self._payload_of(function)
         bounds = [round(k * len(points) / shares) for k in range(shares + 1)]
-        futures = [self.pool.submit(_evaluate_each, function, points[a:b])
-                   for a, b in zip(bounds, bounds[1:])]
-        return [f for future in futures for f in future.result()]
+        futures = [self.pool.submit(_evaluate_sent, token, payload, points[a:b])
+                   for a, b in zip(bounds[1:], bounds[2:])]
+        mine = [function(x) for x in points[:bounds[1]]]
+        return mine + [f for future in futures for f in future.result()]
+
+    def _payload_of(self, function: Callable):
+        """(token, pickled function), made once per function: a bound method's owner is
+        the same object for every Jacobian of a stage (and held here, so that its id is
+        not reused while the token stands)."""
+        owner = getattr(function, '__self__', function)
+        what = getattr(function, '__func__', None)
+        if self._sent is None or self._sent[0] is not owner or self._sent[1] is not what:
+            self._tokens += 1
+            self._sent = (owner, what, self._tokens, pickle.dumps(function))
+        return self._sent[2], self._sent[3]

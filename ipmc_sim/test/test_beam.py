@@ -106,3 +106,18 @@ def test_displacement_at_arc_length(beam):
                                curve.tip_displacement, rtol=1e-12)
     np.testing.assert_allclose(curve.displacement_at_arc_length(0.0105),
                                0.5 * (curve.y[:, 10] + curve.y[:, 11]), rtol=1e-12)
+
+
+def test_the_laser_crossing_is_the_curve_s_without_building_it(beam):
+    # Beam.displacement_at_x (compiled, walking only to the laser while the beam turns by
+    # less than pi / 2) against the whole curve's crossing: moments from straight to a
+    # beam curled past a half turn, spots before the tip, at it, and out of reach.
+    EI, L = beam.flexural_rigidity, beam.length_m
+    moments = np.linspace(-4.0, 4.0, 81) * EI / L          # tip turned by up to 4 rad
+    curve = beam.shape(moments)
+    for x_m in (0.3 * L, 0.7 * L, 0.999 * L, 1.5 * L):
+        np.testing.assert_allclose(beam.displacement_at_x(moments, x_m),
+                                   curve.displacement_at_x(x_m), rtol=1e-12, atol=1e-18)
+    assert np.isnan(beam.displacement_at_x(moments, 1.5 * L)).all()
+    # Curled far enough, the beam comes back short of a spot near its tip: NaN both ways.
+    assert np.isnan(curve.displacement_at_x(0.999 * L)).any()

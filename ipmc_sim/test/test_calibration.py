@@ -150,7 +150,7 @@ def test_a_closed_loop_like_input_read_before_each_switch_is_fitted_that_way(par
     assert max(errors.values()) < 0.05, errors
 
 
-def test_the_cli_writes_a_material_file_the_model_loads(known, params, tmp_path):
+def test_the_cli_writes_a_material_file_the_model_loads(known, params, tmp_path, capsys):
     from ipmc_sim.cli import calibrate as cli
     truth, recordings, sine, _ = known
     (tmp_path / 'csv').mkdir()
@@ -162,6 +162,14 @@ def test_the_cli_writes_a_material_file_the_model_loads(known, params, tmp_path)
     out = tmp_path / 'cal'
     assert cli.main(paths + ['--holdout', str(tmp_path / 'csv' / 'sine'), '--out',
                              str(out)]) == 0
+    # Progress on stderr, one line per stage (not a terminal), and none on stdout.
+    printed = capsys.readouterr()
+    stages = [line for line in printed.err.splitlines() if ' of at most 2000, ' in line]
+    names = [line.split(',')[0].removeprefix('calibrate: ') for line in stages]
+    assert names[:3] == ['circuit', 'coupling', 'stiffness']
+    assert len(names) >= 4 and set(names[3:]) == {'joint'}
+    assert all(' done in ' in line for line in stages)
+    assert 'of at most' not in printed.out
     fitted = parameters_from_mapping(yaml.safe_load((out / 'parameters.yaml').read_text()))
     assert fitted.identification_geometry == SAMPLE
     document = json.loads((out / 'calibration.json').read_text())
@@ -212,7 +220,8 @@ def test_a_dead_band_of_the_initial_model_file_is_held_and_written_back(params, 
         {'name': 'driver_dead_band', 'parameters': {'width_v': width}}]}))
     out = tmp_path / 'cal'
     assert cli.main(paths + ['--initial', str(model_file), '--out', str(out),
-                             '--max-evaluations', '20']) == 0
+                             '--max-evaluations', '20', '--quiet']) == 0
+    assert capsys.readouterr().err == ''          # --quiet: no progress lines
     document = json.loads((out / 'calibration.json').read_text())
     for name in inputs:
         channels = document['recordings']['fit'][name]['channels']
@@ -237,7 +246,8 @@ def test_a_dead_band_of_the_initial_model_file_is_held_and_written_back(params, 
     assert not again.exists()
 
 
-def test_a_laser_delay_of_the_initial_model_file_is_held_and_written_back(params, tmp_path):
+def test_a_laser_delay_of_the_initial_model_file_is_held_and_written_back(params, tmp_path,
+                                                                         capsys):
     # Recordings whose laser reading lags the strip by 0.25 s (2.5 samples: the linear
     # interpolation between samples counts), delayed here by np.interp, independently of
     # the model's reading path: from a model file with the delay, the fit starts at the
@@ -268,7 +278,8 @@ def test_a_laser_delay_of_the_initial_model_file_is_held_and_written_back(params
                                                              'parameters': {'delay_s': delay}}]}))
     out = tmp_path / 'cal'
     assert cli.main(paths + ['--initial', str(model_file), '--out', str(out),
-                             '--max-evaluations', '20']) == 0
+                             '--max-evaluations', '20', '--quiet']) == 0
+    assert capsys.readouterr().err == ''          # --quiet: no progress lines
     document = json.loads((out / 'calibration.json').read_text())
     for name in inputs:
         measured = logged[name].displacement_m

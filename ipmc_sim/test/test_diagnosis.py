@@ -180,7 +180,7 @@ def test_a_delayed_laser_is_named_and_its_delay_measured(params, strip):
         'displacement_m']
 
 
-def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path):
+def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path, capsys):
     # Bending toward negative y is 20% weaker than the model says, applied to the
     # displacement itself (the library scales the coupling input instead).
     def weaker_down(name, t, y):
@@ -192,6 +192,18 @@ def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path):
     out = tmp_path / 'diagnosis'
     args = sum((['--recording', str(tmp_path / m.name)] for m in models), [])
     assert cli.main(args + ['--out', str(out)]) == 0
+    # Progress on stderr, a line per stage (not a terminal): the nominal calibration's,
+    # the candidates n of m, each refit's; stdout has the verdict alone.
+    printed = capsys.readouterr()
+    assert printed.out.splitlines()[-1].startswith('diagnose: verdict direction_asymmetry')
+    assert 'elapsed' not in printed.out
+    lines = printed.err.splitlines()
+    assert 'diagnose: nominal calibration: circuit, ' in lines[0]
+    fitted = [line for line in lines if line.startswith('diagnose: candidates fitted, ')]
+    assert len(fitted) == 1 and ' done in ' in fitted[0]
+    m = len(LIBRARY) - 1            # all but the current limit (the voltage was logged)
+    assert f', {m} of {m}, ' in fitted[0]
+    assert any(line.startswith('diagnose: refit 1 of at most ') for line in lines)
     document = json.loads((out / 'diagnosis.json').read_text())
     assert (document['verdict'], document['mismatch_found']) == ('direction_asymmetry', True)
     effect = document['effects'][0]

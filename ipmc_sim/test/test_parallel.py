@@ -25,6 +25,31 @@ def test_map_and_imap_give_each_task_s_result_in_order_in_workers_and_alone():
             assert [want[0]] + list(results) == want
 
 
+class Scaled:
+    def __init__(self, factor):
+        self.factor = factor
+
+    def of(self, x):
+        return (self.factor * x, os.getpid())
+
+
+def test_differences_give_every_point_in_order_this_process_taking_a_share():
+    points = [float(k) for k in range(7)]
+    with Workers(2) as workers:
+        first, second = Scaled(2.0), Scaled(3.0)
+        results = workers.differences(first.of, points)
+        assert [r[0] for r in results] == [2.0 * x for x in points]
+        pids = [r[1] for r in results]
+        assert pids[0] == os.getpid() and pids[-1] != os.getpid()   # both took a share
+        # One stage's function is pickled once and kept by the workers; the next stage's
+        # (another object) replaces it, never confused with it.
+        token = workers._payload_of(first.of)[0]
+        assert workers._payload_of(first.of)[0] == token
+        assert [r[0] for r in workers.differences(second.of, points)] == \
+            [3.0 * x for x in points]
+        assert workers._payload_of(second.of)[0] != token
+
+
 SLEEPER = '''
 import os, sys, time
 from ipmc_sim.parallel import Workers

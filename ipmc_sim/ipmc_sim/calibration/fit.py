@@ -23,6 +23,8 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 from scipy.optimize import least_squares
 
+from ipmc_common.progress import Progress
+
 from ..model.coupling import Coupling
 from ..model.errors import ConfigError, ModelError
 from ..model.parameters import MaterialParameters
@@ -241,16 +243,30 @@ def forward_differences(objective: Objective, x, bounds, evaluate_all) -> np.nda
     return J_transposed.T
 
 
-def _solve(objective: Objective, x0, bounds, max_evaluations, differences=None):
+def _solve(objective: Objective, x0, bounds, max_evaluations, differences=None,
+           progress: Progress = None):
     """least_squares within a budget of model evaluations: scipy's max_nfev leaves out the
     len(x0) evaluations of each finite-difference Jacobian, so it is set per iteration.
     `differences` (optional): the map-like forward_differences evaluates the Jacobians'
-    points with; without it scipy takes the same differences in this process."""
+    points with; without it scipy takes the same differences in this process. `progress`
+    (optional) hears the evaluations so far after each (the objective itself is sent to
+    other processes, and a progress line is not)."""
     low, high = bounds
     iterations = max(3, max_evaluations // (len(x0) + 1))
-    jac = '2-point' if differences is None else (
-        lambda x: forward_differences(objective, x, (low, high), differences))
-    return least_squares(objective, x0, jac=jac, bounds=(low, high), method='trf',
+    report = (progress or Progress.silent()).advance
+
+    def residuals(x):
+        f = objective(x)
+        report(objective.evaluations)
+        return f
+    if differences is None:
+        jac = '2-point'
+    else:
+        def jac(x):
+            J = forward_differences(objective, x, (low, high), differences)
+            report(objective.evaluations)
+            return J
+    return least_squares(residuals, x0, jac=jac, bounds=(low, high), method='trf',
                          x_scale=1.0, max_nfev=iterations, xtol=1e-10, ftol=FTOL, gtol=1e-10)
 
 
@@ -291,12 +307,15 @@ def _simulates(models, params) -> bool:
 
 def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
               holdout: Sequence[RecordingModel] = (), max_evaluations: int = 2000,
-              extension: Optional[Extension] = None, differences=None) -> Calibration:
+              extension: Optional[Extension] = None, differences=None,
+              progress: Progress = None) -> Calibration:
     """Fit Table 2.2 (and the extension's coordinates, with the stage of its channel) to
     `models`; predict `holdout` with the result. `differences` (optional): a map-like for
     the finite-difference Jacobians' points (parallel.Workers.differences; the recordings
-    and the extension are then sent to other processes, so they must pickle)."""
+    and the extension are then sent to other processes, so they must pickle). `progress`
+    (optional): told each stage and its model runs so far, of at most max_evaluations."""
     start = time.perf_counter()
+    progress = progress or Progress.silent()
     if not models:
         raise ValueError('calibrate needs at least one recording to fit')
     for m in list(models) + list(holdout):
@@ -329,9 +348,10 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
             free, joined = free + list(range(n_table, theta.size)), True
         reached += free
         t0 = time.perf_counter()
+        progress.stage(stage.name, total=max_evaluations, bounded=True)
         objective = Objective(models, par, theta, free, stage.channels, weights, extension)
         fit = _solve(objective, theta[free], (low_all[free], high_all[free]), max_evaluations,
-                     differences)
+                     differences, progress)
         theta = objective.theta(fit.x)
         stages.append(StageResult(stage.name, [names[i] for i in free],
                                   list(stage.channels), float(fit.cost),
@@ -359,10 +379,11 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
             break
         if J is None:
             t0 = time.perf_counter()
+            progress.stage('joint', total=max_evaluations, bounded=True)
             objective = Objective(models, par, theta, free, channels, joint_weights,
                                   extension)
             fit = _solve(objective, theta[free], (low_all[free], high_all[free]),
-                         max_evaluations, differences)
+                         max_evaluations, differences, progress)
             theta = objective.theta(fit.x)
             stages.append(StageResult('joint', [names[i] for i in free], channels,
                                       float(fit.cost), objective.evaluations,
@@ -412,6 +433,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
         if not converged:
             J = None                 # the fit ran out of evaluations: go on from here
         free = [i for i in free if i not in unseen]
+    progress.done()
     if free and free != stats_of:
         # The loop ran out with the last coordinates set aside after their statistics:
         # keep the statistics of those still fitted.

@@ -144,7 +144,9 @@ class RecordingModel:
         info = self.recording.info
         sensor = LaserSensor(info.laser_position_m) if 'displacement_m' in channels else None
         plant = Plant(info.geometry, params, sensor=sensor, allow_extrapolation=True)
-        result = plant.simulate(self.input_v, self.sample_period_s)
+        # The circuit stage compares currents alone: no mechanics to work out.
+        result = plant.simulate(self.input_v, self.sample_period_s,
+                                electrical_only=set(channels) <= {'current_a'})
         out = {}
         if 'current_a' in channels:
             out['current_a'] = current_as_sampled(result, info)[self.grid_index]

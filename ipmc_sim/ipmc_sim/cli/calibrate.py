@@ -1,7 +1,7 @@
 """calibrate: fit the material parameters (Table 2.2) to recordings of one strip.
 
     calibrate --recording PATH [--recording PATH ...] --out DIR [--initial PARAMS.yaml]
-              [--holdout PATH ...] [--max-evaluations N] [--workers N]
+              [--holdout PATH ...] [--max-evaluations N] [--workers N] [--quiet]
 
 PATH is an experiment bag (live or imported) or a CSV recording (NAME). Free recordings give
 current and laser displacement, blocked ones current and force: the circuit is fitted on
@@ -15,7 +15,8 @@ delay, and parameters.yaml carries both (any other augmentation is refused: diag
 those). Writes DIR/parameters.yaml (the material
 file format, identification geometry the fitted strip's), DIR/calibration.json,
 DIR/report.md and a PNG per recording, all at once at the end. Exit 2 on bad input
-(nothing written).
+(nothing written). Progress (the stage, its model runs of at most N, elapsed and time
+left) goes to stderr, never stdout; --quiet leaves it out.
 """
 import argparse
 from dataclasses import replace
@@ -26,6 +27,7 @@ from ipmc_recordings.loading import load_recording
 
 from ipmc_common.errors import ConfigError, IpmcError
 from ipmc_common.output import output_folder, writes_reported
+from ipmc_common.progress import Progress
 
 from ..calibration.fit import calibrate
 from ..calibration.predictions import RecordingModel
@@ -87,6 +89,8 @@ def _main(argv) -> int:
     parser.add_argument('--workers', type=int, default=None,
                         help="processes sharing each Jacobian's model runs, in [1, 64] "
                              '(default: the cores available; the fit is the same)')
+    parser.add_argument('--quiet', action='store_true',
+                        help='no progress lines on stderr')
     args = parser.parse_args(argv)
     try:
         if not 10 <= args.max_evaluations <= 100000:
@@ -102,7 +106,8 @@ def _main(argv) -> int:
         output_folder(args.out, check_only=True)       # before minutes of fitting
         with Workers(args.workers) as pool:
             result = calibrate(models, initial, holdout, max_evaluations=args.max_evaluations,
-                               differences=pool.differences)
+                               differences=pool.differences,
+                               progress=Progress('calibrate', enabled=not args.quiet))
         out = OutputFolder(args.out)
     except (IpmcError, BagError) as err:
         print(f'calibrate: {err}', file=sys.stderr)

@@ -1,7 +1,7 @@
 """diagnose: where the model and recordings of one strip differ, and which physics it left out.
 
     diagnose --recording PATH [--recording PATH ...] --out DIR [--parameters PARAMS.yaml]
-             [--block-s S] [--workers N]
+             [--block-s S] [--workers N] [--quiet]
 
 PATH: a bag or a CSV recording (NAME); all of one strip. The recordings are split in time
 (blocks of S seconds, even ones to train, odd ones held out), the model calibrated on the
@@ -10,7 +10,8 @@ and scored held out (ipmc_sim.diagnosis). Writes DIR/diagnosis.json, DIR/report.
 DIR/model.yaml (the calibrated parameters and the chosen augmentation),
 DIR/parameters.yaml (the calibrated parameters alone) and PNGs, all at once. Exit 0 on any
 verdict, 2 on bad input (nothing written), 1 on an internal failure. The candidates are
-fitted on N processes (default: the cores available).
+fitted on N processes (default: the cores available). Progress (the stage, candidate n of
+m, elapsed and time left) goes to stderr, never stdout; --quiet leaves it out.
 """
 import argparse
 import sys
@@ -20,6 +21,7 @@ from ipmc_recordings.bags import BagError
 
 from ipmc_common.errors import IpmcError
 from ipmc_common.output import output_folder, writes_reported
+from ipmc_common.progress import Progress
 
 from ..diagnosis.diagnose import BLOCK_S, diagnose
 from ..diagnosis.report import write_diagnosis
@@ -41,6 +43,8 @@ def _main(argv) -> int:
                         help='processes fitting the candidates, in [1, 64] (default: the '
                              'cores available)')
     parser.add_argument('--out', required=True, help='output folder (created)')
+    parser.add_argument('--quiet', action='store_true',
+                        help='no progress lines on stderr')
     args = parser.parse_args(argv)
     try:
         if not 1.0 <= args.block_s <= 3600.0:
@@ -54,7 +58,8 @@ def _main(argv) -> int:
         print(f'diagnose: {err}', file=sys.stderr)
         return 2
     try:
-        result = diagnose(models, initial, block_s=args.block_s, workers=args.workers)
+        result = diagnose(models, initial, block_s=args.block_s, workers=args.workers,
+                          progress=Progress('diagnose', enabled=not args.quiet))
         out = OutputFolder(args.out)
         try:
             write_diagnosis(result, out)

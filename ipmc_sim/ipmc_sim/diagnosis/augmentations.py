@@ -159,7 +159,7 @@ def current_limited_voltage_of(run: NominalRun, limit_a: float):
     to limit_a [A] (model/driver.py), where the recording logged only the command."""
     voltage = current_limited_input(run.plant, run.voltage_v, run.model.sample_period_s,
                                     limit_a, np.flatnonzero(run.command_only),
-                                    run.result.states[:2])
+                                    run.electrical.states[:2])
     if np.array_equal(voltage, run.voltage_v):
         return voltage, run.result
     return voltage, run.plant.simulate(voltage, run.model.sample_period_s)
@@ -170,7 +170,7 @@ def _current_limit(run: NominalRun, p) -> Dict[str, np.ndarray]:
     # fast sine's extremes) the voltage it holds sags below the command. Where the voltage
     # at the strip was logged, the input already has the sag: nothing to add.
     limit = p[0]
-    if not run.command_only.any() or np.max(np.abs(run.result.current_a[run.command_only])) \
+    if not run.command_only.any() or np.max(np.abs(run.electrical.current_a[run.command_only])) \
             <= limit:
         return {}
     return run.channels_of(current_limited_voltage_of(run, limit)[1])

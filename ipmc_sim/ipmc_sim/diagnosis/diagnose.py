@@ -36,6 +36,8 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
+from ipmc_common.progress import Progress
+
 from ..calibration.fit import Calibration, Extension, _statistics, calibrate
 from ..calibration.predictions import RecordingModel, nrmse
 from ..model.errors import ModelError
@@ -344,10 +346,14 @@ class _AugmentedPrediction:
 
     def __call__(self, model, params, x, channels):
         run = NominalRun(model, params, self.offsets[model.name])
-        changed = self.aug.apply(run, _values_at(self.aug, self.own, self.x_all, x))
-        # The nominal run only where the augmentation left a channel as it was (a dead
-        # band changes every channel, on a run of its own).
-        return {c: changed[c] if c in changed else run.channels[c] for c in channels}
+        # Applied only where it changes a channel asked for (a drying strip's is the
+        # nominal current in the circuit stage), and the nominal run only where the
+        # augmentation left a channel as it was (a dead band changes every channel, on a
+        # run of its own).
+        changed = self.aug.apply(run, _values_at(self.aug, self.own, self.x_all, x)) \
+            if set(channels) & set(self.aug.channels) else {}
+        nominal = run.predicted([c for c in channels if c not in changed])
+        return {c: changed[c] if c in changed else nominal[c] for c in channels}
 
 
 def extension_of(aug: Augmentation, start, offsets: Dict[str, float]) -> Extension:
@@ -362,19 +368,20 @@ def extension_of(aug: Augmentation, start, offsets: Dict[str, float]) -> Extensi
 
 
 def refit_with(candidate: Candidate, start: MaterialParameters, models, offsets, train,
-               held, noise, differences=None) -> Candidate:
+               held, noise, differences=None, progress: Progress = None) -> Candidate:
     """The model with the candidate calibrated on the training blocks like the nominal one
     (its parameters join the stage of its channel, then the joint fit), from `start`: the
     nominal calibration absorbed part of the effect (a lower K for a strip that dries, a
     larger a for a current that splits water), so held fixed it cannot be undone. `start`
     is the nominal result (its stages are then short) or, for a candidate the nominal
-    entries absorbed whole, the initial parameters. `differences`: calibrate's."""
+    entries absorbed whole, the initial parameters. `differences`, `progress`:
+    calibrate's."""
     aug = candidate.augmentation
     by_name = dict(zip([m.name for m in models], offsets))
     extension = extension_of(aug, candidate.values, by_name)
     cal = calibrate([_masked(m, train[m.name]) for m in models], start,
                     max_evaluations=STAGE_EVALUATIONS, extension=extension,
-                    differences=differences)
+                    differences=differences, progress=progress)
     own, x_all = _with_table(aug, candidate.values)
     values = _values_at(aug, own, x_all, cal.extension_values)
     std_x = np.zeros(len(aug.parameters))          # the held overall gain: exact
@@ -388,16 +395,21 @@ def refit_with(candidate: Candidate, start: MaterialParameters, models, offsets,
 
 
 def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
-             block_s: float = BLOCK_S, library=LIBRARY, workers: int = None) -> Diagnosis:
+             block_s: float = BLOCK_S, library=LIBRARY, workers: int = None,
+             progress: Progress = None) -> Diagnosis:
     """`workers`: processes for the fits (default: the cores available). They start by
     forkserver and import the caller's main module: a script calling diagnose with more
-    than one needs the usual `if __name__ == '__main__':` guard."""
+    than one needs the usual `if __name__ == '__main__':` guard. `progress` (optional):
+    told each stage (the nominal calibration's, the candidates n of m, each refit's
+    calibration stages)."""
+    progress = progress or Progress.silent()
     models = list(models)
     train = {m.name: block_mask(m.recording.time_s, block_s) for m in models}
     held = {m.name: ~train[m.name] for m in models}
     with Workers(workers) as pool:
         cal = calibrate([_masked(m, train[m.name]) for m in models], initial,
-                        max_evaluations=STAGE_EVALUATIONS, differences=pool.differences)
+                        max_evaluations=STAGE_EVALUATIONS, differences=pool.differences,
+                        progress=progress.within('nominal calibration'))
         offsets = operating_offsets(models)
         runs = [NominalRun(m, cal.params, off) for m, off in zip(models, offsets)]
         nominal = {m.name: run.channels for m, run in zip(models, runs)}
@@ -407,9 +419,14 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         have = {c for m in models for c in m.measured}
         augmentations = [a for a in library.values() if set(a.channels) & have
                          and (a.shows_in is None or any(map(a.shows_in, models)))]
-        candidates = pool.map(_fit_job, augmentations,
-                              *[[x] * len(augmentations)
-                                for x in (models, cal.params, offsets, train, held, noise)])
+        progress.stage('candidates fitted', total=len(augmentations))
+        candidates = []
+        for fit in pool.imap(_fit_job, augmentations,
+                             *[[x] * len(augmentations)
+                               for x in (models, cal.params, offsets, train, held, noise)]):
+            candidates.append(fit)
+            progress.advance(detail=fit.augmentation.key)
+        progress.done()
         candidates.sort(key=lambda c: -c.score)
         # The leaders (the MAX_REFITS best with Table 2.2 held) are calibrated with Table
         # 2.2, then ranked again: the nominal calibration may have absorbed part of an
@@ -430,12 +447,15 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
             # refit can take five times another's, and shared out whole they would leave
             # a core idle while the longest ends alone.
             refits = []
-            for c in chosen:
+            for k, c in enumerate(chosen, 1):
                 if enough(refits):
                     break
                 t0 = time.perf_counter()
+                round_ = 'refit' if start is cal.params else 'second round'
                 r = refit_with(c, start, models, offsets, train, held, noise,
-                               pool.differences)
+                               pool.differences, progress.within(
+                                   f'{round_} {k} of at most {len(chosen)} '
+                                   f'{c.augmentation.key}'))
                 r.score = before - r.chi2_heldout - len(r.augmentation.parameters) * math.log(
                     n_held)
                 diagnosis.refits.append({

@@ -3,7 +3,7 @@ augmentation acts on (applied voltage, current, coupling input, stress, the disp
 the laser) and the way from a changed stress back to the channels."""
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Dict
+from typing import Dict, Optional
 
 import numpy as np
 
@@ -24,13 +24,28 @@ class NominalRun:
 
     @cached_property
     def plant(self) -> Plant:
-        info = self.model.recording.info
-        sensor = LaserSensor(info.laser_position_m) if info.laser_position_m else None
-        return Plant(info.geometry, self.params, sensor=sensor, allow_extrapolation=True)
+        # Without its laser: the channels are read from the stress (channels_from_stress),
+        # which every augmentation changes first, so a reading in the run would be wasted.
+        return Plant(self.model.recording.info.geometry, self.params,
+                     allow_extrapolation=True)
+
+    @cached_property
+    def sensor(self) -> Optional[LaserSensor]:
+        position = self.model.recording.info.laser_position_m
+        return LaserSensor(position) if position else None
 
     @cached_property
     def result(self):
         return self.plant.simulate(self.model.input_v, self.model.sample_period_s)
+
+    @cached_property
+    def electrical(self):
+        """The run of the circuit alone (result's, once that is worked out): an
+        augmentation of the current alone needs no mechanics."""
+        if 'result' in self.__dict__:
+            return self.result
+        return self.plant.simulate(self.model.input_v, self.model.sample_period_s,
+                                   electrical_only=True)
 
     @cached_property
     def runs(self) -> Runs:
@@ -62,7 +77,7 @@ class NominalRun:
 
     @cached_property
     def current_a(self) -> np.ndarray:
-        return current_as_sampled(self.result, self.model.recording.info)
+        return current_as_sampled(self.electrical, self.model.recording.info)
 
     @cached_property
     def coupling_input(self) -> ExponentialSegments:
@@ -81,7 +96,7 @@ class NominalRun:
         moment = self.plant.beam.moment_from_stress(stress_pa)[self.index]
         out = {}
         if 'displacement_m' in self.model.channels:
-            out['displacement_m'] = self.plant.sensor.measure(self.plant.beam, moment)
+            out['displacement_m'] = self.sensor.measure(self.plant.beam, moment)
         if 'force_n' in self.model.channels:
             out['force_n'] = self.force_table.force_n(moment, self.plant.beam)
         return out
@@ -105,3 +120,10 @@ class NominalRun:
     def channels(self) -> Dict[str, np.ndarray]:
         """The nominal model's prediction of every compared channel."""
         return self.channels_of(self.result)
+
+    def predicted(self, channels) -> Dict[str, np.ndarray]:
+        """The nominal model's prediction of `channels` alone: a current alone is the
+        circuit's, with no mechanics worked out."""
+        if 'channels' in self.__dict__ or set(channels) - {'current_a'}:
+            return {c: self.channels[c] for c in channels}
+        return {c: self.current_a[self.index] for c in channels}

@@ -21,7 +21,8 @@ import numpy as np
 
 from ipmc_common.geometry import Geometry
 
-from . import kernels, lti
+from . import kernels
+from .errors import ModelError
 from .parameters import MaterialParameters
 from .runs import Runs
 from .segments import ExponentialSegments
@@ -78,35 +79,21 @@ class ElectrodeSection:
         return d * voltage + e0 * x[0] + e1 * x[1]
 
     def respond(self, runs: Runs, x0: np.ndarray) -> SectionResponse:
-        """Exact response to the held series `runs`, from capacitor voltages x0."""
+        """Exact response to the held series `runs`, from capacitor voltages x0: the
+        elements at every |V| level here, the rest (kernels.electrode_section: node
+        equation, A's eigenvalues and projectors, the recurrence, the current's segments)
+        in one compiled pass, a Python call per recording and not per operation."""
         levels = runs.levels_v
         G_ss, G_f, G_s, C_f, C_s = self.elements(levels, steady_conductivity(self.params, levels))
-        R = self.series_resistance_ohm
-        rate = np.stack([G_f / C_f, G_s / C_s])           # 1 / (R C) per branch [1/s]
-        # Section voltage V_sec = v_gain V + v_state . x, current I = d V + e . x.
-        v_gain, w0, w1, d, e0, e1 = node_equation(G_ss, G_f, G_s, R)
-        v_state, e = np.stack([w0, w1]), np.stack([e0, e1])
-        # Branch k: C_k dv_k/dt = G_k (V_sec - v_k).
-        A = rate[:, None, :] * (v_state[None, :, :] - np.eye(2)[:, :, None])
-        lam = lti.eigenvalues_2x2(A, 'electrode section')
-        P = lti.spectral_projectors(A, lam)
-        # Steady state for a held V: capacitors charged to V_sec = V / (1 + R G_ss).
-        steady_gain = 1.0 / (1.0 + R * G_ss)
-
-        # From here on, one entry per run.
-        v_gain, v_state, d, e, lam, P, steady_gain = (
-            runs.per_run(q) for q in (v_gain, v_state, d, e, lam, P, steady_gain))
-        x_ss = runs.voltage * steady_gain
-        # x(s) = x_ss + exp(A s) (x(0) - x_ss), over one sample at a time.
-        states, current, section_voltage = kernels.section_response(
-            lti.transition(P, lam, runs.sample_period_s), x_ss, runs.length,
-            np.asarray(x0, dtype=float), runs.voltage, d, e, v_gain, v_state)
-        # I(s) = d V + e . (x_ss + sum_j exp(lam_j s) P_j (x_run_start - x_ss)) over each run.
-        start = runs.at_starts(states)[:, :-1] - x_ss
-        c = np.stack([lti.matvec(P[j], start) for j in (0, 1)])   # (mode, component, run)
-        amplitude = e[0] * c[:, 0] + e[1] * c[:, 1]
-        segments = ExponentialSegments(d * runs.voltage + (e[0] + e[1]) * x_ss, amplitude, lam)
-        return SectionResponse(states, current, section_voltage, segments)
+        bad, states, current, section_voltage, constant, amplitude, rate = \
+            kernels.electrode_section(G_ss, G_f, G_s, C_f, C_s, float(self.series_resistance_ohm),
+                                      runs.voltage, runs.length, runs.level_of_run,
+                                      runs.sample_period_s, np.asarray(x0, dtype=float))
+        if bad >= 0:
+            raise ModelError(f'electrode section: eigenvalues not real and distinct at '
+                             f'|V| = {levels[bad]:g} V')
+        return SectionResponse(states, current, section_voltage,
+                               ExponentialSegments(constant, amplitude, rate))
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ import numpy as np
 
 from ipmc_common.geometry import Geometry
 
-from . import kernels, lti
+from . import kernels
 from .errors import ModelError
 from .parameters import MaterialParameters
 from .runs import Runs
@@ -69,12 +69,10 @@ class Coupling:
 
         Returns (states (2, n + 1), stress (n,) [Pa] at every sample).
         """
-        mu, residues = (runs.per_run(np.stack(q)) for q in self.modes(runs.levels_v))
-        h = runs.sample_period_s
+        mu, residues = (np.stack(q) for q in self.modes(runs.levels_v))
         # Over one sample from s: q_i -> exp(m_i h) q_i + A_i (the integral over it of
         # exp(m_i (h - t)) u(s + t)), u = c + sum_j a_j exp(r_j s) exp(r_j t).
-        states = kernels.modal_states(
-            np.exp(mu * h), residues, lti.exp_convolution(mu, 0.0, h), u.constant,
-            lti.exp_convolution(mu[:, None, :], u.rate[None, :, :], h), u.amplitude,
-            np.exp(u.rate * h), runs.length, np.asarray(q0, dtype=float))
+        states = kernels.coupling_response(
+            mu, residues, u.constant, u.amplitude, u.rate, runs.length, runs.level_of_run,
+            runs.sample_period_s, np.asarray(q0, dtype=float))
         return states, states[0, :-1] + states[1, :-1]

@@ -24,6 +24,93 @@ import numpy as np
 
 
 @njit(cache=True)
+def electrode_section(G_ss, G_f, G_s, C_f, C_s, R, voltage, length, level_of_run, h, x0):
+    """An electrode section (circuit.py) over every run: its element values per |V| level
+    (G_ss, G_f, G_s [S], C_f, C_s [F], arrays of L), its series resistance R [ohm], the
+    runs' voltage [V], length and level, the sample period h [s], the capacitor voltages
+    x0 (2,) [V] at the start.
+
+    Per level, from the node equation at the polymer (series R; circuit.node_equation):
+    V_sec = v V + w . x, I = d V + e . x, and dx/dt = A x + b V with the branches'
+    C_k dv_k/dt = G_k (V_sec - v_k); A's eigenvalues lam (real and distinct) and spectral
+    projectors P_j = (A - lam_other I) / (lam_j - lam_other) give exp(A s) = sum_j
+    exp(lam_j s) P_j; both capacitors charge toward x_ss = V / (1 + R G_ss). Per run the
+    transition over one sample, then section_response's recurrence, and the run's current
+    as the exponential sum I(s) = d V + e . x_ss + sum_j (e . P_j (x_start - x_ss))
+    exp(lam_j s).
+
+    Returns (bad, states (2, n + 1), current (n,), polymer voltage (n,), and the current's
+    segments: constant (R,), amplitude (2, R), rate (2, R)); bad is -1, or the first level
+    whose eigenvalues are not real and distinct (nothing else is then meaningful)."""
+    levels = G_ss.size
+    lam = np.empty((2, levels))
+    proj = np.empty((2, 2, 2, levels))          # P[j, row, column, level]
+    gains = np.empty((7, levels))               # v, w0, w1, d, e0, e1, steady gain
+    for lv in range(levels):
+        total = G_ss[lv] + G_f[lv] + G_s[lv]
+        D = 1.0 + R * total
+        w0, w1 = R * G_f[lv] / D, R * G_s[lv] / D
+        gains[0, lv], gains[1, lv], gains[2, lv] = 1.0 / D, w0, w1
+        gains[3, lv], gains[4, lv], gains[5, lv] = total / D, total * w0 - G_f[lv], \
+            total * w1 - G_s[lv]
+        gains[6, lv] = 1.0 / (1.0 + R * G_ss[lv])
+        r0, r1 = G_f[lv] / C_f[lv], G_s[lv] / C_s[lv]
+        a00, a01, a10, a11 = r0 * (w0 - 1.0), r0 * w1, r1 * w0, r1 * (w1 - 1.0)
+        half_trace = 0.5 * (a00 + a11)
+        det = a00 * a11 - a01 * a10
+        disc = half_trace * half_trace - det
+        if disc <= 1e-12 * max(half_trace * half_trace, abs(det)):
+            return (lv, np.empty((2, 0)), np.empty(0), np.empty(0), np.empty(0),
+                    np.empty((2, 0)), np.empty((2, 0)))
+        root = math.sqrt(disc)
+        lam[0, lv], lam[1, lv] = half_trace + root, half_trace - root
+        gap = lam[0, lv] - lam[1, lv]
+        p00, p01 = (a00 - lam[1, lv]) / gap, a01 / gap
+        p10, p11 = a10 / gap, (a11 - lam[1, lv]) / gap
+        proj[0, 0, 0, lv], proj[0, 0, 1, lv], proj[0, 1, 0, lv], proj[0, 1, 1, lv] = \
+            p00, p01, p10, p11
+        proj[1, 0, 0, lv], proj[1, 0, 1, lv], proj[1, 1, 0, lv], proj[1, 1, 1, lv] = \
+            1.0 - p00, -p01, -p10, 1.0 - p11
+    runs = length.size
+    n = length.sum()
+    states = np.empty((2, n + 1))
+    current = np.empty(n)
+    polymer = np.empty(n)
+    constant = np.empty(runs)
+    amplitude = np.empty((2, runs))
+    rate = np.empty((2, runs))
+    a0, a1 = x0[0], x0[1]
+    k = 0
+    for r in range(runs):
+        lv, v = level_of_run[r], voltage[r]
+        steady = v * gains[6, lv]
+        d, e0, e1 = gains[3, lv], gains[4, lv], gains[5, lv]
+        decay0, decay1 = math.exp(lam[0, lv] * h), math.exp(lam[1, lv] * h)
+        f00 = decay0 * proj[0, 0, 0, lv] + decay1 * proj[1, 0, 0, lv]
+        f01 = decay0 * proj[0, 0, 1, lv] + decay1 * proj[1, 0, 1, lv]
+        f10 = decay0 * proj[0, 1, 0, lv] + decay1 * proj[1, 1, 0, lv]
+        f11 = decay0 * proj[0, 1, 1, lv] + decay1 * proj[1, 1, 1, lv]
+        # The run's current as an exponential sum, from its start state.
+        s0, s1 = a0 - steady, a1 - steady
+        constant[r] = d * v + (e0 + e1) * steady
+        for j in range(2):
+            c0 = proj[j, 0, 0, lv] * s0 + proj[j, 0, 1, lv] * s1
+            c1 = proj[j, 1, 0, lv] * s0 + proj[j, 1, 1, lv] * s1
+            amplitude[j, r] = e0 * c0 + e1 * c1
+            rate[j, r] = lam[j, lv]
+        for _ in range(length[r]):
+            states[0, k], states[1, k] = a0, a1
+            current[k] = d * v + e0 * a0 + e1 * a1
+            polymer[k] = gains[0, lv] * v + gains[1, lv] * a0 + gains[2, lv] * a1
+            d0, d1 = a0 - steady, a1 - steady
+            a0 = steady + f00 * d0 + f01 * d1
+            a1 = steady + f10 * d0 + f11 * d1
+            k += 1
+    states[0, k], states[1, k] = a0, a1
+    return -1, states, current, polymer, constant, amplitude, rate
+
+
+@njit(cache=True)
 def section_response(transition, x_ss, length, x0, voltage, current_gain, current_state,
                      polymer_gain, polymer_state):
     """An electrode section over each sample of run r: its capacitor voltages x move as
@@ -57,6 +144,44 @@ def section_response(transition, x_ss, length, x0, voltage, current_gain, curren
             k += 1
     states[0, k], states[1, k] = a0, a1
     return states, current, polymer
+
+
+@njit(cache=True)
+def _exp_convolution(a, b, h):
+    """lti.exp_convolution for scalars: the integral over [0, h] of exp(a (h - s))
+    exp(b s), as exp(max(a, b) h) (1 - exp(-|a - b| h)) / |a - b| (nothing overflows)."""
+    gap = abs(a - b)
+    ratio = -math.expm1(-gap * h) / gap if gap != 0.0 else h
+    return ratio * math.exp(max(a, b) * h)
+
+
+@njit(cache=True)
+def coupling_response(decay_rate, residue, constant, amplitude, rate, length, level_of_run, h,
+                      q0):
+    """The coupling's two modes (coupling.py: dq_i/dt = m_i q_i + A_i u) over every run:
+    their poles m (2, L) and residues A (2, L) per |V| level, the input's segments per run
+    (constant (R,), amplitude and rate (J, R)), the runs' length and level, the sample
+    period h [s], q0 (2,). The weights of modal_states worked out per run here. Returns
+    the states (2, n + 1)."""
+    runs, inputs = length.size, amplitude.shape[0]
+    decay = np.empty((2, runs))
+    res = np.empty((2, runs))
+    constant_weight = np.empty((2, runs))
+    amplitude_weight = np.empty((2, inputs, runs))
+    amplitude_step = np.empty((inputs, runs))
+    for r in range(runs):
+        lv = level_of_run[r]
+        for i in range(2):
+            m = decay_rate[i, lv]
+            decay[i, r] = math.exp(m * h)
+            res[i, r] = residue[i, lv]
+            constant_weight[i, r] = _exp_convolution(m, 0.0, h)
+            for j in range(inputs):
+                amplitude_weight[i, j, r] = _exp_convolution(m, rate[j, r], h)
+        for j in range(inputs):
+            amplitude_step[j, r] = math.exp(rate[j, r] * h)
+    return modal_states(decay, res, constant_weight, constant, amplitude_weight, amplitude,
+                        amplitude_step, length, q0)
 
 
 @njit(cache=True)
@@ -103,27 +228,45 @@ def displacement_at_x(moment, segment_m, segments, rigidity, x_m):
     the line x = x_m (a fixed laser spot), NaN where it does not reach it: Beam.shape's
     chaining (every segment turned by phi = M ds / (E I) from the one before, its end at
     ds + i M ds^2 / (2 E I) in its own frame), then ElasticCurve.displacement_at_x's
-    interpolation, without keeping the curve."""
+    interpolation (between the nodes before and after the last of those short of x_m),
+    without keeping the curve.
+
+    While the whole beam turns by less than pi / 2 every segment advances in x, so the
+    first node at or beyond x_m ends the walk (the nodes past the laser are not needed);
+    a beam curled further is walked to its tip."""
     out = np.empty(moment.size)
     xs = np.empty(segments + 1)
     ys = np.empty(segments + 1)
     for k in range(moment.size):
-        turn = np.exp(1j * (moment[k] * (segment_m / rigidity)))
+        out[k] = math.nan
+        if x_m <= 0.0:
+            continue
+        phi = moment[k] * (segment_m / rigidity)
+        turn = np.exp(1j * phi)
         chord = segment_m + 1j * (moment[k] * (segment_m ** 2 / (2.0 * rigidity)))
         z = 0j
         direction = 1.0 + 0j
+        if abs(phi) * segments < 0.5 * math.pi:
+            before = z
+            for _ in range(segments):
+                z = z + direction * chord
+                direction = direction * turn
+                if z.real >= x_m:
+                    out[k] = before.imag + (z.imag - before.imag) * (x_m - before.real) \
+                        / (z.real - before.real)
+                    break
+                before = z
+            continue
         xs[0], ys[0] = 0.0, 0.0
-        before = 1 if x_m > 0.0 else 0          # nodes with x < x_m
+        count = 1                                # nodes with x < x_m
         for i in range(segments):
             z = z + direction * chord
             direction = direction * turn
             xs[i + 1], ys[i + 1] = z.real, z.imag
             if z.real < x_m:
-                before += 1
-        if before == 0 or before == segments + 1:
-            out[k] = math.nan
-        else:
-            x0, x1 = xs[before - 1], xs[before]
-            y0, y1 = ys[before - 1], ys[before]
+                count += 1
+        if count < segments + 1:
+            x0, x1 = xs[count - 1], xs[count]
+            y0, y1 = ys[count - 1], ys[count]
             out[k] = y0 + (y1 - y0) * (x_m - x0) / (x1 - x0)
     return out

@@ -6,8 +6,9 @@ the plant state, so that physics the model leaves out can be added as another co
 Time convention: the input series V[k] is held over [t_k, t_k + h), t_k = k h. Every output
 at index k is the value at t_k just after the input switched to V[k] (as scipy.signal.dlsim
 reports). The result is exact for that held input: it does not depend on h except through
-the input itself. Each run of constant input is one exact step (runs.py), so a long step
-costs little more than its output arrays.
+the input itself. The coefficients are worked out once per run of constant input
+(runs.py) and carried from sample to sample by compiled loops (kernels.py), so a long
+step costs little more than its output arrays.
 """
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -56,11 +57,13 @@ class SimulationResult:
     beam_voltage_v: np.ndarray       # V_B, polymer voltage of the beam section [V]
     power_w: np.ndarray              # electrical input power V I [W]
     energy_j: float                  # exact integral of V I over the run [J]
-    stress_pa: np.ndarray            # induced stress along the free section [Pa]
-    moment_nm: np.ndarray            # electrically induced moment EIM [N m]
+    # The mechanics (None in an electrical_only run: the circuit alone)
+    stress_pa: Optional[np.ndarray]  # induced stress along the free section [Pa]
+    moment_nm: Optional[np.ndarray]  # electrically induced moment EIM [N m]
     sensor_m: Optional[np.ndarray]   # laser reading [m] (None without a sensor)
     blocked_force_n: Optional[np.ndarray]  # force on a stop holding the tip at 0 [N]
     states: tuple                    # (clamped, beam, coupling) state arrays, each (2, n + 1)
+                                     # (coupling None in an electrical_only run)
     beam: Beam                       # the beam the curve belongs to
 
     # The free tip follows from the moment; worked out on first use (a fit reads the laser
@@ -125,11 +128,14 @@ class Plant:
         return min(self.driver.limit_v, valid)
 
     def simulate(self, command_v, sample_period_s: float, state: Optional[PlantState] = None,
-                 blocked_force: bool = False, input_gain=None) -> SimulationResult:
+                 blocked_force: bool = False, input_gain=None,
+                 electrical_only: bool = False) -> SimulationResult:
         """Run the plant on a held input series [V] sampled every `sample_period_s` [s].
         `input_gain(voltage)` (optional) gives the factor on the coupling input while a
         voltage is held (an electrode that gives more one way than the other,
-        model/augmented.py), as the stepper's `input_gain` does sample by sample."""
+        model/augmented.py), as the stepper's `input_gain` does sample by sample.
+        `electrical_only`: the circuit alone (voltage, currents, power, energy), the
+        mechanics left None: what a fit of the currents needs, at about half the cost."""
         h = sample_period_s
         if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
             raise ConfigError(f"'sample_period_s' must be in (0, inf) s, got {h!r}")
@@ -143,13 +149,20 @@ class Plant:
 
         runs = Runs.of(voltage, h)
         circuit = self.circuit.respond(runs, state.clamped_v, state.beam_v)
-        u = coupling_input(circuit.beam.current_segments, self.geometry)
-        if input_gain is not None:
-            gain = np.broadcast_to(np.asarray(input_gain(runs.voltage), float),
-                                   runs.voltage.shape)
-            u = ExponentialSegments(u.constant * gain, u.amplitude * gain[None, :], u.rate)
-        coupling_states, stress = self.coupling.respond(runs, u, state.coupling)
-        moment = self.beam.moment_from_stress(stress)
+        if electrical_only:
+            coupling_states = None
+            mechanics = {'stress_pa': None, 'moment_nm': None, 'sensor_m': None,
+                         'blocked_force_n': None}
+        else:
+            u = coupling_input(circuit.beam.current_segments, self.geometry)
+            if input_gain is not None:
+                gain = np.broadcast_to(np.asarray(input_gain(runs.voltage), float),
+                                       runs.voltage.shape)
+                u = ExponentialSegments(u.constant * gain, u.amplitude * gain[None, :],
+                                        u.rate)
+            coupling_states, stress = self.coupling.respond(runs, u, state.coupling)
+            mechanics = {'stress_pa': stress, **self.outputs_of_moment(
+                self.beam.moment_from_stress(stress), blocked_force)}
         charge = (circuit.clamped.current_segments.integral(runs.duration_s)
                   + circuit.beam.current_segments.integral(runs.duration_s))
         current = circuit.current
@@ -172,10 +185,9 @@ class Plant:
             beam_voltage_v=circuit.beam.section_voltage,
             power_w=voltage * current,
             energy_j=float(np.sum(runs.voltage * charge)),
-            stress_pa=stress,
             states=(circuit.clamped.states, circuit.beam.states, coupling_states),
             beam=self.beam,
-            **self.outputs_of_moment(moment, blocked_force),
+            **mechanics,
         )
 
     def outputs_of_moment(self, moment_nm: np.ndarray, blocked_force: bool = False,
