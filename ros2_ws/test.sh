@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Lint, then run every test: the package tests and the cross-package tests in test/,
 # against the installed workspace. Builds it first (ros2_ws/setup.sh), so it works on a
-# fresh clone. The linter is ruff with the repository's ruff.toml. Extra arguments go to
-# pytest. Exits non-zero on any lint finding or test failure.
+# fresh clone. The linter is ruff with the repository's ruff.toml. The tests run on one
+# pytest-xdist worker per core (IPMC_TEST_WORKERS to choose: a number, or 0 for none), each
+# worker on a ROS domain of its own (conftest.py); the 15 slowest are listed at the end.
+# Extra arguments go to pytest. Exits non-zero on any lint finding or test failure.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(cd "$WS/.." && pwd)"
@@ -26,4 +28,5 @@ tests=()
 for d in ipmc_*/test test; do
     [ -d "$d" ] && tests+=("$d")
 done
-exec pytest -p no:cacheprovider "${tests[@]}" "$@"
+exec pytest -p no:cacheprovider -n "${IPMC_TEST_WORKERS:-auto}" --dist worksteal \
+    --durations=15 "${tests[@]}" "$@"

@@ -1,17 +1,21 @@
-"""The model's loops over samples, compiled (numba).
+"""The model's linear blocks over a held series, compiled (numba).
 
-While the voltage is held every linear block of the model has constant coefficients, and
-all samples are one period h apart, so one exact transition over h, worked out once per
-run of held voltage, carries a block from each sample to the next. The component modules
-work out those transitions with array operations (every exponential of a run at once: a
-vectorised exponential costs a tenth of a compiled scalar one); what is left here is the
-sequential part, a few multiply-adds per sample, which as array operations would cost a
-Python call per sample.
+Every linear block of the model (an electrode section, the coupling C_EM) has two states
+and, while the voltage is held, constant coefficients with two real distinct eigenvalues,
+so over s in a run of held voltage its state moves exactly as
 
-The result is exact for the held input, as the closed forms of lti.py are: it does not
-depend on h except through the input itself and rounding (about one unit in the last
-place per sample, and the blocks are stable, so that stays below 1e-12 relative over
-10^4 samples; tests hold both to the closed forms).
+    x(s) = x_ss + sum_j exp(lam_j s) P_j (x0 - x_ss),
+
+P_1 = (A - lam_2 I) / (lam_1 - lam_2), P_2 = I - P_1 its spectral projectors. All samples
+are one period h apart, so the transition over h, worked out once per run (the element
+values once per distinct |V|), carries a block from each sample to the next: a few
+multiply-adds per sample. Written as array operations that cost a Python call per
+operation, per recording; here a recording is one call per block.
+
+The result is exact for the held input: it does not depend on h except through the input
+itself and rounding (about one unit in the last place per sample, and the blocks are
+stable, so that stays below 1e-12 relative over 10^4 samples; the tests hold the blocks to
+closed forms, to scipy's matrix exponential and to ODE solves).
 
 Compiled functions are cached on disk (numba's cache beside this file, or its user-wide
 cache where that is read-only): the first import in a fresh install compiles them, a few
@@ -35,8 +39,8 @@ def electrode_section(G_ss, G_f, G_s, C_f, C_s, R, voltage, length, level_of_run
     C_k dv_k/dt = G_k (V_sec - v_k); A's eigenvalues lam (real and distinct) and spectral
     projectors P_j = (A - lam_other I) / (lam_j - lam_other) give exp(A s) = sum_j
     exp(lam_j s) P_j; both capacitors charge toward x_ss = V / (1 + R G_ss). Per run the
-    transition over one sample, then section_response's recurrence, and the run's current
-    as the exponential sum I(s) = d V + e . x_ss + sum_j (e . P_j (x_start - x_ss))
+    transition over one sample, then the recurrence, and the run's current as the
+    exponential sum I(s) = d V + e . x_ss + sum_j (e . P_j (x_start - x_ss))
     exp(lam_j s).
 
     Returns (bad, states (2, n + 1), current (n,), polymer voltage (n,), and the current's
@@ -111,45 +115,10 @@ def electrode_section(G_ss, G_f, G_s, C_f, C_s, R, voltage, length, level_of_run
 
 
 @njit(cache=True)
-def section_response(transition, x_ss, length, x0, voltage, current_gain, current_state,
-                     polymer_gain, polymer_state):
-    """An electrode section over each sample of run r: its capacitor voltages x move as
-    x -> x_ss[r] + transition[:, :, r] (x - x_ss[r]) (both charge toward the same x_ss);
-    its current is d V + e . x and its polymer voltage v V + w . x.
-
-    transition (2, 2, R) the exact transition over one sample period at run r's |V|,
-    x_ss (R,) the steady capacitor voltage [V], length (R,) samples per run, x0 (2,) [V];
-    voltage (R,) [V], current_gain d (R,) [S], current_state e (2, R) [S], polymer_gain
-    v (R,), polymer_state w (2, R). Returns the states (2, n + 1) at every sample and after
-    the last [V], the current (n,) [A] and the polymer voltage (n,) [V] at every sample."""
-    n = length.sum()
-    states = np.empty((2, n + 1))
-    current = np.empty(n)
-    polymer = np.empty(n)
-    a0, a1 = x0[0], x0[1]
-    k = 0
-    for r in range(length.size):
-        p00, p01 = transition[0, 0, r], transition[0, 1, r]
-        p10, p11 = transition[1, 0, r], transition[1, 1, r]
-        steady, v = x_ss[r], voltage[r]
-        for _ in range(length[r]):
-            states[0, k], states[1, k] = a0, a1
-            current[k] = current_gain[r] * v + current_state[0, r] * a0 \
-                + current_state[1, r] * a1
-            polymer[k] = polymer_gain[r] * v + polymer_state[0, r] * a0 \
-                + polymer_state[1, r] * a1
-            d0, d1 = a0 - steady, a1 - steady
-            a0 = steady + p00 * d0 + p01 * d1
-            a1 = steady + p10 * d0 + p11 * d1
-            k += 1
-    states[0, k], states[1, k] = a0, a1
-    return states, current, polymer
-
-
-@njit(cache=True)
 def _exp_convolution(a, b, h):
-    """lti.exp_convolution for scalars: the integral over [0, h] of exp(a (h - s))
-    exp(b s), as exp(max(a, b) h) (1 - exp(-|a - b| h)) / |a - b| (nothing overflows)."""
+    """The integral over [0, h] of exp(a (h - s)) exp(b s), as exp(max(a, b) h)
+    (1 - exp(-|a - b| h)) / |a - b|: nothing overflows for long intervals, and a == b (the
+    limit h exp(a h)) is filled in."""
     gap = abs(a - b)
     ratio = -math.expm1(-gap * h) / gap if gap != 0.0 else h
     return ratio * math.exp(max(a, b) * h)

@@ -12,7 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .lti import exprel
+
+def exprel(x: np.ndarray) -> np.ndarray:
+    """(exp(x) - 1) / x, 1 at x = 0; accurate for every x because expm1 is (and several
+    times faster than scipy.special.exprel)."""
+    x = np.asarray(x, dtype=float)
+    return np.divide(np.expm1(x), x, out=np.ones_like(x), where=x != 0.0)
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ fixed cost (~0.7 ms of small-array overhead) dominates a closed loop at 10-1000 
 advances the same blocks over one held sample with Python floats (~0.1 ms). The physics is
 not repeated: element values come from the components themselves (`ElectrodeSection.elements`,
 `steady_conductivity`, `Coupling.coefficients`, `Beam`); only the two-state exact step of
-lti.py/runs.py is written out here for scalars (tested equal to `Plant.simulate`).
+kernels.py/runs.py is written out here for scalars (tested equal to `Plant.simulate`).
 """
 from dataclasses import dataclass
 import math
@@ -51,7 +51,8 @@ def _project(P, x0, x1):
 
 
 def _conv(a, b, h):
-    """Integral over [0, h] of exp(a (h - s)) exp(b s) (lti.exp_convolution for floats)."""
+    """Integral over [0, h] of exp(a (h - s)) exp(b s) (kernels._exp_convolution, in plain
+    Python)."""
     gap = abs(a - b)
     ratio = h if gap == 0.0 else -math.expm1(-gap * h) / gap
     return ratio * math.exp(max(a, b) * h)
