@@ -7,12 +7,13 @@ alone); the columns of a Jacobian are always many and alike, so a fit's evaluati
 shared evenly, and the fit ends as it would in one process: the same points, the same
 arithmetic."""
 from concurrent.futures import ProcessPoolExecutor
+import importlib
 import multiprocessing
 import os
 import pickle
 import threading
 import time
-from typing import Callable, Iterator, List, Optional
+from typing import Callable, Iterator, List, Optional, Sequence
 
 from threadpoolctl import threadpool_limits
 
@@ -59,6 +60,15 @@ def _end_with(opener_pid: int, period_s: float = 1.0):
     threading.Thread(target=watch, name='end-with-opener', daemon=True).start()
 
 
+def _import(modules) -> None:
+    """Import each module; 'module:function' also calls the function (a warm-up)."""
+    for name in modules:
+        module, _, function = name.partition(':')
+        loaded = importlib.import_module(module)
+        if function:
+            getattr(loaded, function)()
+
+
 # In a worker: the function of the fit whose differences it takes now, by token. A fit's
 # stages run one after another, so one is kept.
 _SENT = {}
@@ -89,13 +99,19 @@ class Workers:
 
     BLAS_THREADS = ('OMP_NUM_THREADS', 'OPENBLAS_NUM_THREADS', 'MKL_NUM_THREADS')
 
-    def __init__(self, workers: Optional[int] = None):
+    def __init__(self, workers: Optional[int] = None, preload: Sequence[str] = ()):
+        """`preload`: modules the workers import as soon as they start (while this
+        process sets its work up), not on their first task: importing the fits' modules
+        takes seconds (scipy.optimize, numba); 'module:function' also calls the function
+        (ipmc_sim.model.kernels:load_all loads the compiled kernels)."""
         self.workers = max(1, int(default_workers() if workers is None else workers))
+        self.preload = tuple(preload)
         self.pool = None
         self.saved = {}
         self.blas_limit = None
         self._sent = None          # (owner, function, token, payload) last sent
         self._tokens = 0
+        self._warming = []         # the preload tasks
 
     def __enter__(self):
         if self.workers > 1:
@@ -105,6 +121,11 @@ class Workers:
                                             mp_context=multiprocessing.get_context('forkserver'),
                                             initializer=_end_with, initargs=(os.getpid(),))
             self.blas_limit = threadpool_limits(limits=1, user_api='blas')
+            if self.preload:
+                # One task per worker, each starting its process (the pool starts them as
+                # tasks come); nothing waits for them.
+                self._warming = [self.pool.submit(_import, self.preload)
+                                 for _ in range(self.workers)]
         return self
 
     def __exit__(self, *exc):
@@ -146,7 +167,9 @@ class Workers:
         # two processes as on one.
         points = list(points)
         shares = min(self.workers, len(points))
-        if shares <= 1:
+        # Until the workers have started and imported what they preload (seconds), this
+        # process takes the points alone rather than wait for them.
+        if shares <= 1 or not all(f.done() for f in self._warming):
             return [function(x) for x in points]
         token, payload = self._payload_of(function)
         bounds = [round(k * len(points) / shares) for k in range(shares + 1)]

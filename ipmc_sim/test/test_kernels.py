@@ -77,3 +77,11 @@ def test_runs_of_a_held_series():
     np.testing.assert_array_equal(runs.levels_v[runs.level_of_run], np.abs(runs.voltage))
     assert runs.levels_v.size == 2
     np.testing.assert_array_equal(runs.per_sample(runs.voltage), v)
+
+
+def test_the_second_order_filter_is_scipys_lfilter():
+    from scipy.signal import lfilter
+    x = np.random.default_rng(4).normal(size=500).cumsum()
+    b, a = np.array([0.02, 0.05, 0.01]), np.array([1.0, -1.6, 0.68])
+    np.testing.assert_allclose(kernels.second_order_filter(b, a, x), lfilter(b, a, x),
+                               rtol=1e-13, atol=1e-13)

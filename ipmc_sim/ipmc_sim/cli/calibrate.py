@@ -104,7 +104,8 @@ def _main(argv) -> int:
         models = _through(_models(args.recording, taken), held)
         holdout = _through(_models(args.holdout, taken), held)
         output_folder(args.out, check_only=True)       # before minutes of fitting
-        with Workers(args.workers) as pool:
+        with Workers(args.workers, preload=(
+                'ipmc_sim.calibration.fit', 'ipmc_sim.model.kernels:load_all')) as pool:
             result = calibrate(models, initial, holdout, max_evaluations=args.max_evaluations,
                                differences=pool.differences,
                                progress=Progress('calibrate', enabled=not args.quiet))

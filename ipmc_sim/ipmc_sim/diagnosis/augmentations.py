@@ -7,11 +7,11 @@ from dataclasses import dataclass
 from typing import Callable, Dict, Optional, Tuple
 
 import numpy as np
-from scipy.signal import lfilter
 
 from ..model.driver import current_limited_input, dead_band
 from ..model.dynamics import BeamMode
 from ..model.electrolysis import faradaic_current
+from ..model.kernels import second_order_filter
 from .nominal import NominalRun
 
 
@@ -203,7 +203,7 @@ def _beam_inertia(run: NominalRun, p) -> Dict[str, np.ndarray]:
     a = np.array([1.0, -np.trace(phi), np.linalg.det(phi)])
     b = _beam_numerator(phi, g0, g1)
     y0 = quasi_static[0]
-    out = lfilter(b, a, quasi_static - y0) + y0
+    out = second_order_filter(b, a, quasi_static - y0) + y0
     return {'displacement_m': out}
 
 

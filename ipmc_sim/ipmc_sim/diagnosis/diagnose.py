@@ -406,7 +406,7 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
     models = list(models)
     train = {m.name: block_mask(m.recording.time_s, block_s) for m in models}
     held = {m.name: ~train[m.name] for m in models}
-    with Workers(workers) as pool:
+    with Workers(workers, preload=(__name__, 'ipmc_sim.model.kernels:load_all')) as pool:
         cal = calibrate([_masked(m, train[m.name]) for m in models], initial,
                         max_evaluations=STAGE_EVALUATIONS, differences=pool.differences,
                         progress=progress.within('nominal calibration'))

@@ -16,7 +16,7 @@ import math
 from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
-from scipy.stats import chi2
+from scipy.special import chdtri
 
 MAX_LAG = 20
 CONFIDENCE = 0.999          # of the portmanteau tests: a false alarm once in 1000 channels
@@ -165,11 +165,11 @@ def test_channel(segments: Sequence[Segment], noise_rms: float, max_lag: int = M
     """Every test on the held-out residual of one channel. `noise_rms`: what the residual
     would be were the model right (the training residual's RMS) [channel unit]."""
     auto, cross, n = _correlations(segments, max_lag)
-    z = float(np.sqrt(chi2.ppf(CONFIDENCE, 1)))
+    z = float(np.sqrt(chdtri(1, 1.0 - CONFIDENCE)))
     ljung = float(n * (n + 2) * np.sum(auto ** 2 / (n - np.arange(1, max_lag + 1))))
     cross_box = float(n * np.sum(cross ** 2))
-    limit_auto = float(chi2.ppf(CONFIDENCE, max_lag))
-    limit_cross = float(chi2.ppf(CONFIDENCE, max_lag + 1))
+    limit_auto = float(chdtri(max_lag, 1.0 - CONFIDENCE))
+    limit_cross = float(chdtri(max_lag + 1, 1.0 - CONFIDENCE))
     residual = np.concatenate([s.residual for s in segments])
     return ChannelTest(samples=n, rms=float(np.sqrt(np.mean(residual ** 2))),
                        autocorrelation=list(map(float, auto)),

@@ -239,3 +239,28 @@ def displacement_at_x(moment, segment_m, segments, rigidity, x_m):
             y0, y1 = ys[count - 1], ys[count]
             out[k] = y0 + (y1 - y0) * (x_m - x0) / (x1 - x0)
     return out
+
+
+@njit(cache=True)
+def second_order_filter(b, a, x):
+    """y = lfilter(b, a, x) for a second-order section with a[0] = 1 (scipy.signal's
+    direct form II transposed, the same operations in the same order), from rest."""
+    y = np.empty(x.size)
+    z0 = z1 = 0.0
+    for k in range(x.size):
+        y[k] = z0 + b[0] * x[k]
+        z0 = z1 + b[1] * x[k] - a[1] * y[k]
+        z1 = b[2] * x[k] - a[2] * y[k]
+    return y
+
+
+def load_all() -> None:
+    """Load every kernel's compiled code (from numba's cache, or compiled on a first
+    install) by a call on tiny inputs of the model's types: the first call of each
+    otherwise pays for it, in each worker process a fit starts (about half a second)."""
+    one, ones = np.ones(1), np.ones(1, dtype=np.int64)
+    electrode_section(one, one, one, one, one, 1.0, one, ones, ones * 0, 0.1, np.zeros(2))
+    coupling_response(-np.ones((2, 1)), np.ones((2, 1)), one, np.ones((2, 1)),
+                      -np.ones((2, 1)), ones, ones * 0, 0.1, np.zeros(2))
+    displacement_at_x(one * 1e-9, 1e-3, 3, 1.0, 1e-3)
+    second_order_filter(np.ones(3), np.ones(3), one)
