@@ -1,8 +1,8 @@
 """Benchmark: calibration on recordings of strips whose parameters are known.
 
 From one run: 5 parameter sets, each Table 2.2 with every entry (each slope and intercept
-apart) scaled by a random factor in [0.8, 1.25] (ipmc_sim.calibration.synthetic). For each:
-free and blocked 60 s steps from rest at 1, 2 and 3 V, and a +/-3 V 0.1 Hz sine held out,
+apart) scaled by a random factor in [0.8, 1.25] (ipmc_identification.calibration.synthetic).
+For each: free and blocked 60 s steps from rest at 1, 2 and 3 V, and a +/-3 V 0.1 Hz sine held out,
 at 100 Hz, with the rig's noise (laser 3 um resolution and 1 um rms, current 0.2 mA rms,
 force 2 mgf rms), on the 24 mm identification sample; also held out, Fig. 2.12's check,
 2 V steps of the same material cut 30 and 35 mm long. Calibration starts from Table 2.2.
@@ -31,22 +31,22 @@ import time
 import numpy as np
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-for pkg in ('ipmc_common', 'ipmc_recordings', 'ipmc_sim'):
+for pkg in ('ipmc_common', 'ipmc_recordings', 'ipmc_sim', 'ipmc_identification'):
     sys.path.insert(0, str(REPO / pkg))
 
 from machine import Phase, require_idle  # noqa: E402
 
 from ipmc_common.geometry import Geometry  # noqa: E402
+from ipmc_common.parallel import Workers  # noqa: E402
 from ipmc_common.progress import Progress  # noqa: E402
-from ipmc_sim.calibration.fit import calibrate, relative_errors  # noqa: E402
-from ipmc_sim.calibration.predictions import RecordingModel  # noqa: E402
-from ipmc_sim.calibration.synthetic import (  # noqa: E402
+from ipmc_identification.calibration.fit import calibrate, relative_errors  # noqa: E402
+from ipmc_identification.calibration.predictions import RecordingModel  # noqa: E402
+from ipmc_identification.calibration.synthetic import (  # noqa: E402
     scaled_parameters,  # noqa: E402
     step_recordings,
     synthetic_recording,
 )
 from ipmc_sim.model.parameters import load_parameters  # noqa: E402
-from ipmc_sim.parallel import Workers  # noqa: E402
 
 SAMPLE = Geometry(0.024, 0.005, 0.010, 0.0007)
 LASER_M = 0.017

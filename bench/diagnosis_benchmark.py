@@ -50,7 +50,8 @@ import time
 import numpy as np
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-for pkg in ('ipmc_common', 'ipmc_recordings', 'ipmc_sim', 'ipmc_control'):
+for pkg in ('ipmc_common', 'ipmc_recordings', 'ipmc_sim', 'ipmc_identification',
+            'ipmc_control'):
     sys.path.insert(0, str(REPO / pkg))
 
 from ipmc_recordings.recording import Recording, RecordingInfo  # noqa: E402
@@ -59,13 +60,13 @@ from machine import Phase, require_idle  # noqa: E402
 from ipmc_common.geometry import Geometry  # noqa: E402
 from ipmc_common.progress import Progress  # noqa: E402
 from ipmc_control.pid import Gains, Pid, PidConfig  # noqa: E402
-from ipmc_sim.calibration.predictions import RecordingModel  # noqa: E402
-from ipmc_sim.calibration.synthetic import (  # noqa: E402
+from ipmc_identification.calibration.predictions import RecordingModel  # noqa: E402
+from ipmc_identification.calibration.synthetic import (  # noqa: E402
     RigNoise,
     scaled_parameters,
     synthetic_recording,  # noqa: E402
 )
-from ipmc_sim.diagnosis.diagnose import diagnose  # noqa: E402
+from ipmc_identification.diagnosis.diagnose import diagnose  # noqa: E402
 from ipmc_sim.model.dynamics import BeamMode, ReadingPath  # noqa: E402
 from ipmc_sim.model.parameters import load_parameters  # noqa: E402
 from ipmc_sim.model.plant import Plant  # noqa: E402

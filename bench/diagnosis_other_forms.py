@@ -58,7 +58,7 @@ import numpy as np
 
 from ipmc_common.geometry import Geometry
 from ipmc_common.progress import Progress
-from ipmc_sim.calibration.predictions import RecordingModel
+from ipmc_identification.calibration.predictions import RecordingModel
 from ipmc_sim.model.parameters import load_parameters
 
 OTHER_STRIP = Geometry(0.030, 0.005, 0.008, 0.00025)
@@ -203,8 +203,8 @@ def run_case(name, number, folder: pathlib.Path):
         write_csv_recording(model.recording, stem)
         args += ['--recording', str(stem)]
     t0 = time.perf_counter()
-    done = subprocess.run([str(REPO / 'ros2_ws' / 'run.sh'), 'ipmc_sim', 'diagnose', *args,
-                           '--out', str(folder / 'diagnosis'), '--quiet'], cwd=REPO,
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'run.sh'), 'ipmc_identification', 'diagnose',
+                           *args, '--out', str(folder / 'diagnosis'), '--quiet'], cwd=REPO,
                           capture_output=True, text=True)
     wall = time.perf_counter() - t0
     if done.returncode != 0:

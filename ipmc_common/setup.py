@@ -15,7 +15,8 @@ setup(
     maintainer='IPMC toolkit maintainers',
     maintainer_email='maintainers@ipmc-toolkit.org',
     description='What every IPMC node and tool shares: errors, parameter files, settings '
-                'tables, node runner, QoS and message builders.',
+                'tables, node runner, QoS and message builders, the process pool for fits '
+                'and progress lines.',
     license='Apache-2.0',
     entry_points={'console_scripts': [
         'config_files = ipmc_common.cli.config_files:main',

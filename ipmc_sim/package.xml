@@ -11,13 +11,11 @@
   <exec_depend>ipmc_common</exec_depend>
   <exec_depend>ipmc_interfaces</exec_depend>
   <exec_depend>ipmc_driver</exec_depend>
-  <exec_depend>ipmc_recordings</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-threadpoolctl</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 

@@ -20,8 +20,6 @@ setup(
         'console_scripts': [
             'simulate = ipmc_sim.cli.simulate:main',
             'model_figures = ipmc_sim.cli.model_figures:main',
-            'calibrate = ipmc_sim.cli.calibrate:main',
-            'diagnose = ipmc_sim.cli.diagnose:main',
             'plant_sim = ipmc_sim.nodes.plant_node:main',
             'device_emulator = ipmc_sim.device_emulator:main',
         ],

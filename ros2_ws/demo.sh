@@ -30,7 +30,7 @@ holdout=()
 for bag in "$OUT"/tune/bags/*/; do holdout+=(--holdout "$bag"); done
 recordings=()
 for bag in "$OUT"/gs_vs_pid/bags/*/; do recordings+=(--recording "$bag"); done
-"$WS/run.sh" ipmc_sim calibrate "${recordings[@]}" "${holdout[@]}" --out "$OUT/calibration" \
+"$WS/run.sh" ipmc_identification calibrate "${recordings[@]}" "${holdout[@]}" --out "$OUT/calibration" \
     --initial "$REPO/config/materials/nafion_pt_chapter_rig.yaml"   # the rig's own material
 echo
 echo "demo: tuning   $OUT/tune/tuning.json, $OUT/tune/tuning.png (bags in $OUT/tune/bags)"

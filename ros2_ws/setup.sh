@@ -8,7 +8,7 @@ set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(cd "$WS/.." && pwd)"
 VENV="$WS/.venv"
-PACKAGES=(ipmc_interfaces ipmc_common ipmc_recordings ipmc_driver ipmc_sim ipmc_control)
+PACKAGES=(ipmc_interfaces ipmc_common ipmc_recordings ipmc_driver ipmc_sim ipmc_identification ipmc_control)
 PYTHON="${IPMC_PYTHON:-python3}"
 
 say() { printf '[setup] %s\n' "$*" >&2; }

@@ -13,7 +13,8 @@ import re
 import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-PACKAGES = ('ipmc_common', 'ipmc_recordings', 'ipmc_sim', 'ipmc_driver', 'ipmc_control')
+PACKAGES = ('ipmc_common', 'ipmc_recordings', 'ipmc_sim', 'ipmc_identification', 'ipmc_driver',
+            'ipmc_control')
 
 # Modules that talk to ROS, by path under REPO.
 ROS_FACING = {

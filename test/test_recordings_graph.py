@@ -161,7 +161,7 @@ def test_a_live_closed_loop_bag_calibrates_with_what_it_cannot_tell_named(live_r
     # invented.
     _, result = live_run
     material = REPO / 'config' / 'materials' / 'nafion_pt_chapter_rig.yaml'
-    done = run('ipmc_sim', 'calibrate', '--recording', result['bag_path'], '--out',
+    done = run('ipmc_identification', 'calibrate', '--recording', result['bag_path'], '--out',
                str(tmp_path / 'cal'), '--initial', str(material))
     assert done.returncode == 0, done.stderr
     document = json.loads((tmp_path / 'cal' / 'calibration.json').read_text())

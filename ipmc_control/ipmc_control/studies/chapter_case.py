@@ -34,10 +34,10 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ipmc_common.checks import check_choice, check_range
+from ipmc_common.parallel import Workers
 from ipmc_common.parameter_files import section
 from ipmc_sim.model.augmented import load_model
 from ipmc_sim.model.parameters import TRANSPORT_EXPONENT_RANGE
-from ipmc_sim.parallel import Workers
 from ipmc_sim.rig import RIG_DEFAULTS, RIG_SETTINGS, rig_from_plant_section
 
 from ..chapter import GS_VS_PID, TABLE_2_3

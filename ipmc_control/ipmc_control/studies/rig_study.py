@@ -18,8 +18,8 @@ from dataclasses import dataclass, replace
 from typing import Callable, Dict, List
 
 from ipmc_common.checks import check_choice, check_range
+from ipmc_common.parallel import Workers
 from ipmc_common.parameter_files import section
-from ipmc_sim.parallel import Workers
 from ipmc_sim.rig import PLANT_NODE_SETTINGS, RIG_SETTINGS, rig_from_plant_section
 
 from ..closed_loop import loop_runner

@@ -3,7 +3,7 @@
 `diagnose` writes a model file: the calibrated Table 2.2 entries and an `augmentations:`
 list, each `{name, variant, parameters, std_error}`. The simulated rig (plant_sim, the
 device emulator, the offline studies) applies them here, with the same equations as the
-diagnosis library fits (ipmc_sim/diagnosis/augmentations.py, which works on whole
+diagnosis library fits (ipmc_identification/diagnosis/augmentations.py, on whole
 recordings; tests hold the two equal):
 
 * dehydration_drift: the stress times g(t) = g0 - r tau (1 - exp(-t / tau)), t the rig's

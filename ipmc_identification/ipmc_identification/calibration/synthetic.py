@@ -11,11 +11,10 @@ from ipmc_recordings.recording import Recording, RecordingInfo
 import numpy as np
 
 from ipmc_common.geometry import Geometry
-
-from ..model.errors import ModelError
-from ..model.parameters import LinearInVoltage, MaterialParameters
-from ..model.plant import Plant
-from ..model.sensor import LaserSensor
+from ipmc_sim.model.errors import ModelError
+from ipmc_sim.model.parameters import LinearInVoltage, MaterialParameters
+from ipmc_sim.model.plant import Plant
+from ipmc_sim.model.sensor import LaserSensor
 
 GRAM_FORCE_N = 9.80665e-3
 

@@ -12,10 +12,14 @@ import pytest
 import yaml
 
 from ipmc_common.geometry import Geometry
-from ipmc_sim.calibration.predictions import RecordingModel
-from ipmc_sim.calibration.synthetic import RigNoise, scaled_parameters, synthetic_recording
-from ipmc_sim.diagnosis.augmentations import LIBRARY
-from ipmc_sim.diagnosis.diagnose import (
+from ipmc_identification.calibration.predictions import RecordingModel
+from ipmc_identification.calibration.synthetic import (
+    RigNoise,
+    scaled_parameters,
+    synthetic_recording,
+)
+from ipmc_identification.diagnosis.augmentations import LIBRARY
+from ipmc_identification.diagnosis.diagnose import (
     ALWAYS_REFITTED,
     MAX_REFITS,
     NOISE_RATIO,
@@ -188,7 +192,7 @@ def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path, capsy
     models = recordings(strip, np.random.default_rng(3), weaker_down)
     for m in models:
         write_csv_recording(m.recording, tmp_path / m.name)
-    from ipmc_sim.cli import diagnose as cli
+    from ipmc_identification.cli import diagnose as cli
     out = tmp_path / 'diagnosis'
     args = sum((['--recording', str(tmp_path / m.name)] for m in models), [])
     assert cli.main(args + ['--out', str(out)]) == 0
@@ -271,7 +275,7 @@ def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path, capsy
 
 
 def test_bad_input_is_refused_before_anything_runs(tmp_path, capsys):
-    from ipmc_sim.cli import diagnose as cli
+    from ipmc_identification.cli import diagnose as cli
     assert cli.main(['--recording', str(tmp_path / 'none'), '--out',
                      str(tmp_path / 'out')]) == 2
     assert 'is neither an experiment bag' in capsys.readouterr().err

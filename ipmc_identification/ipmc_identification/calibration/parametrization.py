@@ -17,7 +17,7 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
-from ..model.parameters import LinearInVoltage, MaterialParameters
+from ipmc_sim.model.parameters import LinearInVoltage, MaterialParameters
 
 # Table 2.2's entries by the material file's keys, with the MaterialParameters field.
 SCALARS = {'R_S_ohm_per_square': 'sheet_resistance_ohm_per_square',

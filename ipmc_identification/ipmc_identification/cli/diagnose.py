@@ -6,7 +6,7 @@
 PATH: a bag or a CSV recording (NAME); all of one strip. The recordings are split in time
 (blocks of S seconds, even ones to train, odd ones held out), the model calibrated on the
 training blocks, its held-out residual tested, every augmentation of the library fitted
-and scored held out (ipmc_sim.diagnosis). Writes DIR/diagnosis.json, DIR/report.md,
+and scored held out (ipmc_identification.diagnosis). Writes DIR/diagnosis.json, DIR/report.md,
 DIR/model.yaml (the calibrated parameters and the chosen augmentation),
 DIR/parameters.yaml (the calibrated parameters alone) and PNGs, all at once. Exit 0 on any
 verdict, 2 on bad input (nothing written), 1 on an internal failure. The candidates are
@@ -22,12 +22,13 @@ from ipmc_recordings.bags import BagError
 from ipmc_common.errors import IpmcError
 from ipmc_common.output import output_folder, writes_reported
 from ipmc_common.progress import Progress
+from ipmc_sim.model.parameters import load_parameters
+from ipmc_sim.report import OutputFolder
 
 from ..diagnosis.diagnose import BLOCK_S, diagnose
 from ..diagnosis.report import write_diagnosis
-from ..model.parameters import load_parameters
-from ..report import OutputFolder
-from .calibrate import DEFAULT_INITIAL, _models
+from .calibrate import DEFAULT_INITIAL
+from .recordings import recording_models
 
 
 def _main(argv) -> int:
@@ -52,7 +53,7 @@ def _main(argv) -> int:
         if args.workers is not None and not 1 <= args.workers <= 64:
             raise BagError(f"'--workers' must be in [1, 64], got {args.workers}")
         initial = load_parameters(args.parameters)
-        models = _models(args.recording, set())
+        models = recording_models(args.recording, set(), 'diagnose')
         output_folder(args.out, check_only=True)
     except (IpmcError, BagError) as err:
         print(f'diagnose: {err}', file=sys.stderr)

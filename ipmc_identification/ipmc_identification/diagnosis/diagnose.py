@@ -2,8 +2,8 @@
 
 1. Split every recording in time into blocks of BLOCK_S seconds: even blocks train, odd
    blocks are held out (every regime the recordings visit is in both halves).
-2. Calibrate the nominal model on the training blocks (ipmc_sim.calibration): a strip whose
-   parameters merely differ from the initial file's is not a mismatch.
+2. Calibrate the nominal model on the training blocks (ipmc_identification.calibration): a
+   strip whose parameters merely differ from the initial file's is not a mismatch.
 3. Test the held-out residual of each channel, in units of the channel's noise (estimated
    from the recording itself, not from the model): whiteness, correlation with the input,
    regime-wise means, located windows (residual_tests).
@@ -23,7 +23,7 @@
    channel as noise), and all refitted ones ranked again. Otherwise `none`, or
    `unexplained` when the nominal residual is not noise.
 
-The fits run on `workers` processes (ipmc_sim.parallel; the recordings and the nominal
+The fits run on `workers` processes (ipmc_common.parallel; the recordings and the nominal
 result are sent to them, nothing is shared): step 4's are independent and shared out
 whole; the calibrations of steps 2 and 5 run one at a time, each sharing out the
 evaluations of its finite-difference Jacobians.
@@ -36,13 +36,13 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
+from ipmc_common.parallel import Workers
 from ipmc_common.progress import Progress
+from ipmc_sim.model.errors import ModelError
+from ipmc_sim.model.parameters import MaterialParameters
 
-from ..calibration.fit import Calibration, Extension, _statistics, calibrate
+from ..calibration.fit import Calibration, Extension, calibrate, fit_statistics
 from ..calibration.predictions import RecordingModel, nrmse
-from ..model.errors import ModelError
-from ..model.parameters import MaterialParameters
-from ..parallel import Workers
 from .augmentations import LIBRARY, Augmentation
 from .nominal import NominalRun
 from .residual_tests import ChannelTest, Segment, test_channel
@@ -308,7 +308,7 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
             if best is None or fit.cost < best.cost:
                 best = fit
         values = _from_x(aug, best.x)
-        std = _physical_std(aug, values, _statistics(best.jac, best.fun)[0])
+        std = _physical_std(aug, values, fit_statistics(best.jac, best.fun)[0])
         predicted, chi2_train = predictions_at(values), float(2 * best.cost)
     else:
         # Not fitted (the fit would only run to no effect): scored at its initial values,

@@ -7,13 +7,14 @@ from typing import Dict, Optional
 
 import numpy as np
 
+from ipmc_sim.model.coupling import coupling_input
+from ipmc_sim.model.parameters import MaterialParameters
+from ipmc_sim.model.plant import Plant
+from ipmc_sim.model.runs import Runs
+from ipmc_sim.model.segments import ExponentialSegments
+from ipmc_sim.model.sensor import LaserSensor
+
 from ..calibration.predictions import BlockedForceTable, RecordingModel, current_as_sampled
-from ..model.coupling import coupling_input
-from ..model.parameters import MaterialParameters
-from ..model.plant import Plant
-from ..model.runs import Runs
-from ..model.segments import ExponentialSegments
-from ..model.sensor import LaserSensor
 
 
 @dataclass

@@ -24,10 +24,10 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ipmc_common.progress import Progress
+from ipmc_sim.model.coupling import Coupling
+from ipmc_sim.model.errors import ConfigError, ModelError
+from ipmc_sim.model.parameters import MaterialParameters
 
-from ..model.coupling import Coupling
-from ..model.errors import ConfigError, ModelError
-from ..model.parameters import MaterialParameters
 from .parametrization import CIRCUIT, COUPLING, STIFFNESS, Parametrization
 from .predictions import BlockedForceTable, RecordingModel, nrmse
 
@@ -270,7 +270,7 @@ def _solve(objective: Objective, x0, bounds, max_evaluations, differences=None,
                          x_scale=1.0, max_nfev=iterations, xtol=1e-10, ftol=FTOL, gtol=1e-10)
 
 
-def _statistics(J: np.ndarray, residual: np.ndarray):
+def fit_statistics(J: np.ndarray, residual: np.ndarray):
     """Standard errors and correlations from the Jacobian at the optimum.
 
     The columns are scaled to unit length first: channels weighted by their noise can make
@@ -397,7 +397,7 @@ def calibrate(models: Sequence[RecordingModel], initial: MaterialParameters,
             J, columns = J[:, [columns.index(i) for i in free]], list(free)
         norms = np.linalg.norm(J, axis=0)
         unseen = [free[j] for j in np.flatnonzero(norms <= ZERO_COLUMN)]
-        std_free, corr = _statistics(J, residual)
+        std_free, corr = fit_statistics(J, residual)
         stats_of = list(free)
         if unseen:
             for i in unseen:

@@ -13,10 +13,10 @@ import yaml
 
 from ipmc_common.errors import ConfigError
 from ipmc_common.geometry import Geometry
+from ipmc_identification.calibration.predictions import RecordingModel
+from ipmc_identification.diagnosis.augmentations import LIBRARY
+from ipmc_identification.diagnosis.nominal import NominalRun
 from ipmc_sim import inputs
-from ipmc_sim.calibration.predictions import RecordingModel
-from ipmc_sim.diagnosis.augmentations import LIBRARY
-from ipmc_sim.diagnosis.nominal import NominalRun
 from ipmc_sim.model.augmented import (
     OPTIONAL,
     AugmentationEntry,

@@ -1,5 +1,6 @@
-"""Worker processes for fits: whole independent fits (Workers.map), or the points of one
-fit's finite-difference Jacobians (Workers.differences, for calibration.fit).
+"""Worker processes for fits (pure): whole independent fits or runs (Workers.map: the
+diagnosis's candidates, ipmc_control's studies), or the points of one fit's
+finite-difference Jacobians (Workers.differences, for ipmc_identification's calibration).
 
 One long fit among a few short ones leaves a core idle when whole fits are shared out
 (a diagnose case refitting three candidates on two cores waits 60 s for the longest,

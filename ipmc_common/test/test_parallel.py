@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from ipmc_sim.parallel import Workers
+from ipmc_common.parallel import Workers
 
 
 def test_map_and_imap_give_each_task_s_result_in_order_in_workers_and_alone():
@@ -52,7 +52,7 @@ def test_differences_give_every_point_in_order_this_process_taking_a_share():
 
 SLEEPER = '''
 import os, sys, time
-from ipmc_sim.parallel import Workers
+from ipmc_common.parallel import Workers
 
 def nap(path):
     with open(path, 'w') as f:

@@ -6,7 +6,7 @@
 PATH is an experiment bag (live or imported) or a CSV recording (NAME). Free recordings give
 current and laser displacement, blocked ones current and force: the circuit is fitted on
 the currents, the coupling on the forces, E on the displacements, then all jointly
-(ipmc_sim.calibration.fit). The model's input is the voltage recorded at the strip, the
+(ipmc_identification.calibration.fit). The model's input is the voltage recorded at the strip, the
 command where that is all a recording has, so closed-loop recordings serve too. --holdout
 recordings (any geometry: the 30 and 35 mm samples of Fig. 2.12) are predicted with the
 result, not fitted. An initial model file's driver_dead_band and sensor_delay are held:
@@ -23,18 +23,17 @@ from dataclasses import replace
 import sys
 
 from ipmc_recordings.bags import BagError
-from ipmc_recordings.loading import load_recording
 
 from ipmc_common.errors import ConfigError, IpmcError
 from ipmc_common.output import output_folder, writes_reported
+from ipmc_common.parallel import Workers
 from ipmc_common.progress import Progress
+from ipmc_sim.model.augmented import SampleAugmentations, load_model
+from ipmc_sim.report import OutputFolder
 
 from ..calibration.fit import calibrate
-from ..calibration.predictions import RecordingModel
 from ..calibration.report import write_calibration
-from ..model.augmented import SampleAugmentations, load_model
-from ..parallel import Workers
-from ..report import OutputFolder
+from .recordings import recording_models
 
 DEFAULT_INITIAL = 'config/materials/nafion_pt_table_2_2.yaml'
 # Augmentations of an initial model file that calibrate holds: what stands between the
@@ -61,18 +60,6 @@ def _through(models, held):
                     reading_delay_s=extra.sensor_delay_s) for m in models]
 
 
-def _models(paths, taken):
-    out = []
-    for path in paths:
-        recording, name, warnings = load_recording(path)
-        for warning in warnings:
-            print(f'calibrate: {warning}', file=sys.stderr)
-        unique, n = name, 2
-        while unique in taken:
-            unique, n = f'{name}_{n}', n + 1
-        taken.add(unique)
-        out.append(RecordingModel.of(unique, recording))
-    return out
 
 
 def _main(argv) -> int:
@@ -101,11 +88,11 @@ def _main(argv) -> int:
         initial, held = load_model(args.initial)
         held = _held(held, args.initial)
         taken = set()
-        models = _through(_models(args.recording, taken), held)
-        holdout = _through(_models(args.holdout, taken), held)
+        models = _through(recording_models(args.recording, taken, 'calibrate'), held)
+        holdout = _through(recording_models(args.holdout, taken, 'calibrate'), held)
         output_folder(args.out, check_only=True)       # before minutes of fitting
         with Workers(args.workers, preload=(
-                'ipmc_sim.calibration.fit', 'ipmc_sim.model.kernels:load_all')) as pool:
+                'ipmc_identification.calibration.fit', 'ipmc_sim.model.kernels:load_all')) as pool:
             result = calibrate(models, initial, holdout, max_evaluations=args.max_evaluations,
                                differences=pool.differences,
                                progress=Progress('calibrate', enabled=not args.quiet))

@@ -20,12 +20,11 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ipmc_common.errors import ConfigError
-
-from ..model.beam import Beam
-from ..model.dynamics import BeamMode, ReadingPath
-from ..model.parameters import MaterialParameters
-from ..model.plant import Plant
-from ..model.sensor import LaserSensor
+from ipmc_sim.model.beam import Beam
+from ipmc_sim.model.dynamics import BeamMode, ReadingPath
+from ipmc_sim.model.parameters import MaterialParameters
+from ipmc_sim.model.plant import Plant
+from ipmc_sim.model.sensor import LaserSensor
 
 CHANNELS = ('current_a', 'force_n', 'displacement_m')
 CHANNEL_OF_CONDITION = {'free': ('current_a', 'displacement_m'),

@@ -3,9 +3,9 @@ of structure is caught by the test meant for it, and a closed loop's reaction to
 reading is not taken for a model error."""
 import numpy as np
 
-from ipmc_sim.diagnosis import residual_tests
-from ipmc_sim.diagnosis.diagnose import voltage_that_drove
-from ipmc_sim.diagnosis.residual_tests import Segment
+from ipmc_identification.diagnosis import residual_tests
+from ipmc_identification.diagnosis.diagnose import voltage_that_drove
+from ipmc_identification.diagnosis.residual_tests import Segment
 
 # not imported by name: pytest would collect a name that starts with test_
 residual_tests_of = residual_tests.test_channel

@@ -5,8 +5,9 @@ from typing import Dict
 import numpy as np
 import yaml
 
+from ipmc_sim.model.parameters import parameters_to_mapping
+
 from ..calibration.report import json_number
-from ..model.parameters import parameters_to_mapping
 from .diagnose import Candidate, Diagnosis, why_not_kept
 from .residual_tests import window_list
 

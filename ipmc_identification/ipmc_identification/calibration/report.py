@@ -8,7 +8,8 @@ from typing import Dict
 import numpy as np
 import yaml
 
-from ..model.parameters import parameters_to_mapping
+from ipmc_sim.model.parameters import parameters_to_mapping
+
 from .fit import Calibration
 from .parametrization import LINEAR, SCALARS
 from .predictions import RecordingModel, nrmse
@@ -200,9 +201,9 @@ def write_calibration(cal: Calibration, models, holdout, out, initial_path,
     if held:
         mapping['augmentations'] = document['held_augmentations']
     out.write_text('parameters.yaml',
-                   '# Material parameters calibrated from recordings (ros2_ws/run.sh ipmc_sim '
-                   'calibrate).\n# Entries the recordings could not identify keep their '
-                   'initial values: see calibration.json.\n'
+                   '# Material parameters calibrated from recordings (ros2_ws/run.sh '
+                   'ipmc_identification calibrate).\n# Entries the recordings could not '
+                   'identify keep their initial values: see calibration.json.\n'
                    + yaml.safe_dump(mapping, sort_keys=False))
     out.write_json('calibration.json', document)
     out.write_text('report.md', report_markdown(cal, document, pictures))

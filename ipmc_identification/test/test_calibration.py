@@ -21,13 +21,17 @@ import yaml
 
 from ipmc_common.errors import ConfigError
 from ipmc_common.geometry import Geometry
-from ipmc_sim.calibration.fit import calibrate, forward_differences, relative_errors
-from ipmc_sim.calibration.parametrization import Parametrization, values_at
-from ipmc_sim.calibration.predictions import BlockedForceTable, RecordingModel
-from ipmc_sim.calibration.synthetic import scaled_parameters, step_recordings, synthetic_recording
+from ipmc_common.parallel import Workers
+from ipmc_identification.calibration.fit import calibrate, forward_differences, relative_errors
+from ipmc_identification.calibration.parametrization import Parametrization, values_at
+from ipmc_identification.calibration.predictions import BlockedForceTable, RecordingModel
+from ipmc_identification.calibration.synthetic import (
+    scaled_parameters,
+    step_recordings,
+    synthetic_recording,
+)
 from ipmc_sim.model.parameters import parameters_from_mapping
 from ipmc_sim.model.plant import Plant
-from ipmc_sim.parallel import Workers
 
 SAMPLE = Geometry(0.024, 0.005, 0.010, 0.0007)
 LASER_M = 0.017
@@ -151,7 +155,7 @@ def test_a_closed_loop_like_input_read_before_each_switch_is_fitted_that_way(par
 
 
 def test_the_cli_writes_a_material_file_the_model_loads(known, params, tmp_path, capsys):
-    from ipmc_sim.cli import calibrate as cli
+    from ipmc_identification.cli import calibrate as cli
     truth, recordings, sine, _ = known
     (tmp_path / 'csv').mkdir()
     paths = []
@@ -178,7 +182,7 @@ def test_the_cli_writes_a_material_file_the_model_loads(known, params, tmp_path,
     # The file's numbers are the fit's: the model loaded from it predicts the held-out
     # sine as the report says.
     model = RecordingModel.of('sine', sine)
-    from ipmc_sim.calibration.predictions import nrmse
+    from ipmc_identification.calibration.predictions import nrmse
     predicted = model.predict(fitted)['displacement_m']
     assert nrmse(model.measured['displacement_m'], predicted) == pytest.approx(
         document['recordings']['holdout']['sine']['channels']['displacement_m']['nrmse'],
@@ -196,8 +200,8 @@ def test_a_dead_band_of_the_initial_model_file_is_held_and_written_back(params, 
     # rig does): from a model file with the band, the input passes through it, the fit
     # starts where the truth is and parameters.yaml carries the band. The plain model on the
     # same input misses by far more than the noise.
-    from ipmc_sim.calibration.predictions import nrmse
-    from ipmc_sim.cli import calibrate as cli
+    from ipmc_identification.calibration.predictions import nrmse
+    from ipmc_identification.cli import calibrate as cli
     from ipmc_sim.model.augmented import load_model
     from ipmc_sim.model.driver import dead_band
     from ipmc_sim.model.parameters import parameters_to_mapping
@@ -253,9 +257,9 @@ def test_a_laser_delay_of_the_initial_model_file_is_held_and_written_back(params
     # the model's reading path: from a model file with the delay, the fit starts at the
     # noise (NRMSE = noise / spread, 0.002-0.003 here); the plain model on the same
     # recordings misses by 17 (the step) and 46 (the sine) times that, so 10.
-    from ipmc_sim.calibration.predictions import nrmse
-    from ipmc_sim.calibration.synthetic import RigNoise
-    from ipmc_sim.cli import calibrate as cli
+    from ipmc_identification.calibration.predictions import nrmse
+    from ipmc_identification.calibration.synthetic import RigNoise
+    from ipmc_identification.cli import calibrate as cli
     from ipmc_sim.model.augmented import load_model
     from ipmc_sim.model.parameters import parameters_to_mapping
     delay, rate, laser_std = 0.25, 10.0, 0.5e-6
@@ -294,7 +298,7 @@ def test_a_laser_delay_of_the_initial_model_file_is_held_and_written_back(params
 
 
 def test_bad_input_stops_before_anything_is_written(params, tmp_path, capsys):
-    from ipmc_sim.cli import calibrate as cli
+    from ipmc_identification.cli import calibrate as cli
     out = tmp_path / 'cal'
     assert cli.main(['--recording', str(tmp_path / 'none'), '--out', str(out)]) == 2
     assert "is neither an experiment bag" in capsys.readouterr().err
@@ -329,7 +333,7 @@ def test_standard_errors_survive_columns_of_very_different_size():
     # A noise-free current makes its coordinate's column 1e9 times a laser one; two laser
     # coordinates nearly trade off (as K, P1 and P2 do). Their variances come from the 2x2
     # block alone, in closed form: inv([[a, b], [b, c]]) = [[c, -b], [-b, a]] / (ac - b^2).
-    from ipmc_sim.calibration.fit import _statistics
+    from ipmc_identification.calibration.fit import fit_statistics
     rng = np.random.default_rng(3)
     n = 400
     u, v = rng.normal(size=n), rng.normal(size=n)
@@ -339,7 +343,7 @@ def test_standard_errors_survive_columns_of_very_different_size():
     residual = np.ones(n + 1) * math.sqrt((n + 1 - 3) / (n + 1))      # s^2 = 1
     a, b, c = u @ u, u @ (u + 1e-3 * v), (u + 1e-3 * v) @ (u + 1e-3 * v)
     det = a * c - b * b
-    std, corr = _statistics(J, residual)
+    std, corr = fit_statistics(J, residual)
     assert std[0] == pytest.approx(1e-9, rel=1e-9)
     assert std[1] == pytest.approx(math.sqrt(c / det), rel=1e-6)
     assert std[2] == pytest.approx(math.sqrt(a / det), rel=1e-6)
@@ -353,11 +357,11 @@ def test_statistics_stay_those_of_the_coordinates_still_fitted(known, params, mo
     # above IDENTIFIABLE_STD each time) until none is left: the correlations must then be
     # those of no coordinate, not of the last one set aside (the report multiplies them by
     # the fitted coordinates' standard errors).
-    from ipmc_sim.calibration import fit
+    from ipmc_identification.calibration import fit
     _, recordings, _, _ = known
     blocked = {k: r for k, r in recordings.items() if k == 'blocked_1V'}
-    real = fit._statistics
-    monkeypatch.setattr(fit, '_statistics',
+    real = fit.fit_statistics
+    monkeypatch.setattr(fit, 'fit_statistics',
                         lambda J, r: (np.full(J.shape[1], 1e3), real(J, r)[1]))
     cal = calibrate(models_of(blocked), params, max_evaluations=40)
     n = int(cal.fitted.sum())
@@ -369,8 +373,8 @@ def test_a_stage_keeps_c_em_simulable_at_every_voltage_any_recording_visits(para
     # passes through 0 V. A P1 line falling to 0.8 1/s at 0 V keeps C_EM's poles real at
     # 2 V (the step simulates) and makes them complex at 0 V (the sine cannot): the stage
     # must count it a failed simulation, not a good fit of the step.
-    from ipmc_sim.calibration.fit import FAILED_RESIDUAL, Objective, spread_weights
-    from ipmc_sim.calibration.parametrization import COUPLING
+    from ipmc_identification.calibration.fit import FAILED_RESIDUAL, Objective, spread_weights
+    from ipmc_identification.calibration.parametrization import COUPLING
     from ipmc_sim.model.errors import ModelError
     rng = np.random.default_rng(4)
     t = np.arange(1000) / 100.0
@@ -400,7 +404,7 @@ def test_an_extension_coordinate_the_recordings_do_not_see_is_held_at_its_fitted
     # An extension coordinate that no prediction depends on is set aside after the joint
     # fit and held where the fit left it (not put back at the library's start), and the
     # fit of the others ends where the fit without it ends.
-    from ipmc_sim.calibration.fit import Extension
+    from ipmc_identification.calibration.fit import Extension
     _, recordings, _, _ = known
     free = models_of({k: r for k, r in recordings.items() if k.startswith('free')})
 

@@ -8,10 +8,11 @@ from typing import Callable, Dict, Optional, Tuple
 
 import numpy as np
 
-from ..model.driver import current_limited_input, dead_band
-from ..model.dynamics import BeamMode
-from ..model.electrolysis import faradaic_current
-from ..model.kernels import second_order_filter
+from ipmc_sim.model.driver import current_limited_input, dead_band
+from ipmc_sim.model.dynamics import BeamMode
+from ipmc_sim.model.electrolysis import faradaic_current
+from ipmc_sim.model.kernels import second_order_filter
+
 from .nominal import NominalRun
 
 
