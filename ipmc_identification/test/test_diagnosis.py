@@ -9,6 +9,7 @@ from ipmc_recordings.csv_format import write_csv_recording
 from ipmc_recordings.recording import Recording
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 import yaml
 
 from ipmc_common.geometry import Geometry
@@ -347,9 +348,9 @@ def test_a_faradaic_current_the_calibration_took_is_found_again(params, strip):
 
 def _current_limited(params, limit_a):
     """A driver that holds the command unless the current at a switch would exceed
-    limit_a, then the voltage at which it is +-limit_a (by bisection on the current,
-    which rises with the voltage): stepped sample by sample here, the library solves it
-    over whole recordings."""
+    limit_a, then the voltage at which it is +-limit_a (Brent's method on the current,
+    which rises with the voltage, to 1e-12 V: half the time of 40 bisections): stepped
+    sample by sample here, the library solves it over whole recordings."""
     plant = Plant(SAMPLE, params, allow_extrapolation=True)
 
     def driver(condition, command):
@@ -358,14 +359,8 @@ def _current_limited(params, limit_a):
             current = step(plant, state, v, 0.0).current_a
             if abs(current) > limit_a:
                 target = np.copysign(limit_a, current)
-                low, high = -4.0, 4.0
-                for _ in range(40):
-                    mid = 0.5 * (low + high)
-                    if step(plant, state, mid, 0.0).current_a > target:
-                        high = mid
-                    else:
-                        low = mid
-                v = 0.5 * (low + high)
+                v = brentq(lambda u, s=state, i=target: step(plant, s, u, 0.0).current_a - i,
+                           -3.1, 3.1, xtol=1e-12)
             out[k] = v
             state = step(plant, state, v, 1.0 / RATE_HZ).state
         return out
