@@ -156,8 +156,11 @@ class Workers:
     @property
     def differences(self) -> Optional[Callable]:
         """A map-like for a fit's finite differences (calibrate(differences=...)), or None
-        in one process. It sends the function once per worker with its share of the
-        points, not once per point: the function carries the recordings (megabytes)."""
+        in one process. The function carries the recordings (megabytes): it is pickled
+        once and unpickled once per worker, and called again by the workers from their
+        copy while it is the same object (a bound method of the same owner). So it must
+        not change between calls, as a fit stage's objective does not; a new stage's is
+        a new object, and is sent anew."""
         return None if self.pool is None else self._map_in_shares
 
     def _map_in_shares(self, function: Callable, points) -> List:
