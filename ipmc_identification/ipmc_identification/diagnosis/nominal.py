@@ -60,14 +60,14 @@ class NominalRun:
     def force_table(self):
         return BlockedForceTable.of(self.model.recording.info.geometry)
 
-    @property
+    @cached_property
     def time_s(self) -> np.ndarray:
-        """Grid time since the recording's start [s]."""
-        return self.result.time_s
+        """Grid time since the recording's start [s] (as the simulation's, without it)."""
+        return np.arange(self.model.input_v.size) * self.model.sample_period_s
 
     @property
     def operating_time_s(self) -> np.ndarray:
-        return self.operating_offset_s + self.result.time_s
+        return self.operating_offset_s + self.time_s
 
     @cached_property
     def voltage_v(self) -> np.ndarray:
