@@ -26,6 +26,7 @@ CHAPTER_NUMBERS = REPO.parent / 'shared' / 'reference' / 'chapter-numbers.yaml'
 
 
 def pytest_configure(config):
+    config.addinivalue_line('markers', 'long: takes minutes; run first (see below)')
     worker = os.environ.get('PYTEST_XDIST_WORKER')      # 'gw0', 'gw1', ... under xdist
     if worker:
         base = int(os.environ.get('ROS_DOMAIN_ID', '100'))
@@ -53,3 +54,10 @@ def chapter():
         pytest.skip(f'chapter numbers not found at {CHAPTER_NUMBERS}')
     import yaml
     return yaml.safe_load(CHAPTER_NUMBERS.read_text())
+
+
+def pytest_collection_modifyitems(config, items):
+    """The tests marked `long` (diagnoses that run minutes) first, in their order, then the
+    rest as collected: started last, the longest ran alone on one worker for minutes while
+    the other had nothing left (a fresh run on 2026-12-25 ended so)."""
+    items.sort(key=lambda item: item.get_closest_marker('long') is None)

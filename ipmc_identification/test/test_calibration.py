@@ -131,6 +131,7 @@ def test_current_alone_fixes_the_circuit_and_names_the_rest(known, params):
     assert max(circuit.values()) < 0.10
 
 
+@pytest.mark.long
 def test_a_closed_loop_like_input_read_before_each_switch_is_fitted_that_way(params):
     # The voltage changes at every sample (as a controller's does) and the current is
     # read just before each change (as plant_sim and the driver read it). Fitted the

@@ -283,6 +283,7 @@ def test_bad_input_is_refused_before_anything_runs(tmp_path, capsys):
     assert not (tmp_path / 'out').exists()
 
 
+@pytest.mark.long
 def test_cracking_electrodes_hidden_by_the_calibration_are_found_again(params, strip):
     # The response times exp(-eps / 2%), eps the surface strain: (t / 2) kappa with the
     # free reading's curvature at the laser, kappa = 2 y / (x^2 + y^2) (an arc through the
@@ -323,6 +324,7 @@ def test_cracking_electrodes_hidden_by_the_calibration_are_found_again(params, s
         assert d.closest is None
 
 
+@pytest.mark.long
 def test_a_faradaic_current_the_calibration_took_is_found_again(params, strip):
     # Water splitting drawn as a plain conductance from 1.23 V on, 5 mS (G (|V| - 1.23)
     # with its sign, the library's form with the onset where thermodynamics puts it: not
@@ -367,6 +369,7 @@ def _current_limited(params, limit_a):
     return driver
 
 
+@pytest.mark.long
 def test_a_driver_that_limits_its_current_is_named_where_only_the_command_was_logged(
         params, strip):
     # 0.3 A: the 2 and 3 V steps, the sine's extremes and the reversal ask for more (up to
@@ -387,6 +390,7 @@ def test_a_driver_that_limits_its_current_is_named_where_only_the_command_was_lo
     assert not LIBRARY['driver_current_limit'].shows_in(logged)
 
 
+@pytest.mark.long
 def test_a_dead_band_between_driver_and_strip_is_named_and_its_width_measured(params, strip):
     # The strip sees the logged voltage less its part within +-0.25 V (0 V inside, |V|
     # less 0.25 beyond). The nominal calibration takes the shortfall into the strip's
