@@ -75,6 +75,8 @@ def main():
     parser.add_argument('--workers', type=int, default=None,
                         help='processes sharing the Jacobians (default: the cores available)')
     parser.add_argument('--quiet', action='store_true', help='no progress lines on stderr')
+    parser.add_argument('--allow-busy', action='store_true',
+                        help='time even on a busy machine (bench/machine.py)')
     args = parser.parse_args()
     require_idle()
     progress = Progress('calibration_speed', enabled=not args.quiet)

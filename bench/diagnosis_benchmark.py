@@ -326,6 +326,8 @@ def main():
                         help='only the cases of these truths (their seeds those of a '
                              'whole run)')
     parser.add_argument('--quiet', action='store_true', help='no progress lines on stderr')
+    parser.add_argument('--allow-busy', action='store_true',
+                        help='time even on a busy machine (bench/machine.py)')
     args = parser.parse_args()
     cases = [(key, effect) for key, effect in EFFECTS.items()
               if not (args.plain_only and key[1] == 'subtle')]
