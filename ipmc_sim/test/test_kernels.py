@@ -72,11 +72,11 @@ def test_runs_of_a_held_series():
     runs = Runs.of(v, 0.5)
     np.testing.assert_array_equal(runs.voltage, [1.0, -1.0, 2.0, 1.0])
     np.testing.assert_array_equal(runs.duration_s, [1.0, 1.5, 0.5, 0.5])
-    np.testing.assert_array_equal(runs.start, [0, 2, 5, 6])
+    np.testing.assert_array_equal(runs.length, [2, 3, 1, 1])
     # |V| levels: +1 and -1 share their coefficients.
     np.testing.assert_array_equal(runs.levels_v[runs.level_of_run], np.abs(runs.voltage))
     assert runs.levels_v.size == 2
-    np.testing.assert_array_equal(runs.per_sample(runs.voltage), v)
+    np.testing.assert_array_equal(np.repeat(runs.voltage, runs.length), v)
 
 
 def test_the_second_order_filter_is_scipys_lfilter():

@@ -346,13 +346,17 @@ class _AugmentedPrediction:
 
     def __call__(self, model, params, x, channels):
         run = NominalRun(model, params, self.offsets[model.name])
-        # Applied only where it changes a channel asked for (a drying strip's is the
-        # nominal current in the circuit stage), and the nominal run only where the
-        # augmentation left a channel as it was (a dead band changes every channel, on a
-        # run of its own).
+        # The channels it does not change first, from the nominal run: a run worked out
+        # for them serves the augmentation too (a Faradaic branch reads the nominal
+        # current, which a whole run has). Applied only where it changes a channel asked
+        # for (a drying strip's is the nominal current in the circuit stage), and the
+        # nominal run again only for a channel it left as it was (a current limit never
+        # reached).
+        nominal = run.predicted([c for c in channels if c not in self.aug.channels])
         changed = self.aug.apply(run, _values_at(self.aug, self.own, self.x_all, x)) \
-            if set(channels) & set(self.aug.channels) else {}
-        nominal = run.predicted([c for c in channels if c not in changed])
+            if len(nominal) < len(channels) else {}
+        nominal.update(run.predicted([c for c in channels
+                                      if c not in nominal and c not in changed]))
         return {c: changed[c] if c in changed else nominal[c] for c in channels}
 
 
