@@ -7,6 +7,7 @@ from scipy.linalg import expm
 from scipy.special import exprel as scipy_exprel
 
 from ipmc_sim.model import kernels
+from ipmc_sim.model.circuit import node_equation
 from ipmc_sim.model.runs import Runs
 from ipmc_sim.model.segments import exprel
 
@@ -35,7 +36,8 @@ def test_an_electrode_section_steps_every_run_with_its_own_matrix():
     # node equation at the polymer written out here, V_sec = (V / R + G_f v_f + G_s v_s) /
     # (1 / R + G_ss + G_f + G_s), the branches C_k dv_k/dt = G_k (V_sec - v_k) and
     # I = (V - V_sec) / R: stepped sample by sample with scipy's expm(A h) toward the
-    # steady state, they must give the kernel's states, current and polymer voltage; and
+    # steady state, they must give the kernel's states, current and polymer voltage (the
+    # kernel fed circuit.node_equation's gains, which this checks too); and
     # each run's exponential sum must give the current at the run's samples.
     G_ss, G_f, G_s = np.array([0.0, 2e-3]), np.array([0.05, 0.08]), np.array([4e-3, 9e-3])
     C_f, C_s = np.array([2e-3, 3e-3]), np.array([0.05, 0.04])
@@ -43,8 +45,9 @@ def test_an_electrode_section_steps_every_run_with_its_own_matrix():
     length, level = np.array([1, 3, 7]), np.array([1, 0, 1])
     voltage = np.array([-2.0, 1.0, 2.0])
     x0 = np.array([0.4, -0.1])
+    gains = np.stack([*node_equation(G_ss, G_f, G_s, R), 1.0 / (1.0 + R * G_ss)])
     bad, states, current, polymer, constant, amplitude, rate = kernels.electrode_section(
-        G_ss, G_f, G_s, C_f, C_s, R, voltage, length, level, h, x0)
+        gains, np.stack([G_f / C_f, G_s / C_s]), voltage, length, level, h, x0)
     assert bad == -1
     x, k = x0.copy(), 0
     for r in range(3):

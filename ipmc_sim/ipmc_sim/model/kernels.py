@@ -28,37 +28,29 @@ import numpy as np
 
 
 @njit(cache=True)
-def electrode_section(G_ss, G_f, G_s, C_f, C_s, R, voltage, length, level_of_run, h, x0):
-    """An electrode section (circuit.py) over every run: its element values per |V| level
-    (G_ss, G_f, G_s [S], C_f, C_s [F], arrays of L), its series resistance R [ohm], the
-    runs' voltage [V], length and level, the sample period h [s], the capacitor voltages
-    x0 (2,) [V] at the start.
+def electrode_section(gains, rate, voltage, length, level_of_run, h, x0):
+    """An electrode section (circuit.py) over every run: per |V| level its node equation at
+    the polymer, V_sec = v V + w . x and I = d V + e . x, as gains (7, L) = (v, w0, w1, d,
+    e0, e1, 1 / (1 + R G_ss)) (circuit.node_equation), and its branches' rates G_k / C_k
+    (2, L) [1/s]; the runs' voltage [V], length and level, the sample period h [s], the
+    capacitor voltages x0 (2,) [V] at the start.
 
-    Per level, from the node equation at the polymer (series R; circuit.node_equation):
-    V_sec = v V + w . x, I = d V + e . x, and dx/dt = A x + b V with the branches'
-    C_k dv_k/dt = G_k (V_sec - v_k); A's eigenvalues lam (real and distinct) and spectral
-    projectors P_j = (A - lam_other I) / (lam_j - lam_other) give exp(A s) = sum_j
-    exp(lam_j s) P_j; both capacitors charge toward x_ss = V / (1 + R G_ss). Per run the
-    transition over one sample, then the recurrence, and the run's current as the
-    exponential sum I(s) = d V + e . x_ss + sum_j (e . P_j (x_start - x_ss))
-    exp(lam_j s).
+    The branches C_k dv_k/dt = G_k (V_sec - v_k) make dx/dt = A x + b V; A's eigenvalues
+    lam (real and distinct) and spectral projectors P_j = (A - lam_other I) / (lam_j -
+    lam_other) give exp(A s) = sum_j exp(lam_j s) P_j; both capacitors charge toward
+    x_ss = V / (1 + R G_ss). Per run the transition over one sample, then the
+    recurrence, and the run's current as the exponential sum I(s) = d V + e . x_ss +
+    sum_j (e . P_j (x_start - x_ss)) exp(lam_j s).
 
     Returns (bad, states (2, n + 1), current (n,), polymer voltage (n,), and the current's
     segments: constant (R,), amplitude (2, R), rate (2, R)); bad is -1, or the first level
     whose eigenvalues are not real and distinct (nothing else is then meaningful)."""
-    levels = G_ss.size
+    levels = gains.shape[1]
     lam = np.empty((2, levels))
     proj = np.empty((2, 2, 2, levels))          # P[j, row, column, level]
-    gains = np.empty((7, levels))               # v, w0, w1, d, e0, e1, steady gain
     for lv in range(levels):
-        total = G_ss[lv] + G_f[lv] + G_s[lv]
-        D = 1.0 + R * total
-        w0, w1 = R * G_f[lv] / D, R * G_s[lv] / D
-        gains[0, lv], gains[1, lv], gains[2, lv] = 1.0 / D, w0, w1
-        gains[3, lv], gains[4, lv], gains[5, lv] = total / D, total * w0 - G_f[lv], \
-            total * w1 - G_s[lv]
-        gains[6, lv] = 1.0 / (1.0 + R * G_ss[lv])
-        r0, r1 = G_f[lv] / C_f[lv], G_s[lv] / C_s[lv]
+        w0, w1 = gains[1, lv], gains[2, lv]
+        r0, r1 = rate[0, lv], rate[1, lv]
         a00, a01, a10, a11 = r0 * (w0 - 1.0), r0 * w1, r1 * w0, r1 * (w1 - 1.0)
         half_trace = 0.5 * (a00 + a11)
         det = a00 * a11 - a01 * a10
@@ -259,7 +251,8 @@ def load_all() -> None:
     install) by a call on tiny inputs of the model's types: the first call of each
     otherwise pays for it, in each worker process a fit starts (about half a second)."""
     one, ones = np.ones(1), np.ones(1, dtype=np.int64)
-    electrode_section(one, one, one, one, one, 1.0, one, ones, ones * 0, 0.1, np.zeros(2))
+    electrode_section(np.full((7, 1), 0.5), np.ones((2, 1)), one, ones, ones * 0, 0.1,
+                      np.zeros(2))
     coupling_response(-np.ones((2, 1)), np.ones((2, 1)), one, np.ones((2, 1)),
                       -np.ones((2, 1)), ones, ones * 0, 0.1, np.zeros(2))
     displacement_at_x(one * 1e-9, 1e-3, 3, 1.0, 1e-3)
