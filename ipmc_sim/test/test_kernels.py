@@ -88,3 +88,22 @@ def test_the_second_order_filter_is_scipys_lfilter():
     b, a = np.array([0.02, 0.05, 0.01]), np.array([1.0, -1.6, 0.68])
     np.testing.assert_allclose(kernels.second_order_filter(b, a, x), lfilter(b, a, x),
                                rtol=1e-13, atol=1e-13)
+
+
+def test_a_section_at_one_voltage_has_the_circuits_element_values(params):
+    # current_limited_run works the elements out itself at each voltage it solves for
+    # (not known in advance, so not a level of a run): the same numbers as the circuit's
+    # elements, steady conductivity and node equation, to the last bit.
+    from ipmc_common.geometry import Geometry
+    from ipmc_sim.model.circuit import Circuit, steady_conductivity, steady_conductivity_constants
+    circuit = Circuit(Geometry(0.024, 0.005, 0.010, 0.0007), params)
+    steady = steady_conductivity_constants(params)
+    levels = np.array([0.0, 1e-3, 0.7, 1.5, 2.999])
+    for section in (circuit.clamped, circuit.beam):
+        G_ss, G_f, G_s, C_f, C_s = section.elements(levels, steady_conductivity(params, levels))
+        R = section.series_resistance_ohm
+        expected = np.stack([*node_equation(G_ss, G_f, G_s, R), 1.0 / (1.0 + R * G_ss),
+                             G_f / C_f, G_s / C_s])
+        got = np.array([kernels._section_at(section.coefficients(), steady, v)
+                        for v in levels]).T
+        np.testing.assert_array_equal(got, expected)

@@ -159,8 +159,7 @@ def current_limited_voltage_of(run: NominalRun, limit_a: float):
     """(voltage [V] held on the grid, its simulation) of a driver that limits its current
     to limit_a [A] (model/driver.py), where the recording logged only the command."""
     voltage = current_limited_input(run.plant, run.voltage_v, run.model.sample_period_s,
-                                    limit_a, np.flatnonzero(run.command_only),
-                                    run.electrical.states[:2])
+                                    limit_a, np.flatnonzero(run.command_only))
     if np.array_equal(voltage, run.voltage_v):
         return voltage, run.result
     return voltage, run.plant.simulate(voltage, run.model.sample_period_s)

@@ -70,6 +70,15 @@ class ElectrodeSection:
         G_ss = g * steady_conductivity_s_per_m
         return G_ss, G_f, G_s, C_f, C_s
 
+    def coefficients(self) -> np.ndarray:
+        """(g [m], R_series [ohm], then slope [unit/V] and intercept [unit] of rho_f, rho_s,
+        eps_f, eps_s): what kernels.current_limited_run works the elements out from at a
+        voltage that is not known in advance."""
+        p = self.params
+        return np.array([self.shape_factor_m, self.series_resistance_ohm,
+                         *(x for f in (p.rho_f_ohm_m, p.rho_s_ohm_m, p.eps_f_f_per_m,
+                                       p.eps_s_f_per_m) for x in (f.slope, f.intercept))])
+
     def switch_current(self, voltage: np.ndarray, x: np.ndarray) -> np.ndarray:
         """Current into the section [A] just after switching to `voltage` from capacitor
         voltages x (2, n): I = d V + e . x of respond, at |V|."""
@@ -141,6 +150,16 @@ class Circuit:
 def electrode_resistance(geometry: Geometry, params: MaterialParameters) -> float:
     """R_e = R_S L_B / w (eq. 2.1) [ohm]."""
     return params.sheet_resistance_ohm_per_square * geometry.length_beam_m / geometry.width_m
+
+
+def steady_conductivity_constants(params: MaterialParameters) -> np.ndarray:
+    """(a [A/V^3], g_C [m], g_B [m], R_e [ohm]) of the identification sample: the numbers
+    steady_conductivity works 1 / rho_ss out from (kernels.current_limited_run's copy)."""
+    geo = params.identification_geometry
+    return np.array([params.steady_current_coefficient_a_per_v3,
+                     geo.length_clamped_m * geo.width_m / geo.thickness_m,
+                     geo.length_beam_m * geo.width_m / geo.thickness_m,
+                     electrode_resistance(geo, params)])
 
 
 def steady_conductivity(params: MaterialParameters, voltage_abs) -> np.ndarray:

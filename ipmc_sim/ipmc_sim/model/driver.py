@@ -4,8 +4,9 @@ import math
 
 import numpy as np
 
-from .errors import ConfigError
-from .runs import Runs
+from . import kernels
+from .circuit import steady_conductivity_constants
+from .errors import ConfigError, ModelError
 
 
 @dataclass(frozen=True)
@@ -99,48 +100,27 @@ def current_limited_voltage(command_v: np.ndarray, switch_current, limit_a: floa
     return out
 
 
-# The current-limit solve over a run stops when the held voltage has settled to
-# LIMIT_TOLERANCE_V: each pass takes a share off what is left (at 100 Hz, a 3 V step of the
-# identification sample limited at 0.3 A: 0.33 V at the first pass, 5e-8 V at the eighth; at
-# 10 Hz it takes more). The current left unsettled, some 0.2 S times the tolerance, is far
-# below a current sensor's 0.2 mA noise and below what the diagnosis's finite differences
-# resolve.
-LIMIT_PASSES = 40
-LIMIT_TOLERANCE_V = 1e-10
-
-
 def current_limited_input(plant, voltage_v: np.ndarray, sample_period_s: float,
-                          limit_a: float, where=None, states=None) -> np.ndarray:
+                          limit_a: float, where=None) -> np.ndarray:
     """The voltage [V] held over each sample of a run from rest by a driver that limits its
     current to limit_a [A] (current_limited_voltage), at the samples `where` (all when
-    None; elsewhere `voltage_v` is held as it is). `states` (optional): the circuit's
-    capacitor voltages (clamped, beam), each (2, n + 1), of a run with `voltage_v` held,
-    to start from.
+    None; elsewhere `voltage_v` is held as it is).
 
     The voltage held at a sample depends on the capacitor voltages there, which depend on
-    the voltages held before: each pass solves every sample from the capacitor voltages of
-    the last circuit run, then runs the circuit again (the rest of the plant is not needed
-    for that), until the voltages stop changing: a voltage held lower charges the
-    capacitors less, so later samples draw more."""
+    the voltages held before: one compiled pass (kernels.current_limited_run) solves each
+    sample from the capacitor voltages the samples before left, then carries the circuit
+    over the sample at the voltage found (the rest of the plant is not needed for that).
+    Raises ModelError where a section's eigenvalues at a voltage held are not real."""
     command = np.asarray(voltage_v, dtype=float)
-    where = np.arange(command.size) if where is None else np.asarray(where)
-    h = sample_period_s
-
-    def circuit_states(voltage):
-        circuit = plant.circuit.respond(Runs.of(voltage, h), np.zeros(2), np.zeros(2))
-        return circuit.clamped.states, circuit.beam.states
-    clamped_x, beam_x = states if states is not None else circuit_states(command)
-    voltage = command
-
-    def at_switch(v, index):
-        k = where[index]
-        return plant.circuit.switch_current(v, clamped_x[:, k], beam_x[:, k])
-    for _ in range(LIMIT_PASSES):
-        new = command.copy()
-        new[where] = current_limited_voltage(command[where], at_switch, limit_a, plant.rail_v)
-        settled = np.max(np.abs(new - voltage)) <= LIMIT_TOLERANCE_V
-        voltage = new
-        if settled:
-            break
-        clamped_x, beam_x = circuit_states(voltage)
+    limited = np.ones(command.size, bool) if where is None else np.zeros(command.size, bool)
+    if where is not None:
+        limited[np.asarray(where, dtype=int)] = True
+    circuit = plant.circuit
+    bad, voltage = kernels.current_limited_run(
+        command, limited, np.stack([circuit.clamped.coefficients(), circuit.beam.coefficients()]),
+        steady_conductivity_constants(plant.params), float(limit_a), float(plant.rail_v),
+        float(sample_period_s), CURRENT_TOLERANCE, ITERATIONS)
+    if bad >= 0:
+        raise ModelError(f'electrode section: eigenvalues not real and distinct at '
+                         f'|V| = {abs(voltage[bad]):g} V (sample {bad}, current-limited)')
     return voltage

@@ -28,6 +28,23 @@ import numpy as np
 
 
 @njit(cache=True)
+def _section_modes(w0, w1, r0, r1):
+    """(ok, lam_1, lam_2, P_1) of a section's dx/dt = A x + b V from its node equation's
+    w (V_sec = v V + w . x) and its branches' rates r_k = G_k / C_k: A = diag(r) (w 1^T -
+    I). ok is False where the eigenvalues are not real and distinct."""
+    a00, a01, a10, a11 = r0 * (w0 - 1.0), r0 * w1, r1 * w0, r1 * (w1 - 1.0)
+    half_trace = 0.5 * (a00 + a11)
+    det = a00 * a11 - a01 * a10
+    disc = half_trace * half_trace - det
+    if disc <= 1e-12 * max(half_trace * half_trace, abs(det)):
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    root = math.sqrt(disc)
+    lam0, lam1 = half_trace + root, half_trace - root
+    gap = lam0 - lam1
+    return True, lam0, lam1, (a00 - lam1) / gap, a01 / gap, a10 / gap, (a11 - lam1) / gap
+
+
+@njit(cache=True)
 def electrode_section(gains, rate, voltage, length, level_of_run, h, x0):
     """An electrode section (circuit.py) over every run: per |V| level its node equation at
     the polymer, V_sec = v V + w . x and I = d V + e . x, as gains (7, L) = (v, w0, w1, d,
@@ -49,20 +66,12 @@ def electrode_section(gains, rate, voltage, length, level_of_run, h, x0):
     lam = np.empty((2, levels))
     proj = np.empty((2, 2, 2, levels))          # P[j, row, column, level]
     for lv in range(levels):
-        w0, w1 = gains[1, lv], gains[2, lv]
-        r0, r1 = rate[0, lv], rate[1, lv]
-        a00, a01, a10, a11 = r0 * (w0 - 1.0), r0 * w1, r1 * w0, r1 * (w1 - 1.0)
-        half_trace = 0.5 * (a00 + a11)
-        det = a00 * a11 - a01 * a10
-        disc = half_trace * half_trace - det
-        if disc <= 1e-12 * max(half_trace * half_trace, abs(det)):
+        ok, lam0, lam1, p00, p01, p10, p11 = _section_modes(gains[1, lv], gains[2, lv],
+                                                            rate[0, lv], rate[1, lv])
+        if not ok:
             return (lv, np.empty((2, 0)), np.empty(0), np.empty(0), np.empty(0),
                     np.empty((2, 0)), np.empty((2, 0)))
-        root = math.sqrt(disc)
-        lam[0, lv], lam[1, lv] = half_trace + root, half_trace - root
-        gap = lam[0, lv] - lam[1, lv]
-        p00, p01 = (a00 - lam[1, lv]) / gap, a01 / gap
-        p10, p11 = a10 / gap, (a11 - lam[1, lv]) / gap
+        lam[0, lv], lam[1, lv] = lam0, lam1
         proj[0, 0, 0, lv], proj[0, 0, 1, lv], proj[0, 1, 0, lv], proj[0, 1, 1, lv] = \
             p00, p01, p10, p11
         proj[1, 0, 0, lv], proj[1, 0, 1, lv], proj[1, 1, 0, lv], proj[1, 1, 1, lv] = \
@@ -104,6 +113,103 @@ def electrode_section(gains, rate, voltage, length, level_of_run, h, x0):
             k += 1
     states[0, k], states[1, k] = a0, a1
     return -1, states, current, polymer, constant, amplitude, rate
+
+
+@njit(cache=True)
+def _section_at(section, steady, v_abs):
+    """A section's gains at one |V| [V] (electrode_section's seven, then the rates G_f / C_f
+    and G_s / C_s [1/s]) from its coefficients (circuit.ElectrodeSection.coefficients) and
+    those of the steady conductivity (circuit.steady_conductivity_constants): the element
+    values of ElectrodeSection.elements, steady_conductivity and node_equation, the same
+    operations in the same order (a test holds the two to the same numbers)."""
+    g, R = section[0], section[1]
+    a, g_C, g_B, R_e = steady[0], steady[1], steady[2], steady[3]
+    c = a * v_abs ** 2
+    qa = g_C * g_B * R_e
+    qb = g_C + g_B - c * R_e * g_B
+    root = math.sqrt(qb * qb + 4.0 * qa * c)
+    if qb >= 0:
+        y = 2.0 * c / (qb + root if qb + root > 0 else 1.0)
+    else:
+        y = (root - qb) / (2.0 * qa)
+    G_f = g / (section[2] * v_abs + section[3])
+    G_s = g / (section[4] * v_abs + section[5])
+    C_f = g * (section[6] * v_abs + section[7])
+    C_s = g * (section[8] * v_abs + section[9])
+    G_ss = g * y
+    G_total = G_ss + G_f + G_s
+    D = 1.0 + R * G_total
+    w0, w1 = R * G_f / D, R * G_s / D
+    return (1.0 / D, w0, w1, G_total / D, G_total * w0 - G_f, G_total * w1 - G_s,
+            1.0 / (1.0 + R * G_ss), G_f / C_f, G_s / C_s)
+
+
+@njit(cache=True)
+def _switch_current(v, x, sections, steady):
+    """The strip's current [A] just after switching to v [V] from capacitor voltages x
+    (section, capacitor): I = d V + e . x of each section at |v|."""
+    total = 0.0
+    for s in range(2):
+        gain = _section_at(sections[s], steady, abs(v))
+        total += gain[3] * v + gain[4] * x[s, 0] + gain[5] * x[s, 1]
+    return total
+
+
+@njit(cache=True)
+def current_limited_run(command, limited, sections, steady, limit, rail, h, tolerance,
+                        iterations):
+    """The voltage [V] a driver that limits its current to `limit` [A] holds over each
+    sample of a run from rest (driver.current_limited_input): sample by sample, the command
+    where the current at its switch stays within the limit or the sample is not `limited`,
+    else the voltage within +-rail at which it is +-limit (regula falsi with the Illinois
+    step, as driver.current_limited_voltage, to `tolerance` of the limit in at most
+    `iterations`), then both sections carried over h at that voltage exactly.
+    sections (2, 10): ElectrodeSection.coefficients of the clamped and the beam section;
+    steady (4,): steady_conductivity_constants. Returns (bad, voltage (n,)): bad is -1, or
+    the sample at whose voltage a section's eigenvalues are not real and distinct."""
+    n = command.size
+    out = np.empty(n)
+    x = np.zeros((2, 2))
+    for k in range(n):
+        v = command[k]
+        if limited[k]:
+            current = _switch_current(v, x, sections, steady)
+            if abs(current) > limit:
+                target = limit if current > 0 else -limit
+                low, high = (-rail, v) if current > 0 else (v, rail)
+                f_low = min(_switch_current(low, x, sections, steady) - target, 0.0)
+                f_high = max(_switch_current(high, x, sections, steady) - target, 0.0)
+                side = 0.0                      # +1: high moved last, -1: low
+                v = high
+                for _ in range(iterations):
+                    span = f_high - f_low
+                    v = (low * f_high - high * f_low) / span if span > 0 else 0.5 * (low + high)
+                    f = _switch_current(v, x, sections, steady) - target
+                    if abs(f) <= tolerance * limit:
+                        break
+                    if f > 0:
+                        if side > 0:
+                            f_low *= 0.5
+                        high, f_high, side = v, f, 1.0
+                    else:
+                        if side < 0:
+                            f_high *= 0.5
+                        low, f_low, side = v, f, -1.0
+        out[k] = v
+        for s in range(2):
+            gain = _section_at(sections[s], steady, abs(v))
+            ok, lam0, lam1, p00, p01, p10, p11 = _section_modes(gain[1], gain[2], gain[7],
+                                                                gain[8])
+            if not ok:
+                return k, out
+            steady_v = v * gain[6]
+            decay0, decay1 = math.exp(lam0 * h), math.exp(lam1 * h)
+            d0, d1 = x[s, 0] - steady_v, x[s, 1] - steady_v
+            x[s, 0] = steady_v + (decay0 * p00 + decay1 * (1.0 - p00)) * d0 \
+                + (decay0 * p01 - decay1 * p01) * d1
+            x[s, 1] = steady_v + (decay0 * p10 - decay1 * p10) * d0 \
+                + (decay0 * p11 + decay1 * (1.0 - p11)) * d1
+    return -1, out
 
 
 @njit(cache=True)
@@ -256,4 +362,6 @@ def load_all() -> None:
     coupling_response(-np.ones((2, 1)), np.ones((2, 1)), one, np.ones((2, 1)),
                       -np.ones((2, 1)), ones, ones * 0, 0.1, np.zeros(2))
     displacement_at_x(one * 1e-9, 1e-3, 3, 1.0, 1e-3)
+    current_limited_run(one, np.ones(1, dtype=np.bool_), np.ones((2, 10)), np.ones(4), 1.0,
+                        1.0, 0.1, 1e-9, 1)
     second_order_filter(np.ones(3), np.ones(3), one)
