@@ -115,13 +115,17 @@ class Workers:
         self._warming = []         # the preload tasks
 
     def __enter__(self):
+        # One BLAS thread here too, with workers or without: a threaded SVD rounds
+        # otherwise, and a fit's path (how many model runs, where it ends) would depend
+        # on the cores (a diagnosis on one core took 155 runs where two took 237, and
+        # scored otherwise); on these small matrices it is not faster either.
+        self.blas_limit = threadpool_limits(limits=1, user_api='blas')
         if self.workers > 1:
             self.saved = {k: os.environ.get(k) for k in self.BLAS_THREADS}
             os.environ.update({k: '1' for k in self.BLAS_THREADS})
             self.pool = ProcessPoolExecutor(self.workers,
                                             mp_context=multiprocessing.get_context('forkserver'),
                                             initializer=_end_with, initargs=(os.getpid(),))
-            self.blas_limit = threadpool_limits(limits=1, user_api='blas')
             if self.preload:
                 # One task per worker, each starting its process (the pool starts them as
                 # tasks come); nothing waits for them.

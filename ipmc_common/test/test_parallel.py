@@ -25,6 +25,22 @@ def test_map_and_imap_give_each_task_s_result_in_order_in_workers_and_alone():
             assert [want[0]] + list(results) == want
 
 
+def test_this_process_has_one_blas_thread_while_open_with_workers_or_without():
+    # A threaded BLAS rounds differently from one thread: a fit's path would depend on the
+    # cores. Restored on leaving.
+    import numpy  # noqa: F401  (loads the BLAS that threadpoolctl then sees)
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    def blas_threads():
+        return {lib['num_threads'] for lib in threadpool_info() if lib['user_api'] == 'blas'}
+    with threadpool_limits(limits=2, user_api='blas'):
+        before = blas_threads()
+        for n in (1, 2):
+            with Workers(n):
+                assert blas_threads() == {1}
+            assert blas_threads() == before
+
+
 class Scaled:
     def __init__(self, factor):
         self.factor = factor

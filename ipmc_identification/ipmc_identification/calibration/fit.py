@@ -243,12 +243,16 @@ def forward_differences(objective: Objective, x, bounds, evaluate_all) -> np.nda
     return J_transposed.T
 
 
+def _evaluate_here(function, points) -> list:
+    return [function(x) for x in points]
+
+
 def _solve(objective: Objective, x0, bounds, max_evaluations, differences=None,
            progress: Progress = None):
     """least_squares within a budget of model evaluations: scipy's max_nfev leaves out the
     len(x0) evaluations of each finite-difference Jacobian, so it is set per iteration.
     `differences` (optional): the map-like forward_differences evaluates the Jacobians'
-    points with; without it scipy takes the same differences in this process. `progress`
+    points with (other processes); without it they are evaluated here. `progress`
     (optional) hears the evaluations so far after each (the objective itself is sent to
     other processes, and a progress line is not)."""
     low, high = bounds
@@ -259,13 +263,15 @@ def _solve(objective: Objective, x0, bounds, max_evaluations, differences=None,
         f = objective(x)
         report(objective.evaluations)
         return f
-    if differences is None:
-        jac = '2-point'
-    else:
-        def jac(x):
-            J = forward_differences(objective, x, (low, high), differences)
-            report(objective.evaluations)
-            return J
+    # The differences are taken here, not by scipy, in one process as on several: the
+    # fit then takes the same path whatever the cores (scipy's '2-point' budgets its
+    # evaluations otherwise, and a fit on one core ended elsewhere than on two).
+    evaluate_all = differences or _evaluate_here
+
+    def jac(x):
+        J = forward_differences(objective, x, (low, high), evaluate_all)
+        report(objective.evaluations)
+        return J
     return least_squares(residuals, x0, jac=jac, bounds=(low, high), method='trf',
                          x_scale=1.0, max_nfev=iterations, xtol=1e-10, ftol=FTOL, gtol=1e-10)
 
