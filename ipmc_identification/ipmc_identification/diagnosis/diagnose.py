@@ -25,8 +25,9 @@
 
 The fits run on `workers` processes (ipmc_common.parallel; the recordings and the nominal
 result are sent to them, nothing is shared): step 4's are independent and shared out
-whole; the calibrations of steps 2 and 5 run one at a time, each sharing out the
-evaluations of its finite-difference Jacobians.
+whole, and so are step 5's first ALWAYS_REFITTED refits (all of them wanted, each in a
+worker); the other calibrations run one at a time, each sharing out the evaluations of
+its finite-difference Jacobians. A fit takes the same path either way.
 """
 from dataclasses import dataclass, field, replace
 import math
@@ -360,6 +361,13 @@ class _AugmentedPrediction:
         return {c: changed[c] if c in changed else nominal[c] for c in channels}
 
 
+def _refit_job(candidate: Candidate, start, models, offsets, train, held, noise):
+    """(refit_with in a worker, its wall time [s]): its Jacobians differenced there."""
+    t0 = time.perf_counter()
+    r = refit_with(candidate, start, models, offsets, train, held, noise)
+    return r, time.perf_counter() - t0
+
+
 def extension_of(aug: Augmentation, start, offsets: Dict[str, float]) -> Extension:
     """The augmentation as more physics for calibrate: its own coordinates (logs of the
     positive ones), the overall gain held at 1 where K takes it over, joining the first
@@ -446,28 +454,44 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         n_held = int(sum(np.sum(held[m.name] & np.isfinite(y)) for m in models
                          for y in m.measured.values()))
 
-        def refitted_from(start, chosen, enough=lambda refits: False):
-            # One at a time, each sharing its Jacobians' evaluations over the workers: one
-            # refit can take five times another's, and shared out whole they would leave
-            # a core idle while the longest ends alone.
+        def refitted_from(start, chosen, enough=lambda refits: False, together=0):
+            # The first `together` of `chosen` (all of them wanted) at once, each in a
+            # worker of its own; then one at a time, each sharing its Jacobians'
+            # evaluations over the workers (one refit can take five times another's, and
+            # shared out whole they would leave a core idle while the longest ends alone).
+            # Either way a refit takes the same path (one BLAS thread everywhere).
             refits = []
-            for k, c in enumerate(chosen, 1):
+            round_ = 'refit' if start is cal.params else 'second round'
+            together = min(together, len(chosen)) if pool.workers > 1 else 0
+            if together > 1:
+                progress.stage(f'{round_} 1-{together} of at most {len(chosen)} at once',
+                               total=together)
+                for c, (r, wall) in zip(chosen, pool.imap(
+                        _refit_job, chosen[:together],
+                        *[[x] * together for x in (start, models, offsets, train, held,
+                                                   noise)])):
+                    refits.append(scored(c, r, start, wall))
+                    progress.advance(detail=c.augmentation.key)
+                progress.done()
+            for k, c in enumerate(chosen[len(refits):], len(refits) + 1):
                 if enough(refits):
                     break
                 t0 = time.perf_counter()
-                round_ = 'refit' if start is cal.params else 'second round'
                 r = refit_with(c, start, models, offsets, train, held, noise,
                                pool.differences, progress.within(
                                    f'{round_} {k} of at most {len(chosen)} '
                                    f'{c.augmentation.key}'))
-                r.score = before - r.chi2_heldout - len(r.augmentation.parameters) * math.log(
-                    n_held)
-                diagnosis.refits.append({
-                    'key': c.augmentation.key, 'start': 'nominal' if start is cal.params
-                    else 'initial', 'held_score': c.score, 'score': r.score,
-                    'wall_s': time.perf_counter() - t0, 'evaluations': r.evaluations})
-                refits.append(r)
+                refits.append(scored(c, r, start, time.perf_counter() - t0))
             return refits
+
+        def scored(c, r, start, wall_s):
+            r.score = before - r.chi2_heldout - len(r.augmentation.parameters) * math.log(
+                n_held)
+            diagnosis.refits.append({
+                'key': c.augmentation.key, 'start': 'nominal' if start is cal.params
+                else 'initial', 'held_score': c.score, 'score': r.score,
+                'wall_s': wall_s, 'evaluations': r.evaluations})
+            return r
 
         def only_noise_left(fits):
             # The best scoring of `fits` is significant and leaves every channel as noise:
@@ -478,7 +502,7 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
                 for t in _tests(models, runs, best.predictions, held, noise).values())
         refitted = better_of(leaders, refitted_from(
             cal.params, leaders, lambda refits: len(refits) >= ALWAYS_REFITTED
-            and only_noise_left(better_of(leaders, refits))))
+            and only_noise_left(better_of(leaders, refits)), together=ALWAYS_REFITTED))
         if not _choose(diagnosis, refitted, candidates):
             # None of the leaders explains it: the candidates a calibration can hide (the
             # nominal entries took part or all of their effect, so their held fits score
