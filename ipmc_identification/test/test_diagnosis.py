@@ -191,7 +191,9 @@ def test_a_delayed_laser_is_named_and_its_delay_measured(params, strip):
     # The laser reading 5 samples (50 ms) late, shifted sample by sample.
     def late(name, t, y):
         return np.concatenate([np.full(5, y[0]), y[:-5]])
-    d = diagnose(recordings(strip, np.random.default_rng(2), late), params)
+    # Its rival: the beam's first mode, the other lag of the displacement.
+    d = diagnose(recordings(strip, np.random.default_rng(2), late), params,
+                 library=candidates('sensor_delay', 'beam_inertia'))
     assert d.verdict == 'sensor_delay'
     assert d.chosen.values[0] == pytest.approx(0.05, abs=0.005)
     assert d.heldout_nrmse_after['displacement_m'] < 0.5 * d.heldout_nrmse_before[
