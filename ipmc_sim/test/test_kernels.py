@@ -91,9 +91,10 @@ def test_the_second_order_filter_is_scipys_lfilter():
 
 
 def test_a_section_at_one_voltage_has_the_circuits_element_values(params):
-    # current_limited_run works the elements out itself at each voltage it solves for
-    # (not known in advance, so not a level of a run): the same numbers as the circuit's
-    # elements, steady conductivity and node equation, to the last bit.
+    # The compiled element values (what a run's levels and current_limited_run's solved
+    # voltages use) are the same numbers as the circuit's elements, steady conductivity
+    # and node equation written as array operations (what the rig's switch current uses),
+    # to the last bit.
     from ipmc_common.geometry import Geometry
     from ipmc_sim.model.circuit import Circuit, steady_conductivity, steady_conductivity_constants
     circuit = Circuit(Geometry(0.024, 0.005, 0.010, 0.0007), params)
@@ -107,3 +108,6 @@ def test_a_section_at_one_voltage_has_the_circuits_element_values(params):
         got = np.array([kernels._section_at(section.coefficients(), steady, v)
                         for v in levels]).T
         np.testing.assert_array_equal(got, expected)
+        # ...and at every level of a run at once, as ElectrodeSection.respond takes them.
+        gains, rates = kernels.section_gains(section.coefficients(), steady, levels)
+        np.testing.assert_array_equal(np.vstack([gains, rates]), expected)

@@ -89,18 +89,19 @@ class ElectrodeSection:
 
     def respond(self, runs: Runs, x0: np.ndarray) -> SectionResponse:
         """Exact response to the held series `runs`, from capacitor voltages x0: the
-        elements and the node equation at every |V| level here, the rest
-        (kernels.electrode_section: A's eigenvalues and projectors, the recurrence, the
-        current's segments) in one compiled pass, a Python call per recording and not per
-        operation."""
+        elements and the node equation at every |V| level (kernels.section_gains), then
+        A's eigenvalues and projectors, the recurrence and the current's segments
+        (kernels.electrode_section), each in one compiled pass, a Python call per
+        recording and not per operation."""
         levels = runs.levels_v
-        G_ss, G_f, G_s, C_f, C_s = self.elements(levels, steady_conductivity(self.params, levels))
-        R = self.series_resistance_ohm
-        # Steady state for a held V: capacitors charged to V_sec = V / (1 + R G_ss).
-        gains = np.stack([*node_equation(G_ss, G_f, G_s, R), 1.0 / (1.0 + R * G_ss)])
+        # elements, steady_conductivity and node_equation at every level (and the steady
+        # state for a held V: capacitors charged to V_sec = V / (1 + R G_ss)), the same
+        # numbers worked out in one compiled call.
+        gains, rates = kernels.section_gains(self.coefficients(),
+                                             steady_conductivity_constants(self.params), levels)
         bad, states, current, section_voltage, constant, amplitude, rate = \
-            kernels.electrode_section(gains, np.stack([G_f / C_f, G_s / C_s]), runs.voltage,
-                                      runs.length, runs.level_of_run, runs.sample_period_s,
+            kernels.electrode_section(gains, rates, runs.voltage, runs.length,
+                                      runs.level_of_run, runs.sample_period_s,
                                       np.asarray(x0, dtype=float))
         if bad >= 0:
             raise ModelError(f'electrode section: eigenvalues not real and distinct at '

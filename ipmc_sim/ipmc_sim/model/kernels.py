@@ -145,6 +145,22 @@ def _section_at(section, steady, v_abs):
 
 
 @njit(cache=True)
+def section_gains(section, steady, levels):
+    """electrode_section's gains (7, L) and rates (2, L) at the |V| levels [V] of a run,
+    from the section's coefficients and the steady conductivity's (_section_at): in one
+    call, where the element values, the steady conductivity and the node equation as array
+    operations cost some thirty NumPy calls of a few elements each per section."""
+    gains = np.empty((7, levels.size))
+    rate = np.empty((2, levels.size))
+    for lv in range(levels.size):
+        g = _section_at(section, steady, levels[lv])
+        for i in range(7):
+            gains[i, lv] = g[i]
+        rate[0, lv], rate[1, lv] = g[7], g[8]
+    return gains, rate
+
+
+@njit(cache=True)
 def _switch_current(v, x, sections, steady):
     """The strip's current [A] just after switching to v [V] from capacitor voltages x
     (section, capacitor): I = d V + e . x of each section at |v|."""
@@ -364,4 +380,5 @@ def load_all() -> None:
     displacement_at_x(one * 1e-9, 1e-3, 3, 1.0, 1e-3)
     current_limited_run(one, np.ones(1, dtype=np.bool_), np.ones((2, 10)), np.ones(4), 1.0,
                         1.0, 0.1, 1e-9, 1)
+    section_gains(np.ones(10), np.ones(4), one)
     second_order_filter(np.ones(3), np.ones(3), one)
