@@ -192,12 +192,20 @@ def test_a_delayed_laser_is_named_and_its_delay_measured(params, strip):
     def late(name, t, y):
         return np.concatenate([np.full(5, y[0]), y[:-5]])
     # Its rival: the beam's first mode, the other lag of the displacement.
-    d = diagnose(recordings(strip, np.random.default_rng(2), late), params,
-                 library=candidates('sensor_delay', 'beam_inertia'))
+    models = recordings(strip, np.random.default_rng(2), late)
+    library = candidates('sensor_delay', 'beam_inertia')
+    d = diagnose(models, params, library=library, workers=1)
     assert d.verdict == 'sensor_delay'
     assert d.chosen.values[0] == pytest.approx(0.05, abs=0.005)
     assert d.heldout_nrmse_after['displacement_m'] < 0.5 * d.heldout_nrmse_before[
         'displacement_m']
+    # On two processes both leaders are refitted at once, each in a worker: the same
+    # fits, model run for model run, and the same scores.
+    assert len(d.refits) == 2
+    shared = diagnose(models, params, library=library, workers=2)
+    assert [(r['key'], r['evaluations'], r['score']) for r in shared.refits] == \
+        [(r['key'], r['evaluations'], r['score']) for r in d.refits]
+    assert shared.verdict == d.verdict and list(shared.chosen.values) == list(d.chosen.values)
 
 
 def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path, capsys):
