@@ -72,8 +72,9 @@ class ElectrodeSection:
 
     def coefficients(self) -> np.ndarray:
         """(g [m], R_series [ohm], then slope [unit/V] and intercept [unit] of rho_f, rho_s,
-        eps_f, eps_s): what kernels.current_limited_run works the elements out from at a
-        voltage that is not known in advance."""
+        eps_f, eps_s): what the compiled element values (kernels._section_at) are worked
+        out from, at a run's levels (respond) and at the voltages a current-limited driver
+        solves for (kernels.current_limited_run)."""
         p = self.params
         return np.array([self.shape_factor_m, self.series_resistance_ohm,
                          *(x for f in (p.rho_f_ohm_m, p.rho_s_ohm_m, p.eps_f_f_per_m,
@@ -155,7 +156,7 @@ def electrode_resistance(geometry: Geometry, params: MaterialParameters) -> floa
 
 def steady_conductivity_constants(params: MaterialParameters) -> np.ndarray:
     """(a [A/V^3], g_C [m], g_B [m], R_e [ohm]) of the identification sample: the numbers
-    steady_conductivity works 1 / rho_ss out from (kernels.current_limited_run's copy)."""
+    steady_conductivity works 1 / rho_ss out from, for the compiled copy (kernels._section_at)."""
     geo = params.identification_geometry
     return np.array([params.steady_current_coefficient_a_per_v3,
                      geo.length_clamped_m * geo.width_m / geo.thickness_m,
