@@ -48,8 +48,8 @@ def _section_modes(w0, w1, r0, r1):
 def electrode_section(gains, rate, voltage, length, level_of_run, h, x0):
     """An electrode section (circuit.py) over every run: per |V| level its node equation at
     the polymer, V_sec = v V + w . x and I = d V + e . x, as gains (7, L) = (v, w0, w1, d,
-    e0, e1, 1 / (1 + R G_ss)) (circuit.node_equation), and its branches' rates G_k / C_k
-    (2, L) [1/s]; the runs' voltage [V], length and level, the sample period h [s], the
+    e0, e1, 1 / (1 + R G_ss)), and its branches' rates G_k / C_k (2, L) [1/s], both from
+    section_gains; the runs' voltage [V], length and level, the sample period h [s], the
     capacitor voltages x0 (2,) [V] at the start.
 
     The branches C_k dv_k/dt = G_k (V_sec - v_k) make dx/dt = A x + b V; A's eigenvalues
