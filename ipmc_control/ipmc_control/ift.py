@@ -19,7 +19,6 @@ parameters bias it (docs/ift-note.md).
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
 
 from .cost import tracking_cost
 from .errors import ConfigError
@@ -82,6 +81,9 @@ def output_sensitivity(gains: Gains, config: PidConfig, y_gradient: np.ndarray) 
     if zeros.size and np.max(np.abs(zeros)) >= 1.0:
         raise IftError(f'the controller has a zero at |q| = {np.max(np.abs(zeros)):.4g} >= 1: '
                        '(1/C) dC/drho is unstable (Ki T too large against Kp)')
+    # Imported here, not with the module: scipy.signal takes 1.3 s to import, and every
+    # node reaches this module (through the tuning file's reader) without filtering.
+    from scipy.signal import lfilter
     y2 = np.asarray(y_gradient, dtype=float)
     return np.vstack([lfilter(m, N, y2) for m in M])
 
