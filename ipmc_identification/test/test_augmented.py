@@ -103,7 +103,7 @@ def test_the_nominal_runs_voltage_is_the_one_it_simulates(params):
 @pytest.mark.parametrize('key', CASES)
 def test_a_whole_run_gets_what_the_rig_gives_sample_by_sample(params, key):
     # simulate's form (the batch circuit, coupling and beam, the laser path run over the
-    # series) against the rig's (the scalar stepper, one held sample at a time).
+    # series) against the rig's (model/held_sample.py, one held sample at a time).
     aug = LIBRARY[key]
     entry = AugmentationEntry(aug.name, aug.parameters_of(CASES[key]), aug.variant)
     extra = SampleAugmentations((entry,))

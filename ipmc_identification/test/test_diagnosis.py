@@ -34,8 +34,8 @@ from ipmc_identification.diagnosis.diagnose import (
     noise_rms,
     why_not_kept,
 )
+from ipmc_sim.model.held_sample import hold_sample
 from ipmc_sim.model.plant import Plant, PlantState
-from ipmc_sim.model.stepper import step
 
 SAMPLE = Geometry(0.024, 0.005, 0.010, 0.0007)
 LASER_M = 0.017
@@ -386,13 +386,13 @@ def _current_limited(params, limit_a):
     def driver(condition, command):
         state, out = PlantState(), np.empty_like(command)
         for k, v in enumerate(command):
-            current = step(plant, state, v, 0.0).current_a
+            current = hold_sample(plant, state, v, 0.0).current_a
             if abs(current) > limit_a:
                 target = np.copysign(limit_a, current)
-                v = brentq(lambda u, s=state, i=target: step(plant, s, u, 0.0).current_a - i,
+                v = brentq(lambda u, s=state, i=target: hold_sample(plant, s, u, 0.0).current_a - i,
                            -3.1, 3.1, xtol=1e-12)
             out[k] = v
-            state = step(plant, state, v, 1.0 / RATE_HZ).state
+            state = hold_sample(plant, state, v, 1.0 / RATE_HZ).state
         return out
     return driver
 

@@ -3,7 +3,7 @@
 A real rig is sampled, not simulated in batches: at t_k the sensor is read while the
 previous command is still held, then the new command is applied until t_{k+1}. `SimulatedRig`
 keeps the plant state between samples and reproduces exactly that order (with the scalar
-one-sample step of model/stepper.py), so a closed loop around it behaves as one around the
+one-sample step of model/held_sample.py), so a closed loop around it behaves as one around the
 hardware (no ROS here; nodes wrap it).
 """
 from dataclasses import dataclass
@@ -18,9 +18,9 @@ from ipmc_common.settings import Setting, check_settings, defaults
 from .model.augmented import SampleAugmentations, load_model
 from .model.driver import VoltageDriver, current_limited_voltage, dead_band
 from .model.dynamics import MEDIA, BeamMode, ReadingPath, first_mode
+from .model.held_sample import hold_sample
 from .model.plant import Plant, PlantState
 from .model.sensor import LaserSensor
-from .model.stepper import step
 
 BEAM_DYNAMICS = ('quasi_static', 'first_mode')
 
@@ -148,7 +148,7 @@ class SimulatedRig:
         self.resets += 1
         self._rng = np.random.default_rng([self.plant.sensor.seed, self.resets])
         self._current_rng = np.random.default_rng([self.plant.sensor.seed, self.resets, 1])
-        self._sample = self._reading(step(self.plant, self._state, 0.0, 0.0), at_rest=True)
+        self._sample = self._reading(hold_sample(self.plant, self._state, 0.0, 0.0), at_rest=True)
 
     @property
     def sample(self) -> RigSample:
@@ -166,7 +166,7 @@ class SimulatedRig:
         if self.dead_band_v > 0.0 or self.dead_band_knee_v > 0.0:
             output_v = float(self.plant.driver.apply(np.array([voltage_v]))[0][0])
             voltage_v = float(dead_band(output_v, self.dead_band_v, self.dead_band_knee_v))
-        held = step(self.plant, self._state, voltage_v, self.sample_period_s,
+        held = hold_sample(self.plant, self._state, voltage_v, self.sample_period_s,
                     self.augmentations.input_gain(voltage_v))
         self._state = held.state
         self.sequence += 1

@@ -133,7 +133,7 @@ class Plant:
         """Run the plant on a held input series [V] sampled every `sample_period_s` [s].
         `input_gain(voltage)` (optional) gives the factor on the coupling input while a
         voltage is held (an electrode that gives more one way than the other,
-        model/augmented.py), as the stepper's `input_gain` does sample by sample.
+        model/augmented.py), as held_sample's `input_gain` does sample by sample.
         `electrical_only`: the circuit alone (voltage, currents, power, energy), the
         mechanics left None: what a fit of the currents needs, at about half the cost."""
         h = sample_period_s

@@ -1,11 +1,13 @@
 """One held sample at a time, in scalar arithmetic: what a sampled rig needs.
 
 `Plant.simulate` discretises whole series with array operations; for a single sample its
-fixed cost (~0.7 ms of small-array overhead) dominates a closed loop at 10-1000 Hz. `step`
-advances the same blocks over one held sample with Python floats (~0.1 ms). The physics is
-not repeated: element values come from the components themselves (`ElectrodeSection.elements`,
-`steady_conductivity`, `Coupling.coefficients`, `Beam`); only the two-state exact step of
-kernels.py/runs.py is written out here for scalars (tested equal to `Plant.simulate`).
+fixed cost (~0.7 ms of small-array overhead) dominates a closed loop at 10-1000 Hz.
+`hold_sample` advances the same blocks over one held sample with Python floats (~0.1 ms).
+(Named so, not "stepper": the stepper is the IPMC stepper motor of chapter section 2.3.)
+The physics is not repeated: element values come from the components themselves
+(`ElectrodeSection.elements`, `steady_conductivity`, `Coupling.coefficients`, `Beam`);
+only the two-state exact step of kernels.py/runs.py is written out here for scalars (tested
+equal to `Plant.simulate`).
 """
 from dataclasses import dataclass
 import math
@@ -20,7 +22,7 @@ from .segments import ExponentialSegments
 
 
 @dataclass(frozen=True)
-class StepResult:
+class HeldSample:
     """The plant at the end of a held sample, the voltage still applied."""
 
     state: PlantState
@@ -89,8 +91,8 @@ def _coupling(coupling: Coupling, v, u, q, h):
     return q_h, q_h[0] + q_h[1]
 
 
-def step(plant: Plant, state: PlantState, command_v: float, h: float,
-         input_gain: float = 1.0) -> StepResult:
+def hold_sample(plant: Plant, state: PlantState, command_v: float, h: float,
+                input_gain: float = 1.0) -> HeldSample:
     """Hold `command_v` [V] for h [s] >= 0 from `state`; the plant at the end of it.
     `input_gain` scales the coupling input over the sample (an electrode that gives more
     one way than the other, model/augmented.py)."""
@@ -108,5 +110,5 @@ def step(plant: Plant, state: PlantState, command_v: float, h: float,
          input_gain * float(u.amplitude[1]), r0, r1)
     q, stress = _coupling(plant.coupling, v, u, state.coupling, h)
     moment = float(plant.beam.moment_from_stress(stress))
-    return StepResult(PlantState(np.array(xc), np.array(xb), np.array(q)), v,
+    return HeldSample(PlantState(np.array(xc), np.array(xb), np.array(q)), v,
                       float(ic + ib), float(stress), moment)
