@@ -276,7 +276,7 @@ def closed_loop(params, rng, effect, operating):
         i[k] += rng.normal(0, noise.current_std_a)
         out = pid.update(r[k], y[k], held if k else math.nan)
         held = float(rig.plant.driver.apply(out.output_v)[0])
-        sample = rig.advance(effect.drive(held))
+        sample = rig.advance((effect.drive(held),))
         u[k] = held                                # the voltage held from t_k on
     info = RecordingInfo(condition='free', sample_rate_hz=LOOP_HZ, geometry=SAMPLE,
                          laser_position_m=LASER_M, source='synthetic',

@@ -71,7 +71,8 @@ def in_process(rate_hz, duration_s) -> float:
     start = time.perf_counter()
     sample = rig.sample
     for k in range(int(round(duration_s * rate_hz))):
-        sample = rig.advance(pid.update(reference.at(k / rate_hz), sample.displacement_m).output_v)
+        out = pid.update(reference.at(k / rate_hz), sample.displacement_m)
+        sample = rig.advance((out.output_v,))
     return time.perf_counter() - start
 
 

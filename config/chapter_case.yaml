@@ -51,7 +51,7 @@ chapter_case:
                                  sensor_delay_s: [0.0, 0.5]}
     # The yardstick, not an IPMC: a strip with one time constant [s] and a static gain
     # [m/V] behind the rig's driver limit and a dead band, read after a delay [s] with
-    # white noise [m] (ipmc_control/studies/first_order_rig.py). Fitted on Table 2.3 as the
+    # white noise [m] (ipmc_sim/devices/first_order.py). Fitted on Table 2.3 as the
     # others, then on all 24 J (nothing held out): what a plant of that shape can reach at
     # best, and which runs none reproduces (docs/chapter-case.md section 2c).
     first_order_delay: {plant_model: first_order_delay, gain_m_per_v: [2.0e-4, 2.0e-2],

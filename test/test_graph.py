@@ -134,6 +134,10 @@ def test_killed_recorder_leaves_a_recoverable_bag(tmp_path):
     ('plant_sim', 'ipmc_sim', 'sample_rate_hz', 'ten', "sample_rate_hz"),
     ('plant_sim', 'ipmc_sim', 'parameters_file', 'no/such.yaml',
      "cannot read parameter file 'no/such.yaml'"),
+    ('plant_sim', 'ipmc_sim', 'device', 'stepper', "'device' must be one of cantilever"),
+    # The base file's strip and laser are no settings of the first-order device.
+    ('plant_sim', 'ipmc_sim', 'device', 'first_order_delay',
+     'unknown parameter.*laser_position_m'),
     ('controller', 'ipmc_control', 'kp', -5.0, "'kp' must be in"),
     ('controller', 'ipmc_control', 'anti_windup', 'off', "'anti_windup' must be one of"),
 ])
@@ -549,3 +553,34 @@ def test_plant_sim_in_real_time_goes_to_zero_volts_when_commands_stop(tmp_path):
     zero = next(t for t, v in after if v == 0.0)
     assert zero - killed_at < 0.25 + 0.1 + 0.15      # timeout + a period + delivery
     assert all(v == 0.0 for t, v in after if t > zero)
+
+
+def test_rig_sh_runs_the_device_plant_sim_names(tmp_path):
+    """`device: first_order_delay` through rig.sh (its run check, plant_sim, the loop, the
+    bag): every recorded reading is the first-order step of the voltage held before it,
+    y_k+1 = a y_k + (1 - a) G v_k+1 (v_k+1 held over [t_k, t_k+1), reported at k + 1) with
+    a = exp(-T / tau), noise and quantisation off."""
+    import yaml
+
+    from ipmc_common.parameter_files import load_document
+    doc = load_document(REPO / 'config' / 'pid_stairs_1mm.yaml')
+    doc['plant_sim'] = {'ros__parameters': {
+        'device': 'first_order_delay', 'gain_m_per_v': 1e-3, 'time_constant_s': 0.5,
+        'laser_resolution_m': 0.0, 'sample_rate_hz': 10.0, 'time_mode': 'lockstep'}}
+    doc['run_experiment']['ros__parameters'].update(
+        {'duration_s': 10.0, 'reference': {'kind': 'step', 'amplitude_m': 5e-4}})
+    config = tmp_path / 'first_order.yaml'
+    config.write_text(yaml.safe_dump(doc))
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out')],
+                          capture_output=True, text=True, cwd=REPO, timeout=180)
+    assert done.returncode == 0, done.stdout + done.stderr
+    result = json.loads((tmp_path / 'out' / 'result.json').read_text())
+    state = read_experiment(result['bag_path']).topics['/actuator_state']
+    order = np.argsort(state['sequence'])
+    y, v = state['displacement'][order], state['applied_voltage'][order]
+    # The loop drove it (0.5 V at the first sample, Kp times the error) toward 0.5 mm.
+    assert y.size == 100 and np.ptp(v) > 0.3 and y[-1] > 0.9 * 5e-4
+    a = np.exp(-0.1 / 0.5)
+    # A sample reports the voltage held over the period before it.
+    np.testing.assert_allclose(y[1:], a * y[:-1] + (1 - a) * 1e-3 * v[1:], rtol=0,
+                               atol=1e-12)

@@ -1,7 +1,8 @@
 """The closed loop of Fig. 2.20 run in-process, sample by sample, without ROS.
 
-Any rig with `sample` (the reading at t_k) and `advance(voltage) -> next reading` will do:
-ipmc_sim's SimulatedRig, or a test plant. The order is the rig's: read y_k with the last
+Any one-actuator device (ipmc_sim/devices/device.py: `sample`, the reading at t_k, and
+`advance((voltage,))`, the next one) will do: ipmc_sim's SimulatedRig or first-order rig, or
+a test plant. The order is the rig's: read y_k with the last
 command held, compute u_k, hold it until t_k+1. Used for finite-difference checks of IFT,
 bias studies, the offline studies and the benchmark baseline; experiments on the rig go
 through the node graph.
@@ -36,7 +37,7 @@ def run_loop(rig, pid: Pid, reference_m: np.ndarray, schedule=None) -> LoopRecor
         applied = getattr(sample, 'applied_voltage_v', math.nan) if k else math.nan
         out = pid.update(r[k], y[k], applied)
         u[k], saturated[k], limited[k] = out.output_v, out.saturated, out.previous_limited
-        sample = rig.advance(u[k])
+        sample = rig.advance((u[k],))
     return LoopRecord.sampled(r, y, u, saturation(saturated, limited), pid.config.period_s)
 
 

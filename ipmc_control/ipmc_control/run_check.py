@@ -12,7 +12,8 @@ from ipmc_common.errors import ConfigError
 from ipmc_common.parameter_files import BASE_SECTION, section
 from ipmc_common.settings import check_settings
 from ipmc_driver.settings import DRIVER_SETTINGS
-from ipmc_sim.rig import PLANT_NODE_SETTINGS, RIG_SETTINGS
+from ipmc_sim.devices.registry import device_settings
+from ipmc_sim.rig import PLANT_NODE_SETTINGS
 
 from .experiment_file import load_goal
 from .node_settings import (
@@ -26,8 +27,9 @@ from .studies.rig_study import load_study
 from .studies.sweep import load_sweep
 from .tuning_file import load_tune
 
+# plant_sim's table depends on its `device` (node_table): the default device's here.
 NODE_SETTINGS = {
-    'plant_sim': {**RIG_SETTINGS, **PLANT_NODE_SETTINGS},
+    'plant_sim': {**device_settings(), **PLANT_NODE_SETTINGS},
     'driver': DRIVER_SETTINGS,
     'controller': CONTROLLER_SETTINGS,
     'recorder': RECORDER_SETTINGS,
@@ -56,6 +58,14 @@ def _flat(mapping, prefix=''):
     return out
 
 
+def node_table(name: str, params: dict):
+    """The settings table of node `name` given its parameters: plant_sim's is that of the
+    device its `device` names (the cantilever by default)."""
+    if name == 'plant_sim':
+        return {**device_settings(params.get('device', 'cantilever')), **PLANT_NODE_SETTINGS}
+    return NODE_SETTINGS[name]
+
+
 def check_run(document, job: str = None):
     """Raise ConfigError naming the first section or key that no node or job would take.
     `job`: the job the run starts (its section must be there)."""
@@ -67,13 +77,13 @@ def check_run(document, job: str = None):
             raise ConfigError(f"section '{name}' belongs to no node or job of this toolkit "
                               f"(nodes: {', '.join(NODE_SETTINGS)}; jobs: "
                               f"{', '.join(JOB_READERS)}){hint}")
-    for name, table in NODE_SETTINGS.items():
+    for name in NODE_SETTINGS:
         if name not in document:
             continue
         params = {k: v for k, v in _flat(section(document, name)).items()
                   if k not in _ROS_KEYS and not k.startswith('qos_overrides.')}
         try:
-            check_settings(table, params, name)
+            check_settings(node_table(name, params), params, name)
         except ConfigError as err:
             raise ConfigError(f"section '{name}': {err}") from err
     for name, read in JOB_READERS.items():

@@ -1,4 +1,5 @@
-"""A linear test plant with the rig interface (sample / advance), for the IFT tests."""
+"""A linear test plant with the device interface (sample / advance with one voltage per
+actuator, ipmc_sim/devices/device.py), for the IFT tests."""
 from dataclasses import dataclass
 
 
@@ -22,6 +23,7 @@ class LinearRig:
     def sample(self):
         return Reading(self.y)
 
-    def advance(self, u):
+    def advance(self, voltages_v):
+        (u,) = voltages_v
         self.y = self.a * self.y + self.b * u
         return Reading(self.y)

@@ -23,7 +23,7 @@ from ipmc_control.studies.chapter_case import (
     run_case,
     step_response,
 )
-from ipmc_control.studies.first_order_rig import FirstOrderDelayRig, first_order_rig_from_settings
+from ipmc_sim.devices.first_order import FirstOrderDelayRig, first_order_rig_from_settings
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 CONFIG = PidConfig(period_s=0.1, derivative_filter_s=0.1, derivative_on='error')
@@ -37,7 +37,7 @@ def delayed_step(t, gain, tau, delay, volts):
 @pytest.mark.parametrize('delay_s', [0.0, 0.2, 0.234])   # whole and part periods
 def test_a_step_reads_the_closed_form_delayed_first_order(delay_s):
     rig = FirstOrderDelayRig(2e-3, 0.8, delay_s, dead_band_v=0.25, driver_limit_v=3.0)
-    readings = [rig.sample.displacement_m] + [rig.advance(5.0).displacement_m
+    readings = [rig.sample.displacement_m] + [rig.advance((5.0,)).displacement_m
                                               for _ in range(40)]
     t = 0.1 * np.arange(41)
     # The driver holds 3 V of the 5 V asked; the strip sees 3 - 0.25 V.
@@ -48,18 +48,18 @@ def test_a_step_reads_the_closed_form_delayed_first_order(delay_s):
 
 def test_a_voltage_within_the_band_moves_nothing_and_rest_is_restored_on_reset():
     rig = FirstOrderDelayRig(2e-3, 0.5, 0.1, dead_band_v=0.3)
-    assert all(rig.advance(-0.3).displacement_m == 0.0 for _ in range(20))
-    rig.advance(-1.0)
-    rig.advance(-1.0)
+    assert all(rig.advance((-0.3,)).displacement_m == 0.0 for _ in range(20))
+    rig.advance((-1.0,))
+    rig.advance((-1.0,))
     assert rig.sample.displacement_m < 0.0          # it follows the sign
     rig.reset()
     assert rig.sample.displacement_m == 0.0
-    assert rig.advance(0.0).displacement_m == 0.0
+    assert rig.advance((0.0,)).displacement_m == 0.0
 
 
 def test_noise_is_the_lasers_and_each_reset_draws_a_new_stream_of_the_seed():
     def series(rig):
-        return np.array([rig.advance(0.0).displacement_m for _ in range(2000)])
+        return np.array([rig.advance((0.0,)).displacement_m for _ in range(2000)])
     rig = FirstOrderDelayRig(1e-3, 1.0, laser_noise_m=5e-5, laser_resolution_m=3e-6, seed=4)
     first = series(rig)
     rig.reset()

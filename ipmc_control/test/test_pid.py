@@ -114,10 +114,11 @@ class ClampedRig:
             reading.applied_voltage_v = self.applied[0]
         return reading
 
-    def advance(self, u):
+    def advance(self, voltages_v):
+        (u,) = voltages_v
         applied = min(max(u, -self.limit_v), self.limit_v)
         self.applied = self.applied[1:] + [applied]
-        self.plant.advance(applied)
+        self.plant.advance((applied,))
         return self.sample
 
 

@@ -7,8 +7,8 @@ import pytest
 from ipmc_common.parameter_files import load_document
 from ipmc_control.chapter import TABLE_2_3
 from ipmc_control.errors import ConfigError
-from ipmc_control.studies.first_order_rig import FirstOrderDelayRig
 from ipmc_control.studies.rig_study import load_study, run_study, study_rig, trends
+from ipmc_sim.devices.first_order import FirstOrderDelayRig
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 

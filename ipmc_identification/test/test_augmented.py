@@ -57,7 +57,7 @@ def _rig_recording(params, entries):
     # than the command (against a charged strip's discharge), so both have the same rails.
     plant = Plant(GEOMETRY, params, sensor=LaserSensor(LASER_M, 0.0), allow_extrapolation=True)
     rig = SimulatedRig(plant, PERIOD, augmentations=SampleAugmentations(entries))
-    samples = [rig.sample] + [rig.advance(vk) for vk in v[:-1]]
+    samples = [rig.sample] + [rig.advance((vk,)) for vk in v[:-1]]
     info = RecordingInfo(condition='free', sample_rate_hz=1.0 / PERIOD, geometry=GEOMETRY,
                          laser_position_m=LASER_M, current_sampled='before_switch')
     # The command only, as many loggers record: a driver's sag is then not in the input.
@@ -110,7 +110,7 @@ def test_a_whole_run_gets_what_the_rig_gives_sample_by_sample(params, key):
     v = inputs.Stairs((2.0, -2.5, 3.0, 0.0, -1.0), 6.0).sample(30.0, 1.0 / PERIOD)
     plant = Plant(GEOMETRY, params, sensor=LaserSensor(LASER_M, 0.0), allow_extrapolation=True)
     rig = SimulatedRig(plant, PERIOD, augmentations=extra)
-    samples = [rig.sample] + [rig.advance(vk) for vk in v[:-1]]
+    samples = [rig.sample] + [rig.advance((vk,)) for vk in v[:-1]]
     whole = simulate_augmented(plant, v, PERIOD, extra)
     plain = plant.simulate(v, PERIOD)
     # The rig reads at t_k what was held over the sample before: the voltage held, the
@@ -192,7 +192,7 @@ def test_no_augmentation_leaves_the_rig_as_it_was(params):
     plant = Plant(GEOMETRY, params, sensor=LaserSensor(LASER_M, 0.0))
     a, b = SimulatedRig(plant, PERIOD), SimulatedRig(plant, PERIOD, augmentations=None)
     for vk in (1.0, 2.0, -3.0, 0.5):
-        assert a.advance(vk) == b.advance(vk)
+        assert a.advance((vk,)) == b.advance((vk,))
 
 
 def _model_file(tmp_path, params, entries, name='model.yaml'):
@@ -212,9 +212,9 @@ def test_a_model_file_drives_the_rig_and_only_the_rig(params, tmp_path):
     assert loaded == params and entries[0].variant == 'by bending direction'
     assert math.isnan(entries[0].std_error['gain_negative'])
     rig = rig_from_settings({'parameters_file': str(path)})
-    up = [rig.advance(1.0).displacement_m for _ in range(100)][-1]
+    up = [rig.advance((1.0,)).displacement_m for _ in range(100)][-1]
     rig.reset()
-    down = [rig.advance(-1.0).displacement_m for _ in range(100)][-1]
+    down = [rig.advance((-1.0,)).displacement_m for _ in range(100)][-1]
     assert down / up == pytest.approx(-0.5, rel=0.02)       # 3 um laser steps on ~1 mm
     with pytest.raises(ConfigError, match='applied by simulate and the simulated rig only'):
         load_parameters(path)
@@ -284,7 +284,7 @@ def test_a_dead_band_in_a_model_file_runs_the_same_in_simulate_and_in_the_rig(pa
               0.35 * np.sin(np.arange(40) * 0.3)]
     plant = Plant(GEOMETRY, params, sensor=LaserSensor(LASER_M, 0.0), allow_extrapolation=True)
     rig = SimulatedRig(plant, PERIOD, augmentations=extra)
-    samples = [rig.sample] + [rig.advance(vk) for vk in v[:-1]]
+    samples = [rig.sample] + [rig.advance((vk,)) for vk in v[:-1]]
     whole = simulate_augmented(plant, v, PERIOD, extra)
     seen = np.where(np.abs(v) <= width, 0.0, v - width * np.sign(v))
     banded = plant.simulate(seen, PERIOD)

@@ -272,9 +272,9 @@ def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path, capsy
     rig = rig_from_settings({'parameters_file': str(out / 'model.yaml'), 'length_total_m':
                              SAMPLE.length_total_m, 'thickness_m': SAMPLE.thickness_m,
                              'laser_position_m': LASER_M})
-    up = [rig.advance(1.0).displacement_m for _ in range(200)][-1]
+    up = [rig.advance((1.0,)).displacement_m for _ in range(200)][-1]
     rig.reset()
-    down = [rig.advance(-1.0).displacement_m for _ in range(200)][-1]
+    down = [rig.advance((-1.0,)).displacement_m for _ in range(200)][-1]
     assert -down / up == pytest.approx(0.8, abs=0.03)
     assert load_parameters(out / 'parameters.yaml') == params_file
     # simulate runs the same file: a -1 V step ends 20% short of a +1 V one.

@@ -54,7 +54,7 @@ class Board:
             if (self.watchdog_s is not None and self.last_set is not None
                     and t - self.last_set > self.watchdog_s):
                 self.held_v = 0.0            # no SET for too long: the board's own 0 V
-            self.rig.advance(self.held_v)
+            self.rig.advance((self.held_v,))
             if self.held_v != self.applied_v and self.trace:
                 self.trace(t, self.held_v)
             self.applied_v = self.held_v

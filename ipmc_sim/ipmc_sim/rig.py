@@ -1,4 +1,5 @@
-"""The simulated rig, one sample at a time: what the plant node and the device emulator run.
+"""The simulated rig, one sample at a time: the cantilever device (devices/device.py's
+interface, one actuator), what the plant node and the device emulator run by default.
 
 A real rig is sampled, not simulated in batches: at t_k the sensor is read while the
 previous command is still held, then the new command is applied until t_{k+1}. `SimulatedRig`
@@ -6,15 +7,13 @@ keeps the plant state between samples and reproduces exactly that order (with th
 one-sample step of model/held_sample.py), so a closed loop around it behaves as one around the
 hardware (no ROS here; nodes wrap it).
 """
-from dataclasses import dataclass
-import math
-
 import numpy as np
 
 from ipmc_common.errors import ConfigError
 from ipmc_common.geometry import Geometry
 from ipmc_common.settings import Setting, check_settings, defaults
 
+from .devices.device import ActuatorReading, DeviceSample, checked_voltages
 from .model.augmented import SampleAugmentations, load_model
 from .model.driver import VoltageDriver, current_limited_voltage, dead_band
 from .model.dynamics import MEDIA, BeamMode, ReadingPath, first_mode
@@ -84,23 +83,12 @@ PLANT_NODE_SETTINGS = {
 }
 
 
-@dataclass(frozen=True)
-class RigSample:
-    """What the rig reports at t_k."""
-
-    sequence: int
-    time_s: float            # t_k = sequence * sample_period_s [s]
-    # The driver's output held at t_k: the last command within its limits (a dead band lies
-    # after it, between it and the strip) [V].
-    applied_voltage_v: float
-    current_a: float         # [A]
-    displacement_m: float    # laser reading [m] (NaN: no valid reading)
-    tip_angle_rad: float     # [rad]
-
-
 class SimulatedRig:
     """A plant with a laser, stepped sample by sample with a zero-order-held voltage, and
-    the physics a diagnosis added to it (model/augmented.py; none by default)."""
+    the physics a diagnosis added to it (model/augmented.py; none by default). A Device
+    with one actuator, the strip; no mechanism (angle NaN), its tip free (force NaN)."""
+
+    actuator_count = 1
 
     def __init__(self, plant: Plant, sample_period_s: float, path: ReadingPath = None,
                  augmentations: SampleAugmentations = None, dead_band_v: float = 0.0,
@@ -151,14 +139,14 @@ class SimulatedRig:
         self._sample = self._reading(hold_sample(self.plant, self._state, 0.0, 0.0), at_rest=True)
 
     @property
-    def sample(self) -> RigSample:
+    def sample(self) -> DeviceSample:
         """The reading at the current sample t_k."""
         return self._sample
 
-    def advance(self, voltage_v: float) -> RigSample:
-        """Hold `voltage_v` over [t_k, t_k+1), then read the rig at t_k+1."""
-        if not math.isfinite(voltage_v):
-            raise ValueError(f"'voltage' must be finite, got {voltage_v!r}")
+    def advance(self, voltages_v) -> DeviceSample:
+        """Hold voltages_v[0] [V] (the one actuator's) over [t_k, t_k+1), then read the rig
+        at t_k+1."""
+        (voltage_v,) = checked_voltages(voltages_v, self.actuator_count)
         limit = self.augmentations.current_limit_a
         if limit is not None:
             voltage_v = self._within_current_limit(voltage_v, limit)
@@ -184,7 +172,7 @@ class SimulatedRig:
                                                 state.beam_v[:, None])
         return float(current_limited_voltage(command, at_switch, limit_a, plant.rail_v)[0])
 
-    def _reading(self, held, at_rest=False, applied_v=None) -> RigSample:
+    def _reading(self, held, at_rest=False, applied_v=None) -> DeviceSample:
         extra = self.augmentations
         moment = held.moment_nm * extra.stress_gain(held.stress_pa,
                                                     self.sequence * self.sample_period_s,
@@ -202,8 +190,9 @@ class SimulatedRig:
         if self.current_noise_a > 0:
             current += self._current_rng.normal(0.0, self.current_noise_a)
         applied = held.voltage_v if applied_v is None else applied_v
-        return RigSample(self.sequence, self.sequence * self.sample_period_s, applied, current,
-                         float(reading[0]), float(beam.free_tip(moment)[2][0]))
+        strip = ActuatorReading(applied, current, float(reading[0]),
+                                float(beam.free_tip(moment)[2][0]))
+        return DeviceSample(self.sequence, self.sequence * self.sample_period_s, (strip,))
 
 
 def rig_from_settings(settings: dict, params=None) -> SimulatedRig:

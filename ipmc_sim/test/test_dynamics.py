@@ -96,8 +96,8 @@ def test_a_rig_with_a_mode_settles_on_the_quasi_static_reading(params):
     plain = rig_from_settings(base)
     rung = rig_from_settings({**base, 'beam_dynamics': 'first_mode', 'mode_frequency_hz': 2.0,
                               'mode_damping_ratio': 0.3})
-    a = [plain.advance(1.0).displacement_m for _ in range(600)]
-    b = [rung.advance(1.0).displacement_m for _ in range(600)]
+    a = [plain.advance((1.0,)).displacement_m for _ in range(600)]
+    b = [rung.advance((1.0,)).displacement_m for _ in range(600)]
     assert b[-1] == pytest.approx(a[-1], rel=1e-6)   # DC gain 1: same steady state
     assert max(abs(x - y) for x, y in zip(a[:20], b[:20])) > 1e-6   # but not the transient
 

@@ -24,7 +24,7 @@ def test_rig_readings_equal_the_batch_simulation(params):
     v = inputs.Stairs((1.0, -2.0, 3.0, 0.0, 2.0), 1.0).sample(5.0, 10.0)
     batch = plant.simulate(v, 0.1)
     rig = SimulatedRig(plant, 0.1)
-    readings = [rig.advance(vk) for vk in v[:-1]]
+    readings = [rig.advance((vk,)) for vk in v[:-1]]
     held = np.flatnonzero(v[1:] == v[:-1]) + 1          # k + 1 with V_k+1 = V_k
     got = np.array([readings[k - 1].displacement_m for k in held])
     np.testing.assert_allclose(got, batch.sensor_m[held], rtol=1e-9, atol=1e-15)
@@ -42,7 +42,7 @@ def test_rig_current_is_the_batch_current_before_each_switch(params):
               2.0 * np.sin(np.arange(30) * 0.3)]
     batch = plant.simulate(v, 0.1)
     rig = SimulatedRig(plant, 0.1)
-    currents = [rig.sample.current_a] + [rig.advance(vk).current_a for vk in v[:-1]]
+    currents = [rig.sample.current_a] + [rig.advance((vk,)).current_a for vk in v[:-1]]
     np.testing.assert_allclose(currents, batch.current_before_switch_a, rtol=1e-9,
                                atol=1e-15)
     switched = np.flatnonzero(np.diff(v) != 0) + 1
@@ -53,18 +53,18 @@ def test_reset_restarts_rest_with_fresh_noise_but_not_the_sequence(params):
     settings = {'parameters_file': str(CONFIG / 'materials' / 'nafion_pt_table_2_2.yaml'),
                 'laser_noise_m': 5e-6, 'seed': 3}
     rig = rig_from_settings(settings)
-    first = np.array([rig.advance(2.0).displacement_m for _ in range(20)])
+    first = np.array([rig.advance((2.0,)).displacement_m for _ in range(20)])
     rig.reset()
     assert rig.sequence == 20 and rig.sample.applied_voltage_v == 0.0
-    again = np.array([rig.advance(2.0).displacement_m for _ in range(20)])
+    again = np.array([rig.advance((2.0,)).displacement_m for _ in range(20)])
     # Same physics (the means agree within the noise), independent noise (IFT needs it)...
     assert abs(np.mean(again - first)) < 5 * 5e-6 * np.sqrt(2 / 20)
     assert np.std(again - first) > 5e-6        # sqrt(2) x 5 um if independent, 0 if not
     # ... and a new rig with the same seed replays the same series of experiments.
     replay = rig_from_settings(settings)
-    assert [replay.advance(2.0).displacement_m for _ in range(20)] == list(first)
+    assert [replay.advance((2.0,)).displacement_m for _ in range(20)] == list(first)
     replay.reset()
-    assert [replay.advance(2.0).displacement_m for _ in range(20)] == list(again)
+    assert [replay.advance((2.0,)).displacement_m for _ in range(20)] == list(again)
 
 
 def test_current_noise_is_white_of_its_deviation_and_leaves_the_laser_as_it_was(params):
@@ -77,8 +77,8 @@ def test_current_noise_is_white_of_its_deviation_and_leaves_the_laser_as_it_was(
     plain, noisy = rig_from_settings(settings), rig_from_settings({**settings,
                                                                    'current_noise_a': 2e-4})
     v = np.tile(np.repeat([2.0, -1.0, 0.0, 3.0], 25), 20)
-    a = [plain.advance(vk) for vk in v]
-    b = [noisy.advance(vk) for vk in v]
+    a = [plain.advance((vk,)) for vk in v]
+    b = [noisy.advance((vk,)) for vk in v]
     noise = np.array([y.current_a - x.current_a for x, y in zip(a, b)])
     assert abs(np.std(noise) / 2e-4 - 1.0) < 0.1
     assert abs(np.mean(noise)) < 4 * 2e-4 / np.sqrt(v.size)
@@ -111,10 +111,10 @@ def test_a_dead_band_rig_moves_as_the_plain_rig_on_the_command_less_the_band(par
     commands = np.r_[np.full(10, 0.25), np.full(10, 1.3), np.full(10, -2.0), np.full(5, -0.1),
                      np.full(10, 2.9)]
     seen = np.where(np.abs(commands) <= 0.3, 0.0, commands - 0.3 * np.sign(commands))
-    got = [banded.advance(v) for v in commands]
-    want = [plain.advance(v).displacement_m for v in seen]
+    got = [banded.advance((v,)) for v in commands]
+    want = [plain.advance((v,)).displacement_m for v in seen]
     assert [s.displacement_m for s in got[:10]] == [0.0] * 10       # no motion within the band
     np.testing.assert_allclose([s.displacement_m for s in got], want, rtol=1e-12, atol=0.0)
     assert [s.applied_voltage_v for s in got] == list(commands)
     assert abs(want[19]) > 1e-4                                       # it does move beyond it
-    assert rig(0.3).advance(5.0).applied_voltage_v == 3.0
+    assert rig(0.3).advance((5.0,)).applied_voltage_v == 3.0

@@ -21,7 +21,7 @@ A variant is plant_sim settings laid over the document's plant_sim section, plus
 material's `transport_thickness_exponent` (model/parameters.py), electrode sheet
 resistance `R_S_ohm_per_square` or Young's modulus `E_Pa`, varied here without writing a
 material file. With `plant_model: first_order_delay` the strip is the yardstick of
-first_order_rig instead (its `gain_m_per_v` and `time_constant_s`, and the rig's driver
+ipmc_sim.devices.first_order instead (its `gain_m_per_v` and `time_constant_s`, and the rig's driver
 limit, dead band, delay and laser); `fit_on: all` fits a variant to all 24 J (nothing held
 out: what the plant can reach at best), `table_2_3` (the default) to Table 2.3's.
 docs/chapter-case.md has the results.
@@ -36,6 +36,11 @@ from scipy.optimize import minimize
 from ipmc_common.checks import check_choice, check_range
 from ipmc_common.parallel import Workers
 from ipmc_common.parameter_files import section
+from ipmc_sim.devices.first_order import (
+    FIRST_ORDER_SETTINGS,
+    PLANT_MODELS,
+    first_order_rig_from_settings,
+)
 from ipmc_sim.model.augmented import load_model
 from ipmc_sim.model.parameters import TRANSPORT_EXPONENT_RANGE
 from ipmc_sim.rig import RIG_DEFAULTS, RIG_SETTINGS, rig_from_plant_section
@@ -48,7 +53,6 @@ from ..experiment_file import section_with_named_entries
 from ..pid import Gains, Pid, PidConfig, config_from_parameters
 from ..reference import Reference
 from ..schedule import LogGainSchedule
-from .first_order_rig import FIRST_ORDER_SETTINGS, PLANT_MODELS, first_order_rig_from_settings
 
 SECTION = 'chapter_case'
 # Material keys a variant may set (parameter-file key: field, accepted range).
@@ -113,7 +117,7 @@ class Variant:
     plant: dict
     material: dict
     free: Dict[str, Tuple[float, float]]
-    plant_model: str = 'ipmc'          # or 'first_order_delay' (first_order_rig)
+    plant_model: str = 'ipmc'          # or 'first_order_delay' (ipmc_sim.devices.first_order)
     fit_on: str = 'table_2_3'          # the J the free settings are fitted to, or 'all'
 
     def with_values(self, values: Dict[str, float]) -> 'Variant':
@@ -190,7 +194,7 @@ def _bounds(where: str, value) -> Tuple[float, float]:
 
 def build_rig(variant: Variant):
     """The SimulatedRig of a variant (its material changes applied to the parameter file's
-    material), or its first_order_rig."""
+    material), or its first-order rig (ipmc_sim.devices.first_order)."""
     if variant.plant_model == 'first_order_delay':
         return first_order_rig_from_settings(variant.plant)
     params = None
@@ -261,7 +265,7 @@ def step_response(variant: Variant) -> Dict[str, List[float]]:
     for volts in STEP_VOLTAGES_V:
         rig = build_rig(variant.with_values({'laser_noise_m': 0.0}))
         period = rig.sample_period_s
-        readings = [rig.advance(volts).displacement_m
+        readings = [rig.advance((volts,)).displacement_m
                     for _ in range(int(round(max(STEP_TIMES_S) / period)))]
         out[f'{volts:g} V'] = [float(readings[int(round(t / period)) - 1])
                                for t in STEP_TIMES_S]

@@ -3,7 +3,7 @@
 For every variant of a `rig_study:` section (plant_sim settings laid over the document's
 plant_sim section: beam mode, laser delay and filter, noise, sample rate...; with
 `plant_model: first_order_delay`, the chapter case's yardstick strip instead of the IPMC,
-first_order_rig) the IFT
+ipmc_sim.devices.first_order) the IFT
 session of the `tune:` section runs in-process (the same Tuner and SimulatedRig the graph
 runs, so the results equal a graph sweep with the same seed) at every target, and the
 chapter's trends are checked on the tuned gains:
@@ -20,6 +20,11 @@ from typing import Callable, Dict, List
 from ipmc_common.checks import check_choice, check_range
 from ipmc_common.parallel import Workers
 from ipmc_common.parameter_files import section
+from ipmc_sim.devices.first_order import (
+    FIRST_ORDER_SETTINGS,
+    PLANT_MODELS,
+    first_order_rig_from_settings,
+)
 from ipmc_sim.rig import PLANT_NODE_SETTINGS, RIG_SETTINGS, rig_from_plant_section
 
 from ..closed_loop import loop_runner
@@ -29,7 +34,6 @@ from ..pid import Gains, PidConfig, config_from_parameters
 from ..schedule import fit_log_schedule
 from ..tuning import Tuner, TuningSettings, TuningStopped
 from ..tuning_file import load_tune
-from .first_order_rig import FIRST_ORDER_SETTINGS, PLANT_MODELS, first_order_rig_from_settings
 
 SECTION = 'rig_study'
 TREND_NAMES = ('kp_falls', 'kp_range', 'ki_falls', 'kd_hundreds', 'improves', 'low_snr')

@@ -1,7 +1,11 @@
-"""plant_sim: the simulated rig (IPMC + voltage driver + laser) as a ROS 2 node.
+"""plant_sim: a simulated device (by default the rig: IPMC + voltage driver + laser) as a
+ROS 2 node.
 
 Stands in for the hardware driver: subscribes `voltage_command`, publishes `actuator_state`
 with the same message and meaning, so nothing downstream can tell the two apart.
+Parameter `device` picks the device (ipmc_sim/devices/registry.py: cantilever, the default,
+or first_order_delay); the node then takes that device's own settings, and refuses any
+other key.
 
 Time modes
 - realtime: a sampling thread of its own sleeps to absolute deadlines on the steady clock
@@ -24,6 +28,7 @@ import rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from ipmc_common.errors import ConfigError
 from ipmc_common.ros.messages import RunFilter, actuator_state
 from ipmc_common.ros.node import run_node
 from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
@@ -31,7 +36,8 @@ from ipmc_common.ros.qos import SAMPLE_QOS
 from ipmc_interfaces.msg import ActuatorState, VoltageCommand
 from ipmc_interfaces.srv import ResetPlant
 
-from ..rig import PLANT_NODE_SETTINGS, RIG_SETTINGS, rig_from_settings
+from ..devices.registry import DEVICE_SETTING, device_kind
+from ..rig import PLANT_NODE_SETTINGS
 
 NODE_NAME = 'plant_sim'
 REANNOUNCE_S = 0.05
@@ -42,10 +48,16 @@ class PlantSimNode(Node):
         # No parameter services: the parameters are fixed at start-up (and copied into every
         # bag), and six fewer services in the wait set make each lockstep sample ~15% faster.
         super().__init__(NODE_NAME, start_parameter_services=False, **kwargs)
-        self.settings = declare_settings(self, RIG_SETTINGS)
+        # The device first: its name says which settings table the others come from.
+        device = declare_settings(self, {'device': DEVICE_SETTING})['device']
+        kind = device_kind(device)
+        self.settings = declare_settings(self, kind.settings)
         node_settings = declare_settings(self, PLANT_NODE_SETTINGS)
         reject_unknown_overrides(self)
-        self.rig = rig_from_settings(self.settings)
+        self.rig = kind.build(self.settings)
+        if self.rig.actuator_count != 1:
+            raise ConfigError(f"device '{device}' has {self.rig.actuator_count} actuators; "
+                              'plant_sim runs one-actuator devices')
         self.mode, self.frame_id = node_settings['time_mode'], node_settings['frame_id']
         self.command_timeout_s = node_settings['command_timeout_s']
         self.run_filter = RunFilter(node_settings['run_id'], self.get_logger())
@@ -72,8 +84,8 @@ class PlantSimNode(Node):
             self.stopping = threading.Event()
             self.sampler = threading.Thread(target=self.sample_forever, daemon=True)
             self.sampler.start()
-        self.get_logger().info(f'{self.mode} at {self.settings["sample_rate_hz"]:g} Hz, '
-                               f'laser at {self.settings["laser_position_m"]:g} m')
+        self.get_logger().info(f'{device}, {self.mode} at '
+                               f'{self.settings["sample_rate_hz"]:g} Hz')
 
     # --- lockstep -------------------------------------------------------------------------
     def reannounce(self):
@@ -94,7 +106,7 @@ class PlantSimNode(Node):
         if msg.sequence != self.rig.sequence:
             return                     # an answer to an older sample: already advanced
         self.advanced = True
-        self.publish(self.rig.advance(v))
+        self.publish(self.rig.advance((v,)))
 
     # --- realtime -------------------------------------------------------------------------
     def sample_forever(self):
@@ -112,7 +124,7 @@ class PlantSimNode(Node):
                     continue
                 self.apply_command_timeout()
                 while self.rig.sequence < due:   # late: catch up, the missed not published
-                    sample = self.rig.advance(self.held_v)
+                    sample = self.rig.advance((self.held_v,))
             self.publish(sample, stamp)
 
     def apply_command_timeout(self):

@@ -14,16 +14,17 @@ simulated rig. The voltage is held between samples, so the response is exact at 
 instant: from x_j = y(t_j) with v_j held, y(t_j + s) = a^(s / T) x_j + (1 - a^(s / T)) G v_j,
 a = exp(-T / tau).
 """
-from dataclasses import dataclass
 import math
 from typing import List
 
 import numpy as np
 
 from ipmc_common.settings import Setting, check_settings
-from ipmc_sim.model.driver import dead_band
-from ipmc_sim.model.sensor import LaserSensor
-from ipmc_sim.rig import RIG_SETTINGS
+
+from ..model.driver import dead_band
+from ..model.sensor import LaserSensor
+from ..rig import RIG_SETTINGS
+from .device import ActuatorReading, DeviceSample, checked_voltages
 
 # Its own settings; the others it reads are the simulated rig's, with their meaning there.
 FIRST_ORDER_SETTINGS = {
@@ -38,19 +39,12 @@ SHARED_SETTINGS = ('driver_limit_v', 'dead_band_v', 'sensor_delay_s', 'laser_noi
                    'laser_resolution_m', 'seed', 'sample_rate_hz')
 
 
-@dataclass(frozen=True)
-class Reading:
-    """What this rig reports at t_k (the fields a closed loop reads of a RigSample)."""
-
-    sequence: int
-    time_s: float               # [s]
-    applied_voltage_v: float    # the driver's output held at t_k [V]
-    displacement_m: float       # laser reading [m]
-
-
 class FirstOrderDelayRig:
-    """`sample` and `advance(voltage)` as ipmc_sim's SimulatedRig, so closed_loop.run_loop
-    runs on it; `reset()` goes back to rest and draws the next noise stream of the seed."""
+    """A Device of one actuator (devices/device.py), as ipmc_sim's SimulatedRig, so
+    closed_loop.run_loop runs on it; `reset()` goes back to rest and draws the next noise
+    stream of the seed. It has no circuit and no beam: the current and the tip angle read NaN."""
+
+    actuator_count = 1
 
     def __init__(self, gain_m_per_v: float, time_constant_s: float, delay_s: float = 0.0,
                  dead_band_v: float = 0.0, driver_limit_v: float = 3.0,
@@ -82,13 +76,12 @@ class FirstOrderDelayRig:
         self._sample = self._reading()
 
     @property
-    def sample(self) -> Reading:
+    def sample(self) -> DeviceSample:
         return self._sample
 
-    def advance(self, voltage_v: float) -> Reading:
-        """Hold `voltage_v` over [t_k, t_k+1), then read at t_k+1."""
-        if not math.isfinite(voltage_v):
-            raise ValueError(f"'voltage' must be finite, got {voltage_v!r}")
+    def advance(self, voltages_v) -> DeviceSample:
+        """Hold voltages_v[0] [V] over [t_k, t_k+1), then read at t_k+1."""
+        (voltage_v,) = checked_voltages(voltages_v, self.actuator_count)
         output = min(max(float(voltage_v), -self.driver_limit_v), self.driver_limit_v)
         strip_v = float(dead_band(output, self.dead_band_v))
         y, _ = self._past[-1]
@@ -100,7 +93,7 @@ class FirstOrderDelayRig:
         self._sample = self._reading()
         return self._sample
 
-    def _reading(self) -> Reading:
+    def _reading(self) -> DeviceSample:
         # y(t_k - d): `whole` samples back, then `part` of a period into the interval
         # before, on which that interval's voltage was held.
         newest = len(self._past) - 1 - self._whole
@@ -111,8 +104,8 @@ class FirstOrderDelayRig:
             decay = self._decay ** (1.0 - self._part)
             seen = decay * y + (1.0 - decay) * self.gain_m_per_v * v
         reading = float(self.sensor.observe(np.array([seen]), self._rng)[0])
-        return Reading(self.sequence, self.sequence * self.sample_period_s, self._output_v,
-                       reading)
+        strip = ActuatorReading(self._output_v, math.nan, reading, math.nan)
+        return DeviceSample(self.sequence, self.sequence * self.sample_period_s, (strip,))
 
 
 def first_order_rig_from_settings(settings: dict) -> FirstOrderDelayRig:
