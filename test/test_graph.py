@@ -584,3 +584,22 @@ def test_rig_sh_runs_the_device_plant_sim_names(tmp_path):
     # A sample reports the voltage held over the period before it.
     np.testing.assert_allclose(y[1:], a * y[:-1] + (1 - a) * 1e-3 * v[1:], rtol=0,
                                atol=1e-12)
+
+
+def test_the_rotary_joint_runs_as_a_plant_and_its_angle_reaches_the_bag(tmp_path):
+    """`device: rotary_joint` over the simulated rig's base file: the loop holds the strip's
+    laser reading at 1 mm while its tip drives the linkage; the bag has the joint's angle
+    and the tip's push on the slot for every sample (the cantilever publishes NaN)."""
+    config = experiment_config(tmp_path, plant_sim={'device': 'rotary_joint'},
+                               run_experiment={'duration_s': 20.0, 'reference': {
+                                   'kind': 'step', 'amplitude_m': 1e-3}})
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out')],
+                          capture_output=True, text=True, cwd=REPO, timeout=180)
+    assert done.returncode == 0, done.stdout + done.stderr
+    result = json.loads((tmp_path / 'out' / 'result.json').read_text())
+    state = read_experiment(result['bag_path']).topics['/actuator_state']
+    angle, push = state['joint_angle'], state['force']
+    assert angle.size == 200 and np.isfinite(angle).all() and np.isfinite(push).all()
+    # It turned one way, within its stops, and the strip pushed it there.
+    assert 0.0 <= angle.min() and 0.01 < angle.max() < np.radians(40.0)
+    assert push.max() > 0.084 * 9.80665e-3 * 0.9

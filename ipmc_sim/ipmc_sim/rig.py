@@ -7,14 +7,17 @@ keeps the plant state between samples and reproduces exactly that order (with th
 one-sample step of model/held_sample.py), so a closed loop around it behaves as one around the
 hardware (no ROS here; nodes wrap it).
 """
+import math
+
 import numpy as np
 
 from ipmc_common.errors import ConfigError
 from ipmc_common.geometry import Geometry
 from ipmc_common.settings import Setting, check_settings, defaults
 
-from .devices.device import ActuatorReading, DeviceSample, checked_voltages
+from .devices.device import ActuatorReading, DeviceSample, Mechanism, checked_voltages
 from .model.augmented import SampleAugmentations, load_model
+from .model.beam import PointForce
 from .model.driver import VoltageDriver, current_limited_voltage, dead_band
 from .model.dynamics import MEDIA, BeamMode, ReadingPath, first_mode
 from .model.held_sample import hold_sample
@@ -86,13 +89,16 @@ PLANT_NODE_SETTINGS = {
 class SimulatedRig:
     """A plant with a laser, stepped sample by sample with a zero-order-held voltage, and
     the physics a diagnosis added to it (model/augmented.py; none by default). A Device
-    with one actuator, the strip; no mechanism (angle NaN), its tip free (force NaN)."""
+    with one actuator, the strip; its tip free (force and angle NaN) unless it drives a
+    mechanism."""
 
     actuator_count = 1
 
     def __init__(self, plant: Plant, sample_period_s: float, path: ReadingPath = None,
                  augmentations: SampleAugmentations = None, dead_band_v: float = 0.0,
-                 current_noise_a: float = 0.0):
+                 current_noise_a: float = 0.0, mechanism: Mechanism = None):
+        """`mechanism` (optional): what the tip drives (devices/rotary_joint.py's linkage);
+        without one the tip is free."""
         if plant.sensor is None:
             raise ValueError('the simulated rig needs a plant with a laser sensor')
         self.augmentations = augmentations or SampleAugmentations()
@@ -121,6 +127,7 @@ class SimulatedRig:
         self.path = path or ReadingPath(self.augmentations.beam_mode or BeamMode(),
                                         self.augmentations.sensor_delay_s, 0.0,
                                         self.sample_period_s)
+        self.mechanism = mechanism
         self.sequence = 0
         self.resets = -1
         self.reset()
@@ -133,6 +140,8 @@ class SimulatedRig:
         exactly. The current's noise has a stream of its own, so that adding it leaves
         the laser's series as it was."""
         self._state = PlantState()
+        if self.mechanism is not None:
+            self.mechanism.reset()
         self.resets += 1
         self._rng = np.random.default_rng([self.plant.sensor.seed, self.resets])
         self._current_rng = np.random.default_rng([self.plant.sensor.seed, self.resets, 1])
@@ -155,7 +164,7 @@ class SimulatedRig:
             output_v = float(self.plant.driver.apply(np.array([voltage_v]))[0][0])
             voltage_v = float(dead_band(output_v, self.dead_band_v, self.dead_band_knee_v))
         held = hold_sample(self.plant, self._state, voltage_v, self.sample_period_s,
-                    self.augmentations.input_gain(voltage_v))
+                           self.augmentations.input_gain(voltage_v))
         self._state = held.state
         self.sequence += 1
         self._sample = self._reading(held, applied_v=output_v)
@@ -178,8 +187,18 @@ class SimulatedRig:
                                                     self.sequence * self.sample_period_s,
                                                     self.plant.params.youngs_modulus_pa)
         beam = self.plant.beam
-        quasi_static = float(beam.displacement_at_x(np.array([moment]),
-                                                    self.plant.sensor.position_m)[0])
+        push, angle = 0.0, math.nan      # the tip's push on the mechanism [N], its angle
+        if self.mechanism is not None:
+            push, angle = self.mechanism.advance(
+                moment, beam, 0.0 if at_rest else self.sample_period_s)
+        if push == 0.0:
+            quasi_static = float(beam.displacement_at_x(np.array([moment]),
+                                                        self.plant.sensor.position_m)[0])
+            tip_angle = float(beam.free_tip(moment)[2][0])
+        else:            # held by the mechanism: the strip under its moment and the reaction
+            curve = beam.shape(np.array([moment]), [PointForce(beam.length_m, -push)])
+            quasi_static = float(curve.displacement_at_x(self.plant.sensor.position_m)[0])
+            tip_angle = float(curve.tip_angle[0])
         if at_rest:
             self.path.reset(quasi_static)
             seen = quasi_static
@@ -190,16 +209,17 @@ class SimulatedRig:
         if self.current_noise_a > 0:
             current += self._current_rng.normal(0.0, self.current_noise_a)
         applied = held.voltage_v if applied_v is None else applied_v
-        strip = ActuatorReading(applied, current, float(reading[0]),
-                                float(beam.free_tip(moment)[2][0]))
-        return DeviceSample(self.sequence, self.sequence * self.sample_period_s, (strip,))
+        strip = ActuatorReading(applied, current, float(reading[0]), tip_angle,
+                                push if self.mechanism is not None else math.nan)
+        return DeviceSample(self.sequence, self.sequence * self.sample_period_s, (strip,),
+                            angle)
 
 
-def rig_from_settings(settings: dict, params=None) -> SimulatedRig:
+def rig_from_settings(settings: dict, params=None, mechanism=None) -> SimulatedRig:
     """Build the rig from RIG_SETTINGS' keys (missing ones take the defaults); every value
     is checked against the table, and the combinations by the model's components. `params`
     (MaterialParameters) replaces the parameter file's own (its augmentations still apply):
-    for studies that vary the material."""
+    for studies that vary the material. `mechanism`: what the tip drives (none: free)."""
     s = check_settings(RIG_SETTINGS, settings, 'rig')
     geometry = Geometry(s['length_total_m'], s['length_clamped_m'], s['width_m'],
                         s['thickness_m'])
@@ -224,7 +244,7 @@ def rig_from_settings(settings: dict, params=None) -> SimulatedRig:
                               "'sensor_delay_s' both set the laser delay: keep one")
         delay = extra.sensor_delay_s
     return SimulatedRig(plant, period, ReadingPath(mode, delay, s['sensor_filter_s'], period),
-                        extra, s['dead_band_v'], s['current_noise_a'])
+                        extra, s['dead_band_v'], s['current_noise_a'], mechanism)
 
 
 def beam_mode(s: dict, geometry: Geometry, params) -> BeamMode:

@@ -25,7 +25,7 @@ def test_the_setting_names_the_device_built(cantilever):
     assert isinstance(cantilever, SimulatedRig) and isinstance(cantilever, Device)
     first_order = device_from_settings(FIRST_ORDER)
     assert isinstance(first_order, FirstOrderDelayRig) and isinstance(first_order, Device)
-    assert set(DEVICES) == {'cantilever', 'first_order_delay'}
+    assert set(DEVICES) == {'cantilever', 'first_order_delay', 'rotary_joint'}
     # The plant node's table: `device`, then the device's own keys and no other's.
     table = device_settings('first_order_delay')
     assert 'gain_m_per_v' in table and 'laser_position_m' not in table
@@ -71,7 +71,7 @@ def test_a_wrong_count_of_voltages_is_refused_and_nothing_moves(cantilever, volt
 
 def test_an_unknown_device_or_a_key_of_another_is_refused():
     with pytest.raises(ConfigError, match="'device' must be one of cantilever, "
-                                          'first_order_delay'):
+                                          'first_order_delay, rotary_joint'):
         device_from_settings({'device': 'stepper'})
     with pytest.raises(ConfigError, match="'laser_position_m': not a setting of this device"):
         device_from_settings({**FIRST_ORDER, 'laser_position_m': 0.02})

@@ -2,6 +2,7 @@
 
 - cantilever: one IPMC strip and a laser, ipmc_sim/rig.py's SimulatedRig (the default);
 - first_order_delay: the chapter case's yardstick, a first-order-plus-delay strip
-  (first_order.py), not an IPMC model.
+  (first_order.py), not an IPMC model;
+- rotary_joint: the strip's tip in the slot of a linkage on a pivot (rotary_joint.py).
 The plant node takes `device` and then that device's own settings table (registry.py).
 """

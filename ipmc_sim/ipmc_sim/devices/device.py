@@ -80,6 +80,19 @@ class Device(Protocol):
         """Hold voltages_v[j] [V] on actuator j over [t_k, t_k+1), then read at t_k+1."""
 
 
+class Mechanism(Protocol):
+    """What one strip's tip drives (a linkage in a slot, devices/rotary_joint.py), advanced
+    sample by sample from the strip's free moment."""
+
+    def reset(self) -> None:
+        """Back to rest at angle 0."""
+
+    def advance(self, moment_nm: float, beam, duration_s: float) -> Tuple[float, float]:
+        """Over duration_s [s] (0: only read) with the strip's moment [N m] (its free
+        shape; `beam` gives its force at an imposed tip displacement): (the tip's push on
+        the mechanism at the end [N], +y; the mechanism's angle [rad])."""
+
+
 def checked_voltages(voltages_v: Sequence[float], actuator_count: int) -> Tuple[float, ...]:
     """voltages_v as floats, one per actuator and each finite, or a ConfigError naming the
     field."""

@@ -13,6 +13,7 @@ from ipmc_common.settings import Setting
 from ..rig import RIG_SETTINGS, rig_from_settings
 from .device import Device
 from .first_order import FIRST_ORDER_SETTINGS, SHARED_SETTINGS, first_order_rig_from_settings
+from .rotary_joint import JOINT_SETTINGS, rotary_joint_from_settings
 
 
 @dataclass(frozen=True)
@@ -29,6 +30,9 @@ DEVICES: Dict[str, DeviceKind] = {
         'a first-order-plus-delay strip (the chapter case\'s yardstick, not an IPMC model)',
         {**FIRST_ORDER_SETTINGS, **{k: RIG_SETTINGS[k] for k in SHARED_SETTINGS}},
         first_order_rig_from_settings),
+    'rotary_joint': DeviceKind(
+        "the chapter's rotary joint: the strip's tip in the slot of a linkage on a pivot",
+        {**RIG_SETTINGS, **JOINT_SETTINGS}, rotary_joint_from_settings),
 }
 DEVICE_SETTING = Setting('cantilever', 'the simulated device: ' + '; '.join(
     f'{name}: {kind.description}' for name, kind in DEVICES.items()), choices=tuple(DEVICES))

@@ -3,9 +3,10 @@ ROS 2 node.
 
 Stands in for the hardware driver: subscribes `voltage_command`, publishes `actuator_state`
 with the same message and meaning, so nothing downstream can tell the two apart.
-Parameter `device` picks the device (ipmc_sim/devices/registry.py: cantilever, the default,
-or first_order_delay); the node then takes that device's own settings, and refuses any
-other key.
+Parameter `device` picks the device (ipmc_sim/devices/registry.py: cantilever, the default;
+first_order_delay; rotary_joint, whose tip force and joint angle fill ActuatorState's
+`force` and `joint_angle`); the node then takes that device's own settings, and refuses
+any other key.
 
 Time modes
 - realtime: a sampling thread of its own sleeps to absolute deadlines on the steady clock
@@ -158,10 +159,12 @@ class PlantSimNode(Node):
         if self.mode == 'lockstep':
             stamp = rclpy.time.Time(nanoseconds=round(sample.time_s * 1e9)).to_msg()
             self.clock_pub.publish(Clock(clock=stamp))
-        # A free tip pushes on nothing: the force is not measured (NaN).
+        # A free tip pushes on nothing: its force is not measured (NaN), nor is the angle of
+        # a mechanism there is not (the cantilever's); the joint's are.
+        strip = sample.only
         self.state_pub.publish(actuator_state(
-            stamp, self.frame_id, sample.sequence, sample.applied_voltage_v, sample.current_a,
-            sample.displacement_m, sample.tip_angle_rad))
+            stamp, self.frame_id, sample.sequence, strip.applied_voltage_v, strip.current_a,
+            strip.displacement_m, strip.tip_angle_rad, strip.force_n, sample.angle_rad))
 
 
 def main(args=None):
