@@ -586,20 +586,26 @@ def test_rig_sh_runs_the_device_plant_sim_names(tmp_path):
                                atol=1e-12)
 
 
-def test_the_rotary_joint_runs_as_a_plant_and_its_angle_reaches_the_bag(tmp_path):
-    """`device: rotary_joint` over the simulated rig's base file: the loop holds the strip's
-    laser reading at 1 mm while its tip drives the linkage; the bag has the joint's angle
-    and the tip's push on the slot for every sample (the cantilever publishes NaN)."""
+def test_the_loop_closes_on_the_rotary_joints_angle(tmp_path):
+    """`device: rotary_joint` over the simulated rig's base file, the controller on
+    `measured_signal: joint_angle` with a 0.05 rad step: every sample's measurement is the
+    joint's angle in the bag, the loop drives the joint toward the target, within its stops,
+    the strip pushing the slot with more than the friction; the plot says radians."""
     config = experiment_config(tmp_path, plant_sim={'device': 'rotary_joint'},
-                               run_experiment={'duration_s': 20.0, 'reference': {
-                                   'kind': 'step', 'amplitude_m': 1e-3}})
+                               controller={'measured_signal': 'joint_angle'},
+                               run_experiment={'duration_s': 15.0, 'kp': 20.0, 'ki': 10.0,
+                                               'reference': {'kind': 'step',
+                                                             'amplitude_m': 0.05}})
     done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out')],
                           capture_output=True, text=True, cwd=REPO, timeout=180)
     assert done.returncode == 0, done.stdout + done.stderr
+    assert 'urad, J so far' in done.stdout and 'rad^2' in done.stdout
     result = json.loads((tmp_path / 'out' / 'result.json').read_text())
-    state = read_experiment(result['bag_path']).topics['/actuator_state']
-    angle, push = state['joint_angle'], state['force']
-    assert angle.size == 200 and np.isfinite(angle).all() and np.isfinite(push).all()
-    # It turned one way, within its stops, and the strip pushed it there.
-    assert 0.0 <= angle.min() and 0.01 < angle.max() < np.radians(40.0)
+    topics = read_experiment(result['bag_path']).topics
+    state, control = topics['/actuator_state'], topics['/controller_state']
+    angle = dict(zip(state['sequence'], state['joint_angle']))
+    assert all(m == angle[k] for k, m in zip(control['sequence'], control['measurement']))
+    push = state['force']
+    assert np.isfinite(state['joint_angle']).all() and np.isfinite(push).all()
+    assert 0.0 <= state['joint_angle'].min() and 0.025 < state['joint_angle'].max() < 0.698
     assert push.max() > 0.084 * 9.80665e-3 * 0.9

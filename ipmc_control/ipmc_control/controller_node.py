@@ -6,6 +6,8 @@ so a driver's watchdog holds 0 V and a lockstep plant waits.
 Service `~/start_experiment` (StartExperiment) loads a reference and gains and arms the
 controller for the state `first_sequence`; `~/stop` (std_srvs/Trigger) ends it with 0 V.
 Gains are also parameters (kp, ki, kd) and can be changed while running, without a bump.
+`measured_signal` picks what it controls: the laser's `displacement` [m] (default) or a
+rotary joint's `joint_angle` [rad] (reference, error and gains then per radian).
 """
 import math
 
@@ -34,6 +36,7 @@ class ControllerNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         p = declare_settings(self, CONTROLLER_SETTINGS)
         self.rate_hz, self.run_id = p['rate_hz'], p['run_id']
+        self.measured_signal = p['measured_signal']     # the ActuatorState field it controls
         gains = {name: p[name] for name in ('kp', 'ki', 'kd')}
         self.config = PidConfig(
             period_s=1.0 / self.rate_hz, output_min_v=p['output_min_v'],
@@ -140,7 +143,8 @@ class ControllerNode(Node):
             gains = self.schedule.gains(r)
             if gains != self.pid.gains:
                 self.pid.set_gains(gains)
-        out = self.pid.update(r, msg.displacement, msg.applied_voltage)
+        y = getattr(msg, self.measured_signal)     # NaN (no such reading): 0 V out
+        out = self.pid.update(r, y, msg.applied_voltage)
         self.publish_command(msg.sequence, out.output_v, msg.header.stamp)
         state = ControllerState()
         state.header.stamp = msg.header.stamp
@@ -148,8 +152,8 @@ class ControllerNode(Node):
         state.sequence = msg.sequence
         state.experiment_sample = self.sample
         state.reference = r
-        state.measurement = msg.displacement
-        state.error = r - msg.displacement          # e = r - y, the sign used everywhere
+        state.measurement = y
+        state.error = r - y                         # e = r - y, the sign used everywhere
         state.output = out.output_v
         state.kp, state.ki, state.kd = self.pid.gains.kp, self.pid.gains.ki, self.pid.gains.kd
         state.mode = self.mode

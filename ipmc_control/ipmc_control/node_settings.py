@@ -9,6 +9,11 @@ from .schedule import CHAPTER_COEFFICIENTS
 GAIN_UNITS = {'kp': 'V/m', 'ki': 'V/(m s)', 'kd': 'V s/m'}
 _INITIAL_GAINS = {'kp': 1000.0, 'ki': 500.0, 'kd': 0.0}     # the chapter's
 
+# What a loop may control: ActuatorState's field, and what it is in words and its SI unit
+# (reports and plots say so; they show a thousandth of it: mm, mrad).
+SIGNALS = {'displacement': ('displacement', 'm'), 'joint_angle': ('joint angle', 'rad')}
+MEASURED_SIGNALS = tuple(SIGNALS)
+
 CONTROLLER_SETTINGS = {
     'rate_hz': Setting(10.0, 'PID sample rate; the actuator must sample at this rate [Hz]',
                        1.0, 1000.0),
@@ -38,6 +43,10 @@ CONTROLLER_SETTINGS = {
                       'ignores other runs (rig.sh sets it; empty: no check)'),
     'schedule_cutoff_m': Setting(3e-4, 'schedule cut-off: gains held below this |reference| '
                                  '[m]', 1e-6, 0.1),
+    'measured_signal': Setting('displacement', 'the field of actuator_state the loop '
+                               'controls: displacement (the laser, [m]) or joint_angle (the '
+                               "rotary joint's angle, [rad]: the reference, the error and the "
+                               'gains are then per radian)', choices=MEASURED_SIGNALS),
 }
 
 RECORDER_SETTINGS = {
@@ -72,3 +81,11 @@ SUPERVISOR_SETTINGS = {
     'experiment_timeout_s': Setting(600.0, 'longest wait for one experiment [s]', 1.0,
                                     86400.0),
 }
+
+
+def measured_signal(document) -> str:
+    """The signal a run's controller closes the loop on (its section's `measured_signal`,
+    checked; default displacement)."""
+    section = (document.get('controller') or {}).get('ros__parameters') or {}
+    return CONTROLLER_SETTINGS['measured_signal'].check(
+        'measured_signal', section.get('measured_signal', 'displacement'))

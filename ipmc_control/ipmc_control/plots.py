@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .loop_record import LoopRecord  # noqa: E402
+from .node_settings import SIGNALS  # noqa: E402
 
 
 def _save(fig, png_path) -> pathlib.Path:
@@ -20,18 +21,21 @@ def _save(fig, png_path) -> pathlib.Path:
     return png_path
 
 
-def plot_experiment(record: LoopRecord, png_path, title: str = '') -> pathlib.Path:
-    """Reference, measurement and voltage against time, J in the title."""
+def plot_experiment(record: LoopRecord, png_path, title: str = '',
+                    signal: str = 'displacement') -> pathlib.Path:
+    """Reference, measurement and voltage against time, J in the title. `signal`: what the
+    loop controlled (node_settings.SIGNALS: the laser's displacement, or a joint's angle)."""
     if not len(record):
         raise ValueError('the experiment has no samples to plot')
+    what, unit = SIGNALS[signal]
     t = record.time_s
     fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5))
     ax1.plot(t, 1e3 * record.reference_m, 'k--', label='reference')
-    ax1.plot(t, 1e3 * record.measurement_m, label='laser')
-    ax1.set_ylabel('displacement [mm]')
+    ax1.plot(t, 1e3 * record.measurement_m, label='laser' if signal == 'displacement' else what)
+    ax1.set_ylabel(f'{what} [m{unit}]')
     ax1.legend(loc='best')
     name = title or pathlib.Path(record.bag_path).name
-    ax1.set_title(f'{name}: J = {record.cost_j:.3e} m$^2$')
+    ax1.set_title(f'{name}: J = {record.cost_j:.3e} {unit}$^2$')
     ax2.plot(t, record.output_v)
     ax2.set_ylabel('voltage [V]')
     ax2.set_xlabel('time [s]')

@@ -8,14 +8,16 @@ uint64 sequence
 # Sample index within the running experiment (0 at its first sample).
 uint64 experiment_sample
 
-# Reference displacement [m].
+# Reference [m]: a displacement, or with the controller's measured_signal joint_angle a
+# joint angle [rad] (as measurement and error).
 float64 reference
 
-# Measured displacement [m].
+# Measured signal [m]: the laser's displacement, or the joint's angle [rad].
 float64 measurement
 
-# Control error reference - measurement, e = r - y [m]: what the PID acts on. Everywhere in
-# this toolkit the error has this sign (eq. 2.15 squares it; IFT's y~ = y - r is -e).
+# Control error reference - measurement, e = r - y [m or rad]: what the PID acts on.
+# Everywhere in this toolkit the error has this sign (eq. 2.15 squares it; IFT's y~ = y - r
+# is -e).
 float64 error
 
 # Output voltage after saturation [V].

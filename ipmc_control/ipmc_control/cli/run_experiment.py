@@ -20,6 +20,7 @@ from ipmc_interfaces.action import RunExperiment
 
 from ..experiment_file import load_goal
 from ..messages import record_from_msg, reference_to_msg
+from ..node_settings import SIGNALS, measured_signal
 from ..plots import plot_experiment
 from .actions import client_node, run_goal
 
@@ -33,13 +34,15 @@ def _main(argv):
     parser.add_argument('--timeout', type=float, default=3600.0, help='seconds to wait')
     args = parser.parse_args(argv)
     try:
-        goal_spec = load_goal(load_document(args.config))
+        document = load_document(args.config)
+        goal_spec, signal = load_goal(document), measured_signal(document)
         out = output_folder(args.out, check_only=args.check)
     except ConfigError as err:
         print(f'run_experiment: {args.config}: {err}', file=sys.stderr)
         return 2
     if args.check:
         return 0
+    unit = SIGNALS[signal][1]           # of the error and J: m, or rad for a joint's angle
 
     with client_node('run_experiment') as node:
         client = ActionClient(node, RunExperiment, 'run_experiment')
@@ -56,7 +59,8 @@ def _main(argv):
             if tenth > printed[0]:          # a line each time another tenth is done
                 printed[0] = tenth
                 print(f'  sample {f.samples_done}/{f.samples_total}: error '
-                      f'{f.error_m * 1e6:+.1f} um, J so far {f.cost_j:.3e} m^2', flush=True)
+                      f'{f.error_m * 1e6:+.1f} u{unit}, J so far {f.cost_j:.3e} {unit}^2',
+                      flush=True)
         result, _ = run_goal(node, client, goal, 'run_experiment', on_feedback, args.timeout)
         if result is None:
             return 1
@@ -64,11 +68,11 @@ def _main(argv):
                                                  'bag_path', 'cost_j', 'samples_recorded',
                                                  'saturated_fraction', 'wall_time_s')}
     (out / 'result.json').write_text(json.dumps(summary, indent=2) + '\n')
-    print(f'{result.experiment_id}: {result.message}; J = {result.cost_j:.4e} m^2, '
+    print(f'{result.experiment_id}: {result.message}; J = {result.cost_j:.4e} {unit}^2, '
           f'{result.samples_recorded} samples, bag {result.bag_path}')
     if result.samples_recorded:
         plot_experiment(record_from_msg(result.samples, result.bag_path),
-                        out / 'experiment.png')
+                        out / 'experiment.png', signal=signal)
         print(f'plot: {out / "experiment.png"}')
     return 0 if result.success else 1
 
