@@ -17,7 +17,6 @@ from ipmc_common.settings import Setting, check_settings, defaults
 
 from .devices.device import ActuatorReading, DeviceSample, Mechanism, checked_voltages
 from .model.augmented import SampleAugmentations, load_model
-from .model.beam import PointForce
 from .model.driver import VoltageDriver, current_limited_voltage, dead_band
 from .model.dynamics import MEDIA, BeamMode, ReadingPath, first_mode
 from .model.held_sample import hold_sample
@@ -196,9 +195,8 @@ class SimulatedRig:
                                                         self.plant.sensor.position_m)[0])
             tip_angle = float(beam.free_tip(moment)[2][0])
         else:            # held by the mechanism: the strip under its moment and the reaction
-            curve = beam.shape(np.array([moment]), [PointForce(beam.length_m, -push)])
-            quasi_static = float(curve.displacement_at_x(self.plant.sensor.position_m)[0])
-            tip_angle = float(curve.tip_angle[0])
+            quasi_static, tip_angle = beam.tip_loaded(moment, -push,
+                                                      self.plant.sensor.position_m)
         if at_rest:
             self.path.reset(quasi_static)
             seen = quasi_static

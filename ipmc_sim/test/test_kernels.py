@@ -111,3 +111,27 @@ def test_a_section_at_one_voltage_has_the_circuits_element_values(params):
         # ...and at every level of a run at once, as ElectrodeSection.respond takes them.
         gains, rates = kernels.section_gains(section.coefficients(), steady, levels)
         np.testing.assert_array_equal(np.vstack([gains, rates]), expected)
+
+
+@pytest.mark.parametrize('moment, target_m, laser_m', [
+    (0.0, 1e-3, 0.028), (2e-6, 0.0, 0.028), (6e-6, 4e-3, 0.028), (-6e-6, -1e-4, 0.028),
+    (1.2e-5, 1e-2, 0.012)])
+def test_one_sample_under_a_tip_force_is_the_array_paths(moment, target_m, laser_m):
+    # The compiled single-sample forms (Beam.tip_force_at, Beam.tip_loaded) take the same
+    # fixed point and secant as force_at_displacement and shape: the same numbers but for
+    # the last bits of the sines and cosines (numpy's and libm's; measured: at most 7e-16
+    # relative). Moments from straight to curled (1.2e-5 N m turns this strip's free tip by
+    # about 2 rad).
+    from ipmc_common.geometry import Geometry
+    from ipmc_sim.model.beam import Beam, PointForce
+    beam = Beam(Geometry(0.035, 0.005, 0.010, 0.0002), 1.757e8)
+    force = beam.tip_force_at(moment, target_m)
+    want = float(beam.force_at_displacement(moment, target_m)[0])
+    assert force == pytest.approx(want, rel=1e-12, abs=1e-18)
+    y, angle = beam.tip_loaded(moment, -force, laser_m)
+    curve = beam.shape(np.array([moment]), [PointForce(beam.length_m, -want)])
+    expected = float(curve.displacement_at_x(laser_m)[0])
+    assert np.isfinite(expected) and y == pytest.approx(expected, rel=1e-12, abs=1e-18)
+    assert angle == pytest.approx(float(curve.tip_angle[0]), rel=1e-12, abs=1e-18)
+    # And the tip is where it was asked to be.
+    assert float(curve.tip_displacement[0]) == pytest.approx(target_m, abs=1e-11)

@@ -7,9 +7,9 @@ slot moves across the strip by L_k sin(phi) when the joint turns by phi. The slo
 than the strip by `slot_clearance_m` on each side (the chapter does not give it; 0.1 mm
 each side of the 0.2 mm strip, a printed slot's usual play). Inside the play the tip is
 free; at a wall it is held there and pushes with the beam model's force at that imposed
-tip displacement (Beam.force_at_displacement, Fig. 2.11's machinery). The strip itself is
-quasi-static and one-way coupled, as the chapter's model is: the load changes its shape,
-not its current.
+tip displacement (Beam.force_at_displacement, Fig. 2.11's machinery, for one sample:
+Beam.tip_force_at). The strip itself is quasi-static and one-way coupled, as the chapter's
+model is: the load changes its shape, not its current.
 
 The linkage: 30.1 mm, 1.1 g, turning about its end (a thin rod, I = m L^2 / 3: its 20 mm
 width lies along the pivot axis), Coulomb friction that the tip must overcome at the slot
@@ -77,7 +77,7 @@ class Linkage:
         stiffness = 3.0 * beam.flexural_rigidity / beam.length_m ** 3
         wall = self._wall(tip_free)
         if wall is not None:
-            force = float(beam.force_at_displacement(moment_nm, wall[0])[0])
+            force = beam.tip_force_at(moment_nm, wall[0])
             stiffness = force / (tip_free - wall[0])
         steps = max(1, math.ceil(duration_s / self.substep_s - 1e-9)) if duration_s > 0 else 0
         dt = duration_s / steps if steps else 0.0

@@ -227,5 +227,34 @@ class Beam:
         """Force the tip exerts on a stop holding it at y = tip_displacement [N] (Fig. 2.11)."""
         return -self.tip_force_for_displacement(moment_nm, tip_displacement_m)
 
+    # One sample at a time (a device stepped sample by sample), compiled: the same
+    # iterations as force_at_displacement and shape, in scalar arithmetic (kernels.py).
+    def tip_force_at(self, moment_nm: float, tip_displacement_m: float) -> float:
+        """force_at_displacement of one sample [N]: what the tip pushes on a stop holding
+        it at y = tip_displacement_m [m], under the moment [N m]."""
+        force = kernels.tip_force_for_displacement(
+            float(moment_nm), float(tip_displacement_m), self.nodes(), self.length_m,
+            self.flexural_rigidity, _SHAPE_TOL_M, _FORCE_TOL_M, _MAX_ITERATIONS)
+        if not math.isfinite(force):
+            raise ConvergenceError(f'tip force for y = {tip_displacement_m:g} m did not '
+                                   f'converge in {_MAX_ITERATIONS} iterations')
+        return -force
+
+    def tip_loaded(self, moment_nm: float, tip_force_n: float, x_m: float):
+        """One sample's curve under the moment [N m] and a force [N, +y] at the tip: (y
+        where it crosses x = x_m [m], NaN if it does not reach it; the tip angle [rad]),
+        as shape(...).displacement_at_x(x_m) and .tip_angle give them."""
+        xs, ys, thetas = kernels.tip_loaded_shape(float(moment_nm), float(tip_force_n),
+                                                  self.nodes(), self.flexural_rigidity,
+                                                  _SHAPE_TOL_M, _MAX_ITERATIONS)
+        if xs.size == 0:
+            raise ConvergenceError(f'beam shape under a tip force did not converge in '
+                                   f'{_MAX_ITERATIONS} iterations')
+        k = int((xs < x_m).sum())               # nodes before the spot, as displacement_at_x
+        y = math.nan
+        if 0 < k < xs.size:
+            y = ys[k - 1] + (ys[k] - ys[k - 1]) * (x_m - xs[k - 1]) / (xs[k] - xs[k - 1])
+        return y, float(thetas[-1])
+
     def _tip_y(self, moment, tip_force) -> np.ndarray:
         return self.shape(moment, [PointForce(self.length_m, tip_force)]).tip_displacement

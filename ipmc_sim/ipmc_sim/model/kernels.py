@@ -368,6 +368,80 @@ def second_order_filter(b, a, x):
     return y
 
 
+@njit(cache=True)
+def _tip_loaded_chain(moment, force, s, rigidity, x_arms, xs, ys, thetas):
+    """Beam._chain for one sample with one point force [N] at the tip (the last of the
+    nodes s): one pass along the segments with moment arms from x_arms, into xs, ys,
+    thetas (the same operations in the same order)."""
+    last = s.size - 1
+    xs[0], ys[0], thetas[0] = 0.0, 0.0, 0.0
+    for i in range(last):
+        ds = s[i + 1] - s[i]
+        m_end = moment + force * (x_arms[last] - x_arms[i + 1])
+        c, sn = math.cos(thetas[i]), math.sin(thetas[i])
+        p_local = force * c
+        v = m_end * (ds ** 2 / (2 * rigidity)) + p_local * (ds ** 3 / (3 * rigidity))
+        phi = m_end * (ds / rigidity) + p_local * (ds ** 2 / (2 * rigidity))
+        xs[i + 1] = xs[i] + ds * c - v * sn
+        ys[i + 1] = ys[i] + ds * sn + v * c
+        thetas[i + 1] = thetas[i] + phi
+
+
+@njit(cache=True)
+def tip_loaded_shape(moment, force, s, rigidity, tolerance_m, iterations):
+    """Beam.shape of one sample under a uniform moment [N m] and a point force [N, +y] at
+    the tip, on the nodes s: the same fixed point on the deformed x (from the straight
+    beam, until no node's x moves by tolerance_m), as (x, y, theta) of every node; x is
+    empty when it did not converge in `iterations`."""
+    x_arms = s.copy()
+    xs, ys, thetas = np.empty(s.size), np.empty(s.size), np.empty(s.size)
+    for _ in range(iterations):
+        _tip_loaded_chain(moment, force, s, rigidity, x_arms, xs, ys, thetas)
+        change = 0.0
+        for i in range(s.size):
+            change = max(change, abs(xs[i] - x_arms[i]))
+            x_arms[i] = xs[i]
+        if change < tolerance_m:
+            return xs, ys, thetas
+    return np.empty(0), ys, thetas
+
+
+@njit(cache=True)
+def tip_force_for_displacement(moment, target_m, s, length, rigidity, shape_tolerance_m,
+                               force_tolerance_m, iterations):
+    """Beam.tip_force_for_displacement for one sample: the force [N, +y] at the tip that
+    holds it at y = target_m, by the same secant steps from the same linear start; NaN
+    where a shape or the secant does not converge."""
+    last = s.size - 1
+    compliance = length ** 3 / (3 * rigidity)
+    force = (target_m - moment * length ** 2 / (2 * rigidity)) / compliance
+    xs, ys, _ = tip_loaded_shape(moment, force, s, rigidity, shape_tolerance_m, iterations)
+    if xs.size == 0:
+        return math.nan
+    error = ys[last] - target_m
+    prev_force = force + 1e-3 * length / compliance
+    xs, ys, _ = tip_loaded_shape(moment, prev_force, s, rigidity, shape_tolerance_m,
+                                 iterations)
+    if xs.size == 0:
+        return math.nan
+    prev_error = ys[last] - target_m
+    for _ in range(iterations):
+        if abs(error) < force_tolerance_m:
+            return force
+        step = force - prev_force
+        slope = (error - prev_error) / step if step != 0.0 else math.nan
+        if not (math.isfinite(slope) and abs(slope) > 0.1 * compliance):
+            slope = compliance
+        prev_force, prev_error = force, error
+        force = force - error / slope
+        xs, ys, _ = tip_loaded_shape(moment, force, s, rigidity, shape_tolerance_m,
+                                     iterations)
+        if xs.size == 0:
+            return math.nan
+        error = ys[last] - target_m
+    return math.nan
+
+
 def load_all() -> None:
     """Load every kernel's compiled code (from numba's cache, or compiled on a first
     install) by a call on tiny inputs of the model's types: the first call of each
@@ -382,3 +456,5 @@ def load_all() -> None:
                         1.0, 0.1, 1e-9, 1)
     section_gains(np.ones(10), np.ones(4), one)
     second_order_filter(np.ones(3), np.ones(3), one)
+    nodes = np.linspace(0.0, 0.01, 3)
+    tip_force_for_displacement(1e-6, 1e-4, nodes, 0.01, 1e-6, 1e-13, 1e-12, 100)
