@@ -15,11 +15,19 @@ from .loop_record import LoopRecord, saturation
 from .pid import Pid, PidConfig
 from .tuning import Request
 
+# What the loop reads of a device's sample for each measured signal (node_settings.SIGNALS).
+READINGS = {'displacement': lambda sample: sample.displacement_m,
+            'joint_angle': lambda sample: sample.angle_rad}
 
-def run_loop(rig, pid: Pid, reference_m: np.ndarray, schedule=None) -> LoopRecord:
+
+def run_loop(rig, pid: Pid, reference_m: np.ndarray, schedule=None,
+             signal: str = 'displacement') -> LoopRecord:
     """Close the loop for len(reference_m) samples from the rig's present state. With a
     `schedule` (schedule.LogGainSchedule) the gains follow the reference sample by sample,
-    as the controller node's gain_scheduled mode does."""
+    as the controller node's gain_scheduled mode does. `signal`: what it controls, as the
+    controller's measured_signal (a rotary joint's joint_angle: reference and gains per
+    radian)."""
+    read = READINGS[signal]
     r = np.asarray(reference_m, dtype=float)
     y = np.empty_like(r)
     u = np.empty_like(r)
@@ -27,7 +35,7 @@ def run_loop(rig, pid: Pid, reference_m: np.ndarray, schedule=None) -> LoopRecor
     limited = np.zeros(r.size, bool)
     sample = rig.sample
     for k in range(r.size):
-        y[k] = sample.displacement_m
+        y[k] = read(sample)
         if schedule is not None:
             gains = schedule.gains(r[k])
             if gains != pid.gains:
@@ -41,12 +49,12 @@ def run_loop(rig, pid: Pid, reference_m: np.ndarray, schedule=None) -> LoopRecor
     return LoopRecord.sampled(r, y, u, saturation(saturated, limited), pid.config.period_s)
 
 
-def loop_runner(rig, config: PidConfig, samples: int):
+def loop_runner(rig, config: PidConfig, samples: int, signal: str = 'displacement'):
     """A `tuning.Tuner` run function that plays each experiment of `samples` samples on
     `rig` in-process, from rest (rig.reset()) with a fresh PID, as the graph's experiment
-    runner does."""
+    runner does; `signal` as for run_loop."""
     def run(request: Request) -> LoopRecord:
         rig.reset()
         return run_loop(rig, Pid(request.gains, config),
-                        request.reference.sample(samples, config.period_s))
+                        request.reference.sample(samples, config.period_s), signal=signal)
     return run
