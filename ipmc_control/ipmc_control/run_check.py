@@ -92,3 +92,26 @@ def check_run(document, job: str = None):
                 read(document)
             except ConfigError as err:
                 raise ConfigError(f"section '{name}': {err}") from err
+    _check_joint_loop(document)
+
+
+def _check_joint_loop(document):
+    """A loop on a joint's angle needs a device with a joint, and a reference within the
+    joint's end stops: refused here, before the rig moves, not found at its stops."""
+    controller = section(document, 'controller', required=False)
+    if controller.get('measured_signal', 'displacement') != 'joint_angle':
+        return
+    plant = section(document, 'plant_sim', required=False)
+    device = plant.get('device', 'cantilever')
+    if device != 'rotary_joint':
+        raise ConfigError(f"section 'controller': 'measured_signal' joint_angle needs a "
+                          f"device with a joint (plant_sim 'device' rotary_joint), got "
+                          f"{device!r}")
+    limit = plant.get('joint_limit_rad', device_settings(device)['joint_limit_rad'].default)
+    if 'run_experiment' in document:
+        reference = load_goal(document).reference
+        peak = max([abs(reference.amplitude_m)] + [abs(v) for v in reference.levels_m])
+        if peak > limit:
+            raise ConfigError(f"section 'run_experiment': 'reference' reaches {peak:g} rad, "
+                              f"beyond the joint's end stops at +-{limit:g} rad (plant_sim "
+                              "'joint_limit_rad'); the loop would push it into its stops")

@@ -10,7 +10,7 @@ from ipmc_control.run_check import check_run
 REPO = pathlib.Path(__file__).resolve().parents[2]
 RIG_FILES = ['pid_stairs_1mm.yaml', 'ift_tune_1p5mm.yaml', 'ift_sweep.yaml', 'gs_vs_pid.yaml',
              'rig_study.yaml', 'rig_study_seeds.yaml', 'simulated_rig.yaml',
-             'schedule_simulated_rig.yaml']
+             'schedule_simulated_rig.yaml', 'rotary_joint_step_1mm.yaml']
 
 
 @pytest.mark.parametrize('name', RIG_FILES)
@@ -46,6 +46,28 @@ def test_a_stray_section_or_key_is_named(change, message):
     change(doc)
     with pytest.raises(ConfigError, match=message):
         check_run(doc, 'run_experiment')
+
+
+def on_the_joint(plant=None, **reference):
+    doc = pid_stairs()
+    doc['plant_sim']['ros__parameters'].update({'device': 'rotary_joint'} if plant is None
+                                               else plant)
+    doc['controller']['ros__parameters']['measured_signal'] = 'joint_angle'
+    doc['run_experiment']['ros__parameters']['reference'] = {'kind': 'step', **reference}
+    return doc
+
+
+def test_a_loop_on_the_joints_angle_is_checked_against_the_joint():
+    # (A reference is at most 0.05 in its unit, rad here: the reference types' range.)
+    check_run(on_the_joint(amplitude_m=0.04), 'run_experiment')     # within the 40 degrees
+    with pytest.raises(ConfigError, match=r"'reference' reaches 0.03 rad, beyond the joint's "
+                                          r"end stops at \+-0.02 rad \(plant_sim "
+                                          r"'joint_limit_rad'\)"):
+        check_run(on_the_joint({'device': 'rotary_joint', 'joint_limit_rad': 0.02},
+                               amplitude_m=-0.03), 'run_experiment')
+    with pytest.raises(ConfigError, match="'measured_signal' joint_angle needs a device with "
+                                          "a joint.*got 'cantilever'"):
+        check_run(on_the_joint({}, amplitude_m=0.01), 'run_experiment')
 
 
 def test_the_runs_job_needs_its_section():
