@@ -5,7 +5,9 @@
 #  2. compare the gain-scheduled controller (the schedule fitted on this rig,
 #     config/schedule_simulated_rig.yaml, cut-offs 300 and 500 um) against that PID on a
 #     random stair step and the chapter's four sinusoids.
-#  3. after the day on the rig: index every bag, analyse the runs (figures per set-point
+#  3. the rotary joint (section 2.4.1) holding 0.02 rad, its loop on the joint's angle with
+#     the gains IFT found on it (config/rotary_joint_hold_0p02rad.yaml);
+#  4. after the day on the rig: index every bag, analyse the runs (figures per set-point
 #     change, plots, the IFT session), and calibrate the model on the GS-vs-PID bags,
 #     predicting the tuning bags held out.
 # Leaves bags, plots, tuning.json and report.md in the output folder. The model figures
@@ -18,11 +20,14 @@ OUT="$(mkdir -p "${1:-$REPO/out/demo}" && cd "${1:-$REPO/out/demo}" && pwd)"
 "$WS/setup.sh"
 export MPLBACKEND=Agg
 rm -rf "$OUT/tune/ift_state"      # a new demo tunes from the initial gains again
-rm -rf "$OUT/tune/bags" "$OUT/gs_vs_pid/bags" "$OUT/analysis" "$OUT/calibration"  # its own runs only
+rm -rf "$OUT/tune/bags" "$OUT/gs_vs_pid/bags" "$OUT/joint/bags" "$OUT/analysis" \
+    "$OUT/calibration"                                          # its own runs only
 "$WS/rig.sh" "$REPO/config/ift_tune_1p5mm.yaml" "$OUT/tune" --job tune
 echo
 "$WS/rig.sh" "$REPO/config/gs_vs_pid.yaml" "$OUT/gs_vs_pid" --job compare \
     -- --pid-from "$OUT/tune/tuning.json"
+echo
+"$WS/rig.sh" "$REPO/config/rotary_joint_hold_0p02rad.yaml" "$OUT/joint"
 echo
 "$WS/run.sh" ipmc_control index "$OUT" > "$OUT/index.txt"
 "$WS/run.sh" ipmc_control analyze "$OUT/gs_vs_pid/bags" "$OUT/tune" --out "$OUT/analysis"
@@ -36,5 +41,7 @@ echo
 echo "demo: tuning   $OUT/tune/tuning.json, $OUT/tune/tuning.png (bags in $OUT/tune/bags)"
 echo "      GS vs PID $OUT/gs_vs_pid/report.md and one plot per reference (bags in"
 echo "      $OUT/gs_vs_pid/bags); node logs under logs/ in each"
+echo "      joint    $OUT/joint/result.json, $OUT/joint/experiment.png (the rotary joint's"
+echo "      angle held at 0.02 rad; bag in $OUT/joint/bags)"
 echo "      index    $OUT/index.txt, $OUT/index.json, $OUT/index.csv"
 echo "      analysis $OUT/analysis/analysis.md; calibration $OUT/calibration/report.md"

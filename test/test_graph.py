@@ -609,3 +609,6 @@ def test_the_loop_closes_on_the_rotary_joints_angle(tmp_path):
     assert np.isfinite(state['joint_angle']).all() and np.isfinite(push).all()
     assert 0.0 <= state['joint_angle'].min() and 0.025 < state['joint_angle'].max() < 0.698
     assert push.max() > 0.084 * 9.80665e-3 * 0.9
+    # Its recording is a joint's, which calibrate refuses as a free strip.
+    from ipmc_recordings.bag_recording import read_bag_recording
+    assert read_bag_recording(result['bag_path']).info.condition == 'joint'

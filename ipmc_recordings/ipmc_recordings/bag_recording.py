@@ -133,7 +133,9 @@ def _info(path, meta: dict) -> RecordingInfo:
         geometry = Geometry(plant['length_total_m'], plant['length_clamped_m'],
                             plant['width_m'], plant['thickness_m'])
     closed = {k: meta[k] for k in ('mode', 'gains', 'reference') if k in meta}
-    return RecordingInfo(condition='free', medium=plant.get('medium', 'water'),
+    # A strip driving the rotary joint is loaded by its slot: not a free strip to calibrate.
+    condition = 'joint' if plant.get('device') == 'rotary_joint' else 'free'
+    return RecordingInfo(condition=condition, medium=plant.get('medium', 'water'),
                          sample_rate_hz=float(meta.get('sample_rate_hz', 0.0)),
                          geometry=geometry, laser_position_m=plant.get('laser_position_m'),
                          started_at=_started_at(meta),
