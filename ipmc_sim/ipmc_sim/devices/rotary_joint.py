@@ -61,13 +61,12 @@ class Linkage:
         self.angle_rad, self.rate_rad_s = 0.0, 0.0
 
     def _wall(self, tip_free_m: float):
-        """The slot wall the free tip is beyond (its y [m], +1 or -1), or None in the
-        play."""
+        """The y [m] of the slot wall the free tip is beyond, or None in the play."""
         centre = self.length_m * math.sin(self.angle_rad)
         if tip_free_m > centre + self.clearance_m:
-            return centre + self.clearance_m, 1.0
+            return centre + self.clearance_m
         if tip_free_m < centre - self.clearance_m:
-            return centre - self.clearance_m, -1.0
+            return centre - self.clearance_m
         return None
 
     def advance(self, moment_nm: float, beam, duration_s: float):
@@ -77,18 +76,17 @@ class Linkage:
         stiffness = 3.0 * beam.flexural_rigidity / beam.length_m ** 3
         wall = self._wall(tip_free)
         if wall is not None:
-            force = beam.tip_force_at(moment_nm, wall[0])
-            stiffness = force / (tip_free - wall[0])
+            stiffness = beam.tip_force_at(moment_nm, wall) / (tip_free - wall)
         steps = max(1, math.ceil(duration_s / self.substep_s - 1e-9)) if duration_s > 0 else 0
         dt = duration_s / steps if steps else 0.0
         for _ in range(steps):
             self._substep(tip_free, stiffness, dt)
         wall = self._wall(tip_free)
-        return (0.0 if wall is None else stiffness * (tip_free - wall[0])), self.angle_rad
+        return (0.0 if wall is None else stiffness * (tip_free - wall)), self.angle_rad
 
     def _substep(self, tip_free: float, stiffness: float, dt: float):
         wall = self._wall(tip_free)
-        push = 0.0 if wall is None else stiffness * (tip_free - wall[0])
+        push = 0.0 if wall is None else stiffness * (tip_free - wall)
         drive = push * self.length_m * math.cos(self.angle_rad)      # [N m]
         omega = self.rate_rad_s
         if omega == 0.0 and abs(drive) <= self.friction_nm:
