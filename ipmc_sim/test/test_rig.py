@@ -118,3 +118,33 @@ def test_a_dead_band_rig_moves_as_the_plain_rig_on_the_command_less_the_band(par
     assert [s.applied_voltage_v for s in got] == list(commands)
     assert abs(want[19]) > 1e-4                                       # it does move beyond it
     assert rig(0.3).advance((5.0,)).applied_voltage_v == 3.0
+
+
+@pytest.mark.parametrize('volts', [2.0, -1.5, 0.0, -0.0, 5.0, -7.0, 3.05, np.float64(1.25)])
+def test_a_float_command_takes_the_same_sample_as_the_array_checked_one(params, volts):
+    # hold_sample's plain-float path for a finite command (clipped to the driver's 3.4 V,
+    # within or beyond the identified 3 V) against the array path it skips (an array
+    # command takes it): the same state and outputs to the last bit.
+    from ipmc_sim.model.held_sample import hold_sample
+    from ipmc_sim.model.plant import PlantState
+    plant = Plant(Geometry(0.035, 0.005, 0.010, 0.0002), params, driver=VoltageDriver(3.4),
+                  allow_extrapolation=True)
+    state = hold_sample(plant, PlantState(), 1.0, 0.3).state
+    fast, plain = hold_sample(plant, state, volts, 0.1), hold_sample(plant, state,
+                                                                      np.array(volts), 0.1)
+    assert (fast.voltage_v, fast.current_a, fast.stress_pa, fast.moment_nm) == \
+        (plain.voltage_v, plain.current_a, plain.stress_pa, plain.moment_nm)
+    for a, b in zip((fast.state.clamped_v, fast.state.beam_v, fast.state.coupling),
+                    (plain.state.clamped_v, plain.state.beam_v, plain.state.coupling)):
+        assert np.array_equal(a, b)
+
+
+def test_a_command_the_checks_refuse_is_refused_on_the_float_path_too(params):
+    from ipmc_sim.model.errors import ExtrapolationError
+    from ipmc_sim.model.held_sample import hold_sample
+    from ipmc_sim.model.plant import PlantState
+    plant = Plant(Geometry(0.035, 0.005, 0.010, 0.0002), params, driver=VoltageDriver(5.0))
+    with pytest.raises(ConfigError, match="'voltage' command must be finite"):
+        hold_sample(plant, PlantState(), float('nan'), 0.1)
+    with pytest.raises(ExtrapolationError, match="'voltage' must be in \\[-3, 3\\] V"):
+        hold_sample(plant, PlantState(), 4.0, 0.1)       # beyond Table 2.2's 3 V

@@ -91,6 +91,21 @@ def _coupling(coupling: Coupling, v, u, q, h):
     return q_h, q_h[0] + q_h[1]
 
 
+def _applied(plant: Plant, command_v) -> float:
+    """The driver's output for the command, checked as the plant checks a series. A finite
+    command within the identified range takes the plain float path: the array checks cost
+    a quarter of a sample and would pass it unchanged; anything else goes through them
+    (and their errors)."""
+    limit = plant.driver.limit_v
+    if isinstance(command_v, float) and math.isfinite(command_v):
+        v = min(max(command_v, -limit), limit)
+        if abs(v) <= plant.params.identified_voltage_max_v:
+            return v
+    applied, _ = plant.driver.apply(np.array([command_v]))
+    plant.params.check_voltage(applied, plant.allow_extrapolation)
+    return float(applied[0])
+
+
 def hold_sample(plant: Plant, state: PlantState, command_v: float, h: float,
                 input_gain: float = 1.0) -> HeldSample:
     """Hold `command_v` [V] for h [s] >= 0 from `state`; the plant at the end of it.
@@ -98,9 +113,7 @@ def hold_sample(plant: Plant, state: PlantState, command_v: float, h: float,
     one way than the other, model/augmented.py)."""
     if not (math.isfinite(h) and h >= 0):
         raise ConfigError(f"'sample_period_s' must be in [0, inf) s, got {h!r}")
-    applied, _ = plant.driver.apply(np.array([command_v]))
-    plant.params.check_voltage(applied, plant.allow_extrapolation)
-    v = float(applied[0])
+    v = _applied(plant, command_v)
     xc, ic, _ = _section(plant.circuit.clamped, v, state.clamped_v, h)
     xb, ib, beam_current = _section(plant.circuit.beam, v, state.beam_v, h)
     c, a0, a1, r0, r1 = beam_current
