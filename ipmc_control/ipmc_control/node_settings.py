@@ -1,6 +1,7 @@
 """The parameters of ipmc_control's nodes, as settings tables (pure): each node declares one
 ROS parameter per entry, and the run check (run_check.py) tests a parameter file's sections
 against the same tables before any node starts."""
+from ipmc_common.parameter_files import section
 from ipmc_common.settings import Setting
 
 from .pid import ANTI_WINDUP, DERIVATIVE_ON, GAIN_LIMIT, REPORT_LAG_LIMIT
@@ -86,6 +87,6 @@ SUPERVISOR_SETTINGS = {
 def measured_signal(document) -> str:
     """The signal a run's controller closes the loop on (its section's `measured_signal`,
     checked; default displacement)."""
-    section = (document.get('controller') or {}).get('ros__parameters') or {}
+    controller = section(document, 'controller', required=False)
     return CONTROLLER_SETTINGS['measured_signal'].check(
-        'measured_signal', section.get('measured_signal', 'displacement'))
+        'measured_signal', controller.get('measured_signal', 'displacement'))
