@@ -15,6 +15,11 @@ _INITIAL_GAINS = {'kp': 1000.0, 'ki': 500.0, 'kd': 0.0}     # the chapter's
 SIGNALS = {'displacement': ('displacement', 'm'), 'joint_angle': ('joint angle', 'rad')}
 MEASURED_SIGNALS = tuple(SIGNALS)
 
+
+def gain_units(unit: str = 'm') -> dict:
+    """Kp, Ki, Kd's units for a loop on a signal in `unit` (m: GAIN_UNITS; rad: per radian)."""
+    return {'kp': f'V/{unit}', 'ki': f'V/({unit} s)', 'kd': f'V s/{unit}'}
+
 CONTROLLER_SETTINGS = {
     'rate_hz': Setting(10.0, 'PID sample rate; the actuator must sample at this rate [Hz]',
                        1.0, 1000.0),

@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .loop_record import LoopRecord  # noqa: E402
-from .node_settings import SIGNALS  # noqa: E402
+from .node_settings import SIGNALS, gain_units  # noqa: E402
 
 
 def _save(fig, png_path) -> pathlib.Path:
@@ -44,10 +44,12 @@ def plot_experiment(record: LoopRecord, png_path, title: str = '',
     return _save(fig, png_path)
 
 
-def plot_tuning(normal_runs, costs, gains, png_path) -> pathlib.Path:
+def plot_tuning(normal_runs, costs, gains, png_path,
+                signal: str = 'displacement') -> pathlib.Path:
     """An IFT session as in Fig. 2.21: the normal experiment of every iteration (initial to
     final, LoopRecords), J per iteration, and the gains. `gains`: dict kp/ki/kd -> list per
-    iteration."""
+    iteration; `signal` as for plot_experiment."""
+    what, unit = SIGNALS[signal]
     fig = plt.figure(figsize=(10, 6.5))
     top = fig.add_subplot(2, 1, 1)
     for i, run in enumerate(normal_runs):
@@ -58,7 +60,7 @@ def plot_tuning(normal_runs, costs, gains, png_path) -> pathlib.Path:
                  alpha=1.0 if last or i == 0 else 0.5,
                  label='initial' if i == 0 else ('final' if last else None))
     top.set_xlabel('time [s]')
-    top.set_ylabel('displacement [mm]')
+    top.set_ylabel(f'{what} [m{unit}]')
     top.legend(loc='best')
     left, right = fig.add_subplot(2, 2, 3), fig.add_subplot(2, 2, 4)
     left.semilogy(range(len(costs)), costs, 'o-', label='criterion IFT minimised')
@@ -68,9 +70,9 @@ def plot_tuning(normal_runs, costs, gains, png_path) -> pathlib.Path:
         left.semilogy(range(len(tracking)), tracking, 's--', label='J of eq. 2.15')
         left.legend(loc='best')
     left.set_xlabel('iteration')
-    left.set_ylabel('J [m$^2$]')
-    for name, unit in (('kp', 'V/m'), ('ki', 'V/(m s)'), ('kd', 'V s/m')):
-        right.plot(range(len(gains[name])), gains[name], 'o-', label=f'{name} [{unit}]')
+    left.set_ylabel(f'J [{unit}$^2$]')
+    for name, gain_unit in gain_units(unit).items():
+        right.plot(range(len(gains[name])), gains[name], 'o-', label=f'{name} [{gain_unit}]')
     right.set_xlabel('iteration')
     right.legend(loc='best')
     for ax in (top, left, right):

@@ -26,6 +26,7 @@ from ipmc_interfaces.action import Tune
 
 from ..chapter import TABLE_2_3
 from ..messages import record_from_msg, tune_goal_from_spec
+from ..node_settings import SIGNALS, measured_signal
 from ..pid import Gains
 from ..plots import plot_schedule
 from ..schedule import fit_log_schedule, schedule_parameters
@@ -33,7 +34,7 @@ from ..studies.sweep import load_sweep, specs_per_target, table_markdown
 from ..tuning import tracking_costs
 from ..tuning_file import load_tune
 from .actions import client_node, run_goal
-from .tune import on_feedback
+from .tune import feedback_printer
 
 
 def _main(argv):
@@ -53,6 +54,9 @@ def _main(argv):
         return 2
     if args.check:
         return 0
+    # (Its table and plots are written for a displacement, in mm: a sweep over a joint's
+    # angles prints its J per experiment in rad^2, the rest is issue #31's to follow.)
+    on_feedback = feedback_printer(SIGNALS[measured_signal(document)][1])
     with client_node('sweep') as node:
         client = ActionClient(node, Tune, 'ift_supervisor/tune')
         rows, failed = [], []

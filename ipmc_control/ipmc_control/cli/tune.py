@@ -22,21 +22,26 @@ from ipmc_common.parameter_files import load_document
 from ipmc_interfaces.action import Tune
 
 from ..messages import record_from_msg, tune_goal_from_spec
+from ..node_settings import SIGNALS, gain_units, measured_signal
 from ..plots import plot_tuning
 from ..tuning_file import load_tune
 from .actions import client_node, run_goal
 
 
-def on_feedback(fb):
-    f = fb.feedback
-    if f.phase == 'start':
-        # Where the supervisor starts: a resumed session is not at the initial gains.
-        print(f'tune: {f.message}: iteration {f.iteration} from Kp {f.kp:g} Ki {f.ki:g} '
-              f'Kd {f.kd:g}', flush=True)
-        return
-    line = (f'  [{f.experiments_done:2d}] iteration {f.iteration} {f.phase:9s} '
-            f'J {f.cost_j:.4e} m^2  next Kp {f.kp:8.1f} Ki {f.ki:8.1f} Kd {f.kd:7.1f}')
-    print(line + (f'  ({f.message})' if f.message else ''), flush=True)
+def feedback_printer(unit: str):
+    """A line per experiment, J in unit^2 (m, or rad for a loop on a joint's angle)."""
+    def on_feedback(fb):
+        f = fb.feedback
+        if f.phase == 'start':
+            # Where the supervisor starts: a resumed session is not at the initial gains.
+            print(f'tune: {f.message}: iteration {f.iteration} from Kp {f.kp:g} Ki {f.ki:g} '
+                  f'Kd {f.kd:g}', flush=True)
+            return
+        line = (f'  [{f.experiments_done:2d}] iteration {f.iteration} {f.phase:9s} '
+                f'J {f.cost_j:.4e} {unit}^2  next Kp {f.kp:8.1f} Ki {f.ki:8.1f} '
+                f'Kd {f.kd:7.1f}')
+        print(line + (f'  ({f.message})' if f.message else ''), flush=True)
+    return on_feedback
 
 
 def _main(argv):
@@ -48,22 +53,24 @@ def _main(argv):
     parser.add_argument('--timeout', type=float, default=7200.0, help='seconds to wait')
     args = parser.parse_args(argv)
     try:
-        spec = load_tune(load_document(args.config))
+        document = load_document(args.config)
+        spec, signal = load_tune(document), measured_signal(document)
         out = output_folder(args.out, check_only=args.check)
     except ConfigError as err:
         print(f'tune: {args.config}: {err}', file=sys.stderr)
         return 2
     if args.check:
         return 0
+    unit = SIGNALS[signal][1]           # of the target, J and the gains: m, or rad
     with client_node('tune') as node:
         client = ActionClient(node, Tune, 'ift_supervisor/tune')
         s = spec.settings
         plan = (f'online, {spec.online_periods} periods, every {spec.online_every}th a '
                 'gradient experiment' if spec.online_every else f'{s.iterations} iterations')
-        print(f'tune: IFT at {s.target_m * 1e3:g} mm, {plan}', flush=True)
+        print(f'tune: IFT at {s.target_m * 1e3:g} m{unit}, {plan}', flush=True)
         start = time.monotonic()
         result, _ = run_goal(node, client, tune_goal_from_spec(spec, Tune.Goal()), 'tune',
-                             on_feedback, args.timeout)
+                             feedback_printer(unit), args.timeout)
         wall_time_s = time.monotonic() - start
         if result is None:
             return 1
@@ -89,11 +96,12 @@ def _main(argv):
     if result.success and not spec.online_every:
         plot_tuning(normal_runs, list(result.cost_j),
                     {k: list(getattr(result, k)) for k in ('kp', 'ki', 'kd')},
-                    out / 'tuning.png')
+                    out / 'tuning.png', signal=signal)
         print(f'plot: {out / "tuning.png"}')
     if result.success:
-        print(f'tuned gains: Kp {result.final_kp:.2f} V/m, Ki {result.final_ki:.2f} V/(m s), '
-              f'Kd {result.final_kd:.2f} V s/m')
+        units = gain_units(unit)
+        print(f"tuned gains: Kp {result.final_kp:.2f} {units['kp']}, Ki {result.final_ki:.2f} "
+              f"{units['ki']}, Kd {result.final_kd:.2f} {units['kd']}")
     return 0 if result.success else 1
 
 
