@@ -13,6 +13,7 @@ from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalRespons
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from ipmc_common.ros.node import destroy_with_waitables
 from ipmc_control.cli.actions import client_node, run_goal
 from ipmc_interfaces.action import RunExperiment
 
@@ -63,7 +64,7 @@ class Server:
 
     def close(self):
         self.executor.shutdown()
-        self.node.destroy_node()
+        destroy_with_waitables(self.node)
         rclpy.try_shutdown(context=self.context)
         self.thread.join(5.0)
 

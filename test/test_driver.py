@@ -11,6 +11,8 @@ import pytest
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from ipmc_common.ros.node import destroy_with_waitables
+
 RATE_HZ = 10.0
 WATCHDOG_PERIODS = 5   # 0.5 s: generous for a loaded test machine, still well inside a test
 SLEW_V_PER_S = 20.0   # V/s: a 5 V swing takes 0.25 s, several samples at 10 Hz
@@ -74,7 +76,7 @@ def rig(tmp_path_factory):
     try:
         yield Rig()
     finally:
-        node.destroy_node()
+        destroy_with_waitables(node)
         rclpy.try_shutdown()
         for proc in (driver, emulator):       # never leave a process behind
             if proc.poll() is None:
@@ -198,7 +200,7 @@ def test_a_killed_driver_leaves_zero_volts_on_the_board(tmp_path):
         driver.wait()
         time.sleep(1.0)
     finally:
-        node.destroy_node()
+        destroy_with_waitables(node)
         rclpy.shutdown(context=context)
         stop(driver, emulator)
     changes = [tuple(map(float, line.split())) for line in trace.read_text().splitlines()]

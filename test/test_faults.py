@@ -12,6 +12,7 @@ from graph import REPO, RUN, Graph, experiment_config, send_stairs_goal
 import pytest
 import rclpy
 
+from ipmc_common.ros.node import destroy_with_waitables
 from ipmc_common.ros.qos import SAMPLE_QOS
 
 
@@ -37,7 +38,7 @@ class Commands:
     def close(self):
         self.stop.set()
         self.thread.join()
-        self.node.destroy_node()
+        destroy_with_waitables(self.node)
         rclpy.try_shutdown()
 
     def zero_after(self, t0):
@@ -177,7 +178,7 @@ def test_a_dead_recorder_stops_the_experiment_at_once(tmp_path):
                 rclpy.spin_once(node, timeout_sec=0.02)
             result = done.result().result
         finally:
-            node.destroy_node()
+            destroy_with_waitables(node)
             rclpy.try_shutdown()
     # recorder_timeout_s (1 s) to notice, then the stop. The full suite once took 3.04 s
     # (alone and beside two busy loops 1.03-1.05 s): 1 s plus, most likely, Fast DDS's 2 s
@@ -241,7 +242,7 @@ def test_the_actuator_takes_commands_of_its_own_run_only(tmp_path):
             theirs = drive('theirs')
             ours = drive('ours')
         finally:
-            node.destroy_node()
+            destroy_with_waitables(node)
             rclpy.try_shutdown()
         log = graph.log_tails()
     assert theirs and max(abs(v) for v in theirs) == 0.0

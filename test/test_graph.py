@@ -15,6 +15,8 @@ from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 import pytest
 
+from ipmc_common.ros.node import destroy_with_waitables
+
 TOPICS = ('/actuator_state', '/voltage_command', '/controller_state')
 
 
@@ -178,7 +180,7 @@ def test_cancel_stops_the_experiment_at_zero_volts(tmp_path):
                 rclpy.spin_once(node, timeout_sec=0.05)
             result = done.result()
         finally:
-            node.destroy_node()
+            destroy_with_waitables(node)
             rclpy.try_shutdown()
     assert result.status == 5                      # GoalStatus.STATUS_CANCELED
     assert 0 < result.result.samples_recorded < 6000
@@ -271,7 +273,7 @@ def test_gain_change_at_run_time_is_bumpless(tmp_path):
             assert 'kp out of range' in refused.result().results[0].reason   # rclpy's check
             bag = done.result().result.bag_path
         finally:
-            node.destroy_node()
+            destroy_with_waitables(node)
             rclpy.try_shutdown()
     ctrl = read_experiment(bag).topics['/controller_state']
     k = int(np.flatnonzero(ctrl['kp'] == 3000.0)[0])
@@ -313,7 +315,7 @@ def test_a_second_experiment_is_refused_while_one_runs(tmp_path):
             done = first.get_result_async()
             rclpy.spin_until_future_complete(node, done, timeout_sec=30)
         finally:
-            node.destroy_node()
+            destroy_with_waitables(node)
             rclpy.try_shutdown()
         logs = graph.log_tails()
     assert refused
@@ -352,7 +354,7 @@ def test_the_recorder_answers_a_repeated_start_as_the_first(tmp_path):
                 first_sequence=7, samples=50))
             closed = call(stop, StopRecording.Request(force=True))
         finally:
-            node.destroy_node()
+            destroy_with_waitables(node)
             rclpy.try_shutdown()
     assert first.accepted and again.accepted and again.message == first.message
     assert not other.accepted and other.message == f'already recording {first.message}'
@@ -416,7 +418,7 @@ def test_the_result_carries_the_samples_the_bag_holds(tmp_path):
                 rclpy.spin_once(node, timeout_sec=0.05)
             result = done.result().result
         finally:
-            node.destroy_node()
+            destroy_with_waitables(node)
             rclpy.try_shutdown()
     assert result.success and result.samples_recorded == 200
     record = record_from_msg(result.samples, result.bag_path)
@@ -547,7 +549,7 @@ def test_plant_sim_in_real_time_goes_to_zero_volts_when_commands_stop(tmp_path):
             while time.monotonic() < end:
                 rclpy.spin_once(node, timeout_sec=0.02)
         finally:
-            node.destroy_node()
+            destroy_with_waitables(node)
             rclpy.try_shutdown()
     after = [(t, v) for t, v in seen if t > killed_at]
     zero = next(t for t, v in after if v == 0.0)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
+from ipmc_common.ros.node import destroy_with_waitables
 from ipmc_control.ift import gauss_newton_step
 from ipmc_control.pid import Gains, PidConfig
 
@@ -149,7 +150,7 @@ def test_cancel_leaves_zero_volts_and_the_saved_state(tmp_path):
         finally:
             stop.set()
             spinner.join()
-            node.destroy_node()
+            destroy_with_waitables(node)
             rclpy.try_shutdown()
     state = json.loads((tmp_path / 'ift_state' / 'short.json').read_text())
     assert 'cancelled' in rest and tune.returncode == 1

@@ -15,6 +15,8 @@ import numpy as np
 import pytest
 import yaml
 
+from ipmc_common.ros.node import destroy_with_waitables
+
 
 def run(package, exe, *args, timeout=120):
     return subprocess.run([RUN, package, exe, *args], capture_output=True, text=True,
@@ -129,7 +131,7 @@ def test_replay_publishes_exactly_the_bag_to_a_live_subscriber(live_run):
                    '-p', 'wait_for_subscribers:=1', timeout=60)
         stop.set()
         spinner.join()
-        node.destroy_node()
+        destroy_with_waitables(node)
     finally:
         rclpy.shutdown()
     assert done.returncode == 0, done.stdout + done.stderr

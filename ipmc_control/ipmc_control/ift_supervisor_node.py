@@ -25,7 +25,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from ipmc_common.ros.node import run_node
+from ipmc_common.ros.node import destroy_with_waitables, run_node
 from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
 from ipmc_interfaces.action import RunExperiment, Tune
 from ipmc_interfaces.msg import ExperimentSamples
@@ -267,7 +267,7 @@ class IftSupervisorNode(Node):
 
     def destroy_node(self):
         self.client_executor.shutdown()
-        self.client_node.destroy_node()
+        destroy_with_waitables(self.client_node)      # the runner's ActionClient too
         return super().destroy_node()
 
     def _feedback(self, goal_handle, event, bags):

@@ -12,6 +12,18 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from ..errors import ConfigError
 
 
+def destroy_with_waitables(node) -> None:
+    """node.destroy_node(), its action clients and servers first. rclpy's destroy_node
+    leaves waitables to the garbage collector, and an ActionClient it freed after
+    rclpy.shutdown hung a test worker for good inside Fast DDS (rcl_action_client_fini
+    waiting on a timer of a participant already gone)."""
+    for waitable in list(node.waitables):
+        destroy = getattr(waitable, 'destroy', None)
+        if destroy is not None:
+            destroy()
+    node.destroy_node()
+
+
 def run_node(node_class, name: str, args=None, threads: int = 1, until=None):
     """main() body: `threads` > 1 spins a MultiThreadedExecutor (for blocking callbacks);
     `until(node)` true ends a node that finishes by itself (exit code: node.exit_code)."""
@@ -35,7 +47,7 @@ def run_node(node_class, name: str, args=None, threads: int = 1, until=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        node.destroy_node()
+        destroy_with_waitables(node)
         rclpy.try_shutdown()
     if until is not None:
         raise SystemExit(getattr(node, 'exit_code', 0))

@@ -22,6 +22,8 @@ import rclpy
 from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
+from ipmc_common.ros.node import destroy_with_waitables
+
 SLICE_S = 0.02           # spin slices: the longest a signal waits to be seen [s]
 VANISHED_S = 0.5         # a server missing from the graph this long is gone [s]
 REPEAT_S = 2.0           # a second signal within this of the first is the same one [s]
@@ -68,7 +70,7 @@ def client_node(name: str):
     try:
         yield node
     finally:
-        node.destroy_node()
+        destroy_with_waitables(node)        # the goal's ActionClient with it
         rclpy.try_shutdown()
 
 
