@@ -7,9 +7,6 @@ from ipmc_common.settings import Setting
 from .pid import ANTI_WINDUP, DERIVATIVE_ON, GAIN_LIMIT, REPORT_LAG_LIMIT
 from .schedule import CHAPTER_COEFFICIENTS
 
-GAIN_UNITS = {'kp': 'V/m', 'ki': 'V/(m s)', 'kd': 'V s/m'}
-_INITIAL_GAINS = {'kp': 1000.0, 'ki': 500.0, 'kd': 0.0}     # the chapter's
-
 # What a loop may control: ActuatorState's field, and what it is in words and its SI unit
 # (reports and plots say so; they show a thousandth of it: mm, mrad).
 SIGNALS = {'displacement': ('displacement', 'm'), 'joint_angle': ('joint angle', 'rad')}
@@ -17,8 +14,12 @@ MEASURED_SIGNALS = tuple(SIGNALS)
 
 
 def gain_units(unit: str = 'm') -> dict:
-    """Kp, Ki, Kd's units for a loop on a signal in `unit` (m: GAIN_UNITS; rad: per radian)."""
+    """Kp, Ki, Kd's units for a loop on a signal in `unit` (m, or rad: per radian)."""
     return {'kp': f'V/{unit}', 'ki': f'V/({unit} s)', 'kd': f'V s/{unit}'}
+
+
+GAIN_UNITS = gain_units('m')                                # the laser's loop
+_INITIAL_GAINS = {'kp': 1000.0, 'ki': 500.0, 'kd': 0.0}     # the chapter's
 
 CONTROLLER_SETTINGS = {
     'rate_hz': Setting(10.0, 'PID sample rate; the actuator must sample at this rate [Hz]',

@@ -12,7 +12,7 @@ from ipmc_common.errors import ConfigError
 from ipmc_common.parameter_files import BASE_SECTION, section
 from ipmc_common.settings import check_settings
 from ipmc_driver.settings import DRIVER_SETTINGS
-from ipmc_sim.devices.registry import device_settings
+from ipmc_sim.devices.registry import DEVICE_SETTING, device_settings
 from ipmc_sim.rig import PLANT_NODE_SETTINGS
 
 from .experiment_file import load_goal
@@ -62,7 +62,8 @@ def node_table(name: str, params: dict):
     """The settings table of node `name` given its parameters: plant_sim's is that of the
     device its `device` names (the cantilever by default)."""
     if name == 'plant_sim':
-        return {**device_settings(params.get('device', 'cantilever')), **PLANT_NODE_SETTINGS}
+        return {**device_settings(params.get('device', DEVICE_SETTING.default)),
+                **PLANT_NODE_SETTINGS}
     return NODE_SETTINGS[name]
 
 
@@ -102,7 +103,7 @@ def _check_joint_loop(document):
     if controller.get('measured_signal', 'displacement') != 'joint_angle':
         return
     plant = section(document, 'plant_sim', required=False)
-    device = plant.get('device', 'cantilever')
+    device = plant.get('device', DEVICE_SETTING.default)
     if device != 'rotary_joint':
         raise ConfigError(f"section 'controller': 'measured_signal' joint_angle needs a "
                           f"device with a joint (plant_sim 'device' rotary_joint), got "
