@@ -144,7 +144,7 @@ class SimulatedRig:
         self.resets += 1
         self._rng = np.random.default_rng([self.plant.sensor.seed, self.resets])
         self._current_rng = np.random.default_rng([self.plant.sensor.seed, self.resets, 1])
-        self._sample = self._reading(hold_sample(self.plant, self._state, 0.0, 0.0), at_rest=True)
+        self._sample = self._reading(self.at_rest(), at_rest=True)
 
     @property
     def sample(self) -> DeviceSample:
@@ -155,6 +155,16 @@ class SimulatedRig:
         """Hold voltages_v[0] [V] (the one actuator's) over [t_k, t_k+1), then read the rig
         at t_k+1."""
         (voltage_v,) = checked_voltages(voltages_v, self.actuator_count)
+        held, output_v = self.hold(voltage_v)
+        self._sample = self._reading(held, applied_v=output_v)
+        return self._sample
+
+    # A device of several strips (devices/stepper_motor.py) drives each strip with these
+    # three, so that its mechanism sees every strip's moment before any strip is read.
+    def hold(self, voltage_v: float):
+        """Hold voltage_v [V] over [t_k, t_k+1): the strip's HeldSample at t_k+1 and the
+        driver's output [V] when a dead band lies after it (else None). Counts the
+        sample."""
         limit = self.augmentations.current_limit_a
         if limit is not None:
             voltage_v = self._within_current_limit(voltage_v, limit)
@@ -166,8 +176,18 @@ class SimulatedRig:
                            self.augmentations.input_gain(voltage_v))
         self._state = held.state
         self.sequence += 1
-        self._sample = self._reading(held, applied_v=output_v)
-        return self._sample
+        return held, output_v
+
+    def strip_moment(self, held) -> float:
+        """The strip's bending moment in a HeldSample [N m], with the diagnosis' stress
+        augmentations."""
+        return held.moment_nm * self.augmentations.stress_gain(
+            held.stress_pa, self.sequence * self.sample_period_s,
+            self.plant.params.youngs_modulus_pa)
+
+    def at_rest(self):
+        """The strip's HeldSample at rest, 0 V: what reset reads."""
+        return hold_sample(self.plant, self._state, 0.0, 0.0)
 
     def _within_current_limit(self, command_v: float, limit_a: float) -> float:
         """The voltage a driver limiting its current to limit_a [A] holds from here
@@ -181,21 +201,28 @@ class SimulatedRig:
         return float(current_limited_voltage(command, at_switch, limit_a, plant.rail_v)[0])
 
     def _reading(self, held, at_rest=False, applied_v=None) -> DeviceSample:
-        extra = self.augmentations
-        moment = held.moment_nm * extra.stress_gain(held.stress_pa,
-                                                    self.sequence * self.sample_period_s,
-                                                    self.plant.params.youngs_modulus_pa)
-        beam = self.plant.beam
-        push, angle = 0.0, math.nan      # the tip's push on the mechanism [N], its angle
+        moment = self.strip_moment(held)
+        push, angle = math.nan, math.nan     # the tip's push on the mechanism [N], its angle
         if self.mechanism is not None:
             push, angle = self.mechanism.advance(
-                moment, beam, 0.0 if at_rest else self.sample_period_s)
-        if push == 0.0:
-            quasi_static = float(beam.displacement_at_x(np.array([moment]),
+                moment, self.plant.beam, 0.0 if at_rest else self.sample_period_s)
+        strip = self.strip_reading(held, moment, push, at_rest, applied_v)
+        return DeviceSample(self.sequence, self.sequence * self.sample_period_s, (strip,),
+                            angle)
+
+    def strip_reading(self, held, moment_nm: float, push_n: float, at_rest=False,
+                      applied_v=None) -> ActuatorReading:
+        """The strip read at t_k: under moment_nm [N m], its tip pushing push_n [N, +y] on
+        a mechanism (0: touching nothing; NaN: no mechanism, free); its laser through the
+        reading path (reset to it when at_rest); applied_v: the driver's output when it
+        is not the voltage held [V]."""
+        beam = self.plant.beam
+        if push_n == 0.0 or math.isnan(push_n):
+            quasi_static = float(beam.displacement_at_x(np.array([moment_nm]),
                                                         self.plant.sensor.position_m)[0])
-            tip_angle = float(beam.free_tip(moment)[2][0])
+            tip_angle = float(beam.free_tip(moment_nm)[2][0])
         else:            # held by the mechanism: the strip under its moment and the reaction
-            quasi_static, tip_angle = beam.tip_loaded(moment, -push,
+            quasi_static, tip_angle = beam.tip_loaded(moment_nm, -push_n,
                                                       self.plant.sensor.position_m)
         if at_rest:
             self.path.reset(quasi_static)
@@ -203,14 +230,11 @@ class SimulatedRig:
         else:
             seen = self.path.advance(quasi_static)
         reading = self.plant.sensor.observe(np.array([seen]), self._rng)
-        current = held.current_a + extra.extra_current_a(held.voltage_v)
+        current = held.current_a + self.augmentations.extra_current_a(held.voltage_v)
         if self.current_noise_a > 0:
             current += self._current_rng.normal(0.0, self.current_noise_a)
         applied = held.voltage_v if applied_v is None else applied_v
-        strip = ActuatorReading(applied, current, float(reading[0]), tip_angle,
-                                push if self.mechanism is not None else math.nan)
-        return DeviceSample(self.sequence, self.sequence * self.sample_period_s, (strip,),
-                            angle)
+        return ActuatorReading(applied, current, float(reading[0]), tip_angle, push_n)
 
 
 def rig_from_settings(settings: dict, params=None, mechanism=None) -> SimulatedRig:

@@ -1,0 +1,319 @@
+"""The IPMC stepper motor of chapter section 2.3 (pure, no ROS): 2 or 4 strips whose tips push
+pins on a shaft round, 45 degrees per pulse.
+
+The chapter gives the principle (pins on two layers, one layer per strip, 90 degrees apart
+on a layer, the layers 45 degrees out of phase; +-3 V pulses, one per 45 degree step; a
+pause with two strips so that a returning strip clears the pins; two pairs 135 degrees
+apart turn without pause) and the friction, not the layout. Ours, every number a setting:
+
+- The pins stand on a circle of radius `pin_radius_m` (5 mm). Each strip's tip bends
+  across the shaft along a straight path at `tip_path_radius_m` (4.5 mm) from the axis:
+  the path cuts the pin circle over a chord of half-angle a = acos(4.5 / 5) = 25.8 deg.
+  At rest the tip lies `rest_clearance_m` (0.3 mm) behind the chord, outside the circle,
+  so pins pass a resting strip freely. A positive voltage bends the tip forward into the
+  circle: it meets the pin ahead of it on its layer and pushes it along the chord until
+  the pin leaves the chord's far end (released at +a); a negative voltage takes the tip
+  back out behind the chord, its return.
+- Why these: the step is 45 degrees whatever a is, since each push releases its pin at +a
+  and leaves the other layer's next pin at a - 45 degrees in the next strip's chord; that
+  needs 2a > 45 deg (else that pin is outside the next chord: the motor cannot turn) and
+  2a < 90 deg (else a layer's next pin is already in the chord as its strip returns). The
+  5 mm circle suits the 35 mm strip: a push is about 2h + 0.3 = 4.7 mm of tip travel
+  (h = R sin a), which the strip makes at 3 V in a few seconds (the note).
+- The contact acts at the tip (the pins reach at most R - x0 = 0.5 mm along the strip):
+  the strip held at the pin's lateral place pushes with the beam model's force at that
+  imposed tip displacement (Beam.tip_force_at), along the path; its torque on the shaft
+  is that force times the pin's distance R cos(psi) along the strip's axis. A pin that
+  comes up behind a tip still in the chord (a strip that has not returned) is pushed
+  into it: the strip resists with the same machinery, and that is counted as a clash.
+- The shaft: inertia `shaft_inertia_kg_m2`, the chapter's Coulomb friction (0.27 gf to
+  start it, 0.21 gf to keep it turning) acting at `friction_radius_m`, and viscous
+  damping. Where the chapter measured its forces it does not say; we take the shaft's
+  surface, 1.5 mm (a 3 mm printed shaft): our model's 35 x 10 x 0.2 mm strip pushes at
+  most 0.16 gf at 3 V (the note), so the forces cannot be the pins' own, at 5 mm, or the
+  chapter's strip could not have turned the motor.
+- Strips: the first pair at 0 degrees (strip 0 on layer 0, strip 1 on layer 1), the second
+  pair at `pair_angle_rad` (135 degrees; strips 2 and 3). Two strips of one layer whose
+  chords overlap (closer than 2a; the chapter: pairs under 90 degrees apart) clash: a pin
+  one releases is already in the other's chord; the layout is refused.
+
+Every strip is the cantilever rig's strip (ipmc_sim/rig.py, the same settings for all,
+each with its own laser as the chapter's two LG10A65PU), quasi-static and one-way coupled
+as in the joint (devices/rotary_joint.py). Within a sample each strip's moment is held at
+the sample's end and the shaft integrated in sub-steps, each contact force linear in the
+pin's place through the strip's secant stiffness from one exact beam solve per sample.
+"""
+from dataclasses import dataclass
+import math
+from typing import Dict, List, Sequence, Tuple
+
+from ipmc_common.errors import ConfigError
+from ipmc_common.settings import Setting, check_settings
+
+from ..rig import rig_from_settings
+from .device import DeviceSample, checked_voltages
+
+GRAM_FORCE_N = 9.80665e-3
+LAYER_OFFSET_RAD = math.radians(45.0)   # the chapter: top pins 45 deg out of phase
+PIN_SPACING_RAD = math.radians(90.0)    # the chapter: 90 deg apart on a layer
+STEP_RAD = math.radians(45.0)           # one pulse, one step
+
+STEPPER_SETTINGS = {
+    'actuator_count': Setting(2, 'IPMC strips: 2 (one per pin layer, with a pause) or 4 '
+                              '(two pairs, continuous) [1]', 2, 4),
+    'pin_radius_m': Setting(5e-3, 'radius of the circle the pins stand on [m]', 1e-4, 0.1),
+    'tip_path_radius_m': Setting(4.5e-3, "distance from the shaft's axis to the straight "
+                                 "path a strip's tip bends along; below pin_radius_m [m]",
+                                 1e-5, 0.1),
+    'rest_clearance_m': Setting(3e-4, 'how far behind the pin circle a tip rests at 0 V, '
+                                'along its path [m]', 1e-6, 0.05),
+    'pair_angle_rad': Setting(math.radians(135.0), 'four strips: angle from the first pair '
+                              'to the second round the shaft, a multiple of 45 degrees (the '
+                              'chapter: 135 degrees) [rad]', 0.0, 2 * math.pi),
+    'shaft_inertia_kg_m2': Setting(1.3e-8, "the shaft's and pins' moment of inertia (1 g "
+                                   'within 5 mm: 1.3e-8) [kg m^2]', 1e-12, 1e-3),
+    'friction_radius_m': Setting(1.5e-3, 'radius at which the friction forces act (the '
+                                 "shaft's surface) [m]", 1e-5, 0.1),
+    'friction_static_n': Setting(0.27 * GRAM_FORCE_N, 'Coulomb friction to start the '
+                                 'shaft turning, as a force at friction_radius_m (the '
+                                 'chapter: 0.27 gf) [N]', 0.0, 1.0),
+    'friction_dynamic_n': Setting(0.21 * GRAM_FORCE_N, 'Coulomb friction while it turns, '
+                                  'at friction_radius_m (the chapter: 0.21 gf); at most '
+                                  'the static [N]', 0.0, 1.0),
+    'shaft_damping_n_m_s': Setting(1e-7, "viscous damping of the shaft's bearing, torque "
+                                   'per angular velocity [N m s]', 0.0, 1.0),
+    'shaft_substep_s': Setting(1e-3, "the shaft's integration step within a sample [s]",
+                               1e-5, 0.1),
+}
+
+
+class StepperLayoutError(ConfigError):
+    """A stepper layout that cannot turn: the field, the accepted range and why."""
+
+
+@dataclass(frozen=True)
+class Strip:
+    """Where one strip sits: its angle round the shaft [rad] and its pin layer (0, 1)."""
+
+    angle_rad: float
+    layer: int
+
+
+def strips_of(actuator_count: int, pair_angle_rad: float) -> Tuple[Strip, ...]:
+    """The strips in actuator order: the first pair at 0, the second at pair_angle_rad."""
+    first = (Strip(0.0, 0), Strip(0.0, 1))
+    if actuator_count == 2:
+        return first
+    return first + (Strip(pair_angle_rad, 0), Strip(pair_angle_rad, 1))
+
+
+def wrapped(angle_rad: float) -> float:
+    """angle_rad in (-pi, pi]."""
+    return math.pi - (math.pi - angle_rad) % (2 * math.pi)
+
+
+class Shaft:
+    """The shaft and the strips' contacts with its pins: angle [rad] (positive: the way
+    the strips push) and rate [rad/s]."""
+
+    def __init__(self, strips: Sequence[Strip], pin_radius_m=5e-3, tip_path_radius_m=4.5e-3,
+                 rest_clearance_m=3e-4, inertia_kg_m2=1.3e-8, friction_radius_m=1.5e-3,
+                 friction_static_n=0.27 * GRAM_FORCE_N,
+                 friction_dynamic_n=0.21 * GRAM_FORCE_N, damping_n_m_s=1e-7,
+                 substep_s=1e-3):
+        self.strips = tuple(strips)
+        self.radius_m, self.path_m = float(pin_radius_m), float(tip_path_radius_m)
+        self.half_chord_m = math.sqrt(self.radius_m ** 2 - self.path_m ** 2)       # h
+        self.half_angle_rad = math.acos(self.path_m / self.radius_m)               # a
+        # The tip's place along its path is its lateral deflection less this (at rest:
+        # behind the chord's entry, -h, by the clearance).
+        self.rest_offset_m = self.half_chord_m + float(rest_clearance_m)
+        # At angle 0 the first pin of layer 0 is where a push leaves the next one: a - 45
+        # deg into strip 0's chord (as if the other layer had just stepped).
+        self.start_rad = self.half_angle_rad - STEP_RAD
+        self.inertia_kg_m2 = float(inertia_kg_m2)
+        self.static_nm = float(friction_static_n) * float(friction_radius_m)
+        self.dynamic_nm = float(friction_dynamic_n) * float(friction_radius_m)
+        self.damping_n_m_s, self.substep_s = float(damping_n_m_s), float(substep_s)
+        self.reset()
+
+    def reset(self):
+        self.angle_rad, self.rate_rad_s = 0.0, 0.0
+        self.clashes = 0                      # samples in which a pin pushed into a strip
+        self._sides: List[Dict[int, int]] = [{} for _ in self.strips]
+
+    def pins_in_chord(self, strip: Strip):
+        """(pin number of 0-3, its lateral place along the strip's path [m], the torque arm
+        R cos(psi) [m]) of every pin of the strip's layer within its chord."""
+        base = (self.angle_rad + self.start_rad + strip.layer * LAYER_OFFSET_RAD
+                - strip.angle_rad)
+        for m in range(4):
+            psi = wrapped(base + m * PIN_SPACING_RAD)
+            if abs(psi) < self.half_angle_rad:
+                yield m, self.radius_m * math.sin(psi), self.radius_m * math.cos(psi)
+
+    def advance(self, moments_nm: Sequence[float], beams, duration_s: float):
+        """Over duration_s [s] (0: only read) with each strip's moment [N m] and its beam:
+        (each tip's push on the pins at the end [N], along its path; negative: a pin is
+        pushing into it; the shaft angle [rad])."""
+        free = [float(beam.free_tip(m)[1][0]) - self.rest_offset_m
+                for m, beam in zip(moments_nm, beams)]
+        stiffness = [self._stiffness(j, m, beam, free[j])
+                     for j, (m, beam) in enumerate(zip(moments_nm, beams))]
+        steps = max(1, math.ceil(duration_s / self.substep_s - 1e-9)) if duration_s > 0 else 0
+        clashed = False
+        for _ in range(steps):
+            pushes, torque = self._contacts(free, stiffness)
+            clashed |= any(p < 0.0 for p in pushes)
+            self._substep(torque, duration_s / steps)
+        pushes, _ = self._contacts(free, stiffness)
+        self.clashes += clashed or any(p < 0.0 for p in pushes)
+        return pushes, self.angle_rad
+
+    def _touching(self, j: int, free_c: float):
+        """The pins strip j touches now: [(its place along the path [m], its torque arm
+        [m])], each on the side it met the tip from (kept while it stays in the chord)."""
+        sides = self._sides[j]
+        if not sides and abs(free_c) >= self.half_chord_m:
+            return []                              # the tip is off the circle: pins pass
+        in_chord = {m: (place, arm) for m, place, arm in self.pins_in_chord(self.strips[j])}
+        for m in [m for m in sides if m not in in_chord]:
+            del sides[m]                           # that pin has left the chord
+        touching = []
+        for m, (place, arm) in in_chord.items():
+            side = sides.setdefault(m, 1 if place > free_c else -1)
+            if side * (free_c - place) > 0.0:      # the free tip would be past the pin
+                touching.append((place, arm))
+        return touching
+
+    def _stiffness(self, j: int, moment_nm: float, beam, free_c: float) -> float:
+        """Strip j's force per metre against a pin: the secant from its free tip to the pin
+        it touches now (exact there), else the small-deflection 3 EI / L^3."""
+        touching = self._touching(j, free_c)
+        if touching:
+            place = touching[0][0]
+            return beam.tip_force_at(moment_nm, place + self.rest_offset_m) / (free_c - place)
+        return 3.0 * beam.flexural_rigidity / beam.length_m ** 3
+
+    def _contacts(self, free: Sequence[float], stiffness: Sequence[float]):
+        """Each strip's push on its pins [N] and the torque on the shaft [N m], with the
+        shaft where it is."""
+        pushes, torque = [], 0.0
+        for j in range(len(self.strips)):
+            push = 0.0
+            for place, arm in self._touching(j, free[j]):
+                force = stiffness[j] * (free[j] - place)
+                push += force
+                torque += force * arm
+            pushes.append(push)
+        return pushes, torque
+
+    def _substep(self, drive_nm: float, dt: float):
+        omega = self.rate_rad_s
+        if omega == 0.0 and abs(drive_nm) <= self.static_nm:
+            return                                                     # sticks
+        direction = math.copysign(1.0, omega if omega != 0.0 else drive_nm)
+        torque = drive_nm - self.dynamic_nm * direction - self.damping_n_m_s * omega
+        omega_next = omega + dt * torque / self.inertia_kg_m2
+        if omega != 0.0 and omega_next * omega < 0.0:
+            omega_next = 0.0                    # friction stops it; it cannot reverse it
+        self.angle_rad += dt * omega_next
+        self.rate_rad_s = omega_next
+
+
+class StepperMotor:
+    """The motor as a Device (devices/device.py): its strips in actuator order (strip j
+    on layer j % 2; the second pair, if any, at the pair angle) and the shaft."""
+
+    def __init__(self, strips, shaft: Shaft):
+        self._strips, self.shaft = tuple(strips), shaft
+        self.actuator_count = len(self._strips)
+        self.sample_period_s = self._strips[0].sample_period_s
+        self.reset()
+
+    @property
+    def sequence(self) -> int:
+        return self._strips[0].sequence
+
+    @property
+    def sample(self) -> DeviceSample:
+        return self._sample
+
+    def reset(self):
+        for strip in self._strips:
+            strip.reset()
+        self.shaft.reset()
+        self._sample = self._read([(s.at_rest(), None) for s in self._strips], at_rest=True)
+
+    def advance(self, voltages_v) -> DeviceSample:
+        voltages = checked_voltages(voltages_v, self.actuator_count)
+        self._sample = self._read([s.hold(v) for s, v in zip(self._strips, voltages)])
+        return self._sample
+
+    def _read(self, held, at_rest=False) -> DeviceSample:
+        moments = [s.strip_moment(h) for s, (h, _) in zip(self._strips, held)]
+        pushes, angle = self.shaft.advance(moments, [s.plant.beam for s in self._strips],
+                                           0.0 if at_rest else self.sample_period_s)
+        readings = tuple(s.strip_reading(h, m, p, at_rest, out) for s, (h, out), m, p
+                         in zip(self._strips, held, moments, pushes))
+        return DeviceSample(self.sequence, self.sequence * self.sample_period_s, readings,
+                            angle)
+
+
+def checked_layout(own: dict) -> Tuple[Strip, ...]:
+    """The strips of a checked STEPPER_SETTINGS mapping, or a StepperLayoutError naming the
+    field, the accepted range and why the layout cannot turn."""
+    count, radius, path = own['actuator_count'], own['pin_radius_m'], own['tip_path_radius_m']
+    if count not in (2, 4):
+        raise StepperLayoutError(f"'actuator_count' must be 2 or 4 (one strip per pin layer, "
+                                 f'or two pairs), got {count}')
+    low, high = radius * math.cos(math.radians(45.0)), radius * math.cos(math.radians(22.5))
+    if not low < path < high:
+        chord = (f'spans {2 * math.degrees(math.acos(path / radius)):.1f} deg of the pin '
+                 'circle' if path < radius else 'misses the pin circle')
+        raise StepperLayoutError(
+            f"'tip_path_radius_m' must be in ({low * 1e3:.3f}, {high * 1e3:.3f}) mm for "
+            f"'pin_radius_m' {radius * 1e3:g} mm, got {path * 1e3:g} mm: the tip's path "
+            f'{chord}; it must span more than 45 deg, or after a step the other layer\'s '
+            'next pin lies outside the next strip\'s path (the motor cannot turn), and less '
+            "than 90 deg, or a layer's next pin is in the path while its strip returns")
+    if own['friction_dynamic_n'] > own['friction_static_n']:
+        raise StepperLayoutError(f"'friction_dynamic_n' ({own['friction_dynamic_n']:g} N) "
+                                 f"must be at most 'friction_static_n' "
+                                 f"({own['friction_static_n']:g} N)")
+    strips = strips_of(count, own['pair_angle_rad'])
+    if count == 4:
+        pair, chord = own['pair_angle_rad'], 2 * math.acos(path / radius)
+        steps = pair / STEP_RAD
+        if abs(steps - round(steps)) > 1e-6:
+            raise StepperLayoutError(
+                f"'pair_angle_rad' must be a multiple of 45 deg (pi/4 rad), got "
+                f'{math.degrees(pair):.4g} deg: the second pair must find its pins where '
+                'the first pair would, or it waits and the motor pauses')
+        apart = abs(wrapped(pair))
+        if apart < chord - 1e-9:
+            raise StepperLayoutError(
+                f"'pair_angle_rad' puts the pairs {math.degrees(apart):.0f} deg apart, closer "
+                f"than their paths' {math.degrees(chord):.1f} deg: a pin one strip releases "
+                'is already in the path of the other strip on its layer, which clashes with '
+                'it as it returns (the chapter: pairs 90 deg or more apart); use 90, 135 or '
+                '180 deg')
+    return strips
+
+
+def stepper_motor_from_settings(settings: dict) -> StepperMotor:
+    """The motor: STEPPER_SETTINGS' keys for the layout and the shaft, RIG_SETTINGS' for
+    every strip (the same strip, each laser with its own noise stream: seed + j)."""
+    settings = dict(settings)
+    own = check_settings(STEPPER_SETTINGS, {k: settings.pop(k) for k in list(settings)
+                                            if k in STEPPER_SETTINGS}, 'stepper_motor')
+    strips = checked_layout(own)
+    shaft = Shaft(strips, own['pin_radius_m'], own['tip_path_radius_m'],
+                  own['rest_clearance_m'], own['shaft_inertia_kg_m2'],
+                  own['friction_radius_m'], own['friction_static_n'],
+                  own['friction_dynamic_n'], own['shaft_damping_n_m_s'],
+                  own['shaft_substep_s'])
+    seed = int(settings.get('seed', 0))
+    rigs = [rig_from_settings({**settings, 'seed': (seed + j) % 2 ** 31})
+            for j in range(len(strips))]
+    return StepperMotor(rigs, shaft)
