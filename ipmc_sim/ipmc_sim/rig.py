@@ -220,7 +220,7 @@ class SimulatedRig:
         if push_n == 0.0 or math.isnan(push_n):
             quasi_static = float(beam.displacement_at_x(np.array([moment_nm]),
                                                         self.plant.sensor.position_m)[0])
-            tip_angle = float(beam.free_tip(moment_nm)[2][0])
+            tip_angle = beam.free_tip_at(moment_nm)[2]
         else:            # held by the mechanism: the strip under its moment and the reaction
             quasi_static, tip_angle = beam.tip_loaded(moment_nm, -push_n,
                                                       self.plant.sensor.position_m)

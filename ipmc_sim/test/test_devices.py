@@ -25,7 +25,7 @@ def test_the_setting_names_the_device_built(cantilever):
     assert isinstance(cantilever, SimulatedRig) and isinstance(cantilever, Device)
     first_order = device_from_settings(FIRST_ORDER)
     assert isinstance(first_order, FirstOrderDelayRig) and isinstance(first_order, Device)
-    assert set(DEVICES) == {'cantilever', 'first_order_delay', 'rotary_joint'}
+    assert set(DEVICES) == {'cantilever', 'first_order_delay', 'rotary_joint', 'stepper_motor'}
     # The plant node's table: `device`, then the device's own keys and no other's.
     table = device_settings('first_order_delay')
     assert 'gain_m_per_v' in table and 'laser_position_m' not in table

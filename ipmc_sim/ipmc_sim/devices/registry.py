@@ -14,6 +14,7 @@ from ..rig import RIG_SETTINGS, rig_from_settings
 from .device import Device
 from .first_order import FIRST_ORDER_SETTINGS, SHARED_SETTINGS, first_order_rig_from_settings
 from .rotary_joint import JOINT_SETTINGS, rotary_joint_from_settings
+from .stepper_motor import STEPPER_RIG_SETTINGS, STEPPER_SETTINGS, stepper_motor_from_settings
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,9 @@ DEVICES: Dict[str, DeviceKind] = {
     'rotary_joint': DeviceKind(
         "the chapter's rotary joint: the strip's tip in the slot of a linkage on a pivot",
         {**RIG_SETTINGS, **JOINT_SETTINGS}, rotary_joint_from_settings),
+    'stepper_motor': DeviceKind(
+        "the chapter's stepper motor: 2 or 4 strips pushing the pins of a shaft round",
+        {**STEPPER_RIG_SETTINGS, **STEPPER_SETTINGS}, stepper_motor_from_settings),
 }
 DEVICE_SETTING = Setting('cantilever', 'the simulated device: ' + '; '.join(
     f'{name}: {kind.description}' for name, kind in DEVICES.items()), choices=tuple(DEVICES))

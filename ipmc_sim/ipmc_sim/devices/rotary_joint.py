@@ -70,7 +70,7 @@ class Linkage:
         return None
 
     def advance(self, moment_nm: float, beam, duration_s: float):
-        tip_free = float(beam.free_tip(moment_nm)[1][0])
+        tip_free = beam.free_tip_at(moment_nm)[1]
         # The strip's stiffness against a wall: the secant from its free tip (no force) to
         # the wall it is at now, exact there; the small-deflection 3 EI / L^3 in the play.
         stiffness = 3.0 * beam.flexural_rigidity / beam.length_m ** 3

@@ -29,9 +29,15 @@ apart turn without pause) and the friction, not the layout. Ours, every number a
 - The shaft: inertia `shaft_inertia_kg_m2`, the chapter's Coulomb friction (0.27 gf to
   start it, 0.21 gf to keep it turning) acting at `friction_radius_m`, and viscous
   damping. Where the chapter measured its forces it does not say; we take the shaft's
-  surface, 1.5 mm (a 3 mm printed shaft): our model's 35 x 10 x 0.2 mm strip pushes at
-  most 0.16 gf at 3 V (the note), so the forces cannot be the pins' own, at 5 mm, or the
-  chapter's strip could not have turned the motor.
+  surface, 1 mm (a 2 mm axle): our model's 35 x 10 x 0.2 mm strip pushes at most 0.1 to
+  0.16 gf after 5 to 10 s at 3 V, so the forces cannot act at the pins, 5 mm out, or the
+  chapter's strip could not have turned the motor; at 1 mm it does, with 8 s pulses.
+- The strips: the cantilever rig's settings (ipmc_sim/rig.py) with two defaults of their
+  own (STEPPER_RIG_SETTINGS): the chapter rig's material file, whose strip the joint and
+  the IFT rig use (Table 2.2's own file bends it 2.5 times slower: with it the 35 mm strip
+  does not turn this motor at 3 V, which the design study shows), and the laser 20 mm from
+  the clamp, where it still sees a strip bent 12 mm (at 28 mm the bent strip falls short
+  of the spot and the reading is NaN).
 - Strips: the first pair at 0 degrees (strip 0 on layer 0, strip 1 on layer 1), the second
   pair at `pair_angle_rad` (135 degrees; strips 2 and 3). Two strips of one layer whose
   chords overlap (closer than 2a; the chapter: pairs under 90 degrees apart) clash: a pin
@@ -43,14 +49,17 @@ as in the joint (devices/rotary_joint.py). Within a sample each strip's moment i
 the sample's end and the shaft integrated in sub-steps, each contact force linear in the
 pin's place through the strip's secant stiffness from one exact beam solve per sample.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
-from typing import Dict, List, Sequence, Tuple
+from typing import Sequence, Tuple
+
+import numpy as np
 
 from ipmc_common.errors import ConfigError
 from ipmc_common.settings import Setting, check_settings
 
-from ..rig import rig_from_settings
+from ..rig import RIG_SETTINGS, rig_from_settings
+from . import shaft_kernel
 from .device import DeviceSample, checked_voltages
 
 GRAM_FORCE_N = 9.80665e-3
@@ -72,8 +81,8 @@ STEPPER_SETTINGS = {
                               'chapter: 135 degrees) [rad]', 0.0, 2 * math.pi),
     'shaft_inertia_kg_m2': Setting(1.3e-8, "the shaft's and pins' moment of inertia (1 g "
                                    'within 5 mm: 1.3e-8) [kg m^2]', 1e-12, 1e-3),
-    'friction_radius_m': Setting(1.5e-3, 'radius at which the friction forces act (the '
-                                 "shaft's surface) [m]", 1e-5, 0.1),
+    'friction_radius_m': Setting(1e-3, 'radius at which the friction forces act (the '
+                                 "surface of a 2 mm axle) [m]", 1e-5, 0.1),
     'friction_static_n': Setting(0.27 * GRAM_FORCE_N, 'Coulomb friction to start the '
                                  'shaft turning, as a force at friction_radius_m (the '
                                  'chapter: 0.27 gf) [N]', 0.0, 1.0),
@@ -84,6 +93,15 @@ STEPPER_SETTINGS = {
                                    'per angular velocity [N m s]', 0.0, 1.0),
     'shaft_substep_s': Setting(1e-3, "the shaft's integration step within a sample [s]",
                                1e-5, 0.1),
+}
+
+
+# Every strip's settings: the rig's, two defaults changed (why: the module's docstring).
+STEPPER_RIG_SETTINGS = {
+    **RIG_SETTINGS,
+    'parameters_file': replace(RIG_SETTINGS['parameters_file'],
+                               default='config/materials/nafion_pt_chapter_rig.yaml'),
+    'laser_position_m': replace(RIG_SETTINGS['laser_position_m'], default=0.020),
 }
 
 
@@ -135,90 +153,43 @@ class Shaft:
         self.static_nm = float(friction_static_n) * float(friction_radius_m)
         self.dynamic_nm = float(friction_dynamic_n) * float(friction_radius_m)
         self.damping_n_m_s, self.substep_s = float(damping_n_m_s), float(substep_s)
+        # The kernel's arrays (devices/shaft_kernel.py).
+        self._strip_angles = np.array([s.angle_rad for s in self.strips])
+        self._strip_layers = np.array([s.layer for s in self.strips], dtype=np.int64)
+        self._geometry = np.array([self.radius_m, self.half_angle_rad, self.half_chord_m,
+                                   self.start_rad, LAYER_OFFSET_RAD, PIN_SPACING_RAD])
+        self._friction = np.array([self.inertia_kg_m2, self.static_nm, self.dynamic_nm,
+                                   self.damping_n_m_s])
         self.reset()
 
     def reset(self):
         self.angle_rad, self.rate_rad_s = 0.0, 0.0
         self.clashes = 0                      # samples in which a pin pushed into a strip
-        self._sides: List[Dict[int, int]] = [{} for _ in self.strips]
-
-    def pins_in_chord(self, strip: Strip):
-        """(pin number of 0-3, its lateral place along the strip's path [m], the torque arm
-        R cos(psi) [m]) of every pin of the strip's layer within its chord."""
-        base = (self.angle_rad + self.start_rad + strip.layer * LAYER_OFFSET_RAD
-                - strip.angle_rad)
-        for m in range(4):
-            psi = wrapped(base + m * PIN_SPACING_RAD)
-            if abs(psi) < self.half_angle_rad:
-                yield m, self.radius_m * math.sin(psi), self.radius_m * math.cos(psi)
+        self._sides = np.zeros((len(self.strips), 4), dtype=np.int64)
 
     def advance(self, moments_nm: Sequence[float], beams, duration_s: float):
         """Over duration_s [s] (0: only read) with each strip's moment [N m] and its beam:
         (each tip's push on the pins at the end [N], along its path; negative: a pin is
         pushing into it; the shaft angle [rad])."""
-        free = [float(beam.free_tip(m)[1][0]) - self.rest_offset_m
-                for m, beam in zip(moments_nm, beams)]
-        stiffness = [self._stiffness(j, m, beam, free[j])
-                     for j, (m, beam) in enumerate(zip(moments_nm, beams))]
+        free = np.array([beam.free_tip_at(m)[1] - self.rest_offset_m
+                         for m, beam in zip(moments_nm, beams)])
+        # The pins each tip touches as the sample starts, and from them each strip's
+        # stiffness: the secant from its free tip to that pin (exact there), else the
+        # small-deflection 3 EI / L^3.
+        _, _, touched = shaft_kernel.contacts(self.angle_rad, free, np.ones(free.size),
+                                              self._strip_angles, self._strip_layers,
+                                              self._sides, self._geometry)
+        stiffness = np.array([
+            3.0 * beam.flexural_rigidity / beam.length_m ** 3 if math.isnan(place) else
+            beam.tip_force_at(m, place + self.rest_offset_m) / (free[j] - place)
+            for j, (m, beam, place) in enumerate(zip(moments_nm, beams, touched))])
         steps = max(1, math.ceil(duration_s / self.substep_s - 1e-9)) if duration_s > 0 else 0
-        clashed = False
-        for _ in range(steps):
-            pushes, torque = self._contacts(free, stiffness)
-            clashed |= any(p < 0.0 for p in pushes)
-            self._substep(torque, duration_s / steps)
-        pushes, _ = self._contacts(free, stiffness)
-        self.clashes += clashed or any(p < 0.0 for p in pushes)
-        return pushes, self.angle_rad
-
-    def _touching(self, j: int, free_c: float):
-        """The pins strip j touches now: [(its place along the path [m], its torque arm
-        [m])], each on the side it met the tip from (kept while it stays in the chord)."""
-        sides = self._sides[j]
-        if not sides and abs(free_c) >= self.half_chord_m:
-            return []                              # the tip is off the circle: pins pass
-        in_chord = {m: (place, arm) for m, place, arm in self.pins_in_chord(self.strips[j])}
-        for m in [m for m in sides if m not in in_chord]:
-            del sides[m]                           # that pin has left the chord
-        touching = []
-        for m, (place, arm) in in_chord.items():
-            side = sides.setdefault(m, 1 if place > free_c else -1)
-            if side * (free_c - place) > 0.0:      # the free tip would be past the pin
-                touching.append((place, arm))
-        return touching
-
-    def _stiffness(self, j: int, moment_nm: float, beam, free_c: float) -> float:
-        """Strip j's force per metre against a pin: the secant from its free tip to the pin
-        it touches now (exact there), else the small-deflection 3 EI / L^3."""
-        touching = self._touching(j, free_c)
-        if touching:
-            place = touching[0][0]
-            return beam.tip_force_at(moment_nm, place + self.rest_offset_m) / (free_c - place)
-        return 3.0 * beam.flexural_rigidity / beam.length_m ** 3
-
-    def _contacts(self, free: Sequence[float], stiffness: Sequence[float]):
-        """Each strip's push on its pins [N] and the torque on the shaft [N m], with the
-        shaft where it is."""
-        pushes, torque = [], 0.0
-        for j in range(len(self.strips)):
-            push = 0.0
-            for place, arm in self._touching(j, free[j]):
-                force = stiffness[j] * (free[j] - place)
-                push += force
-                torque += force * arm
-            pushes.append(push)
-        return pushes, torque
-
-    def _substep(self, drive_nm: float, dt: float):
-        omega = self.rate_rad_s
-        if omega == 0.0 and abs(drive_nm) <= self.static_nm:
-            return                                                     # sticks
-        direction = math.copysign(1.0, omega if omega != 0.0 else drive_nm)
-        torque = drive_nm - self.dynamic_nm * direction - self.damping_n_m_s * omega
-        omega_next = omega + dt * torque / self.inertia_kg_m2
-        if omega != 0.0 and omega_next * omega < 0.0:
-            omega_next = 0.0                    # friction stops it; it cannot reverse it
-        self.angle_rad += dt * omega_next
-        self.rate_rad_s = omega_next
+        self.angle_rad, self.rate_rad_s, pushes, clashed = shaft_kernel.advance(
+            self.angle_rad, self.rate_rad_s, free, stiffness, self._strip_angles,
+            self._strip_layers, self._sides, self._geometry, self._friction, steps,
+            duration_s / steps if steps else 0.0)
+        self.clashes += bool(clashed)
+        return [float(p) for p in pushes], self.angle_rad
 
 
 class StepperMotor:
@@ -302,8 +273,8 @@ def checked_layout(own: dict) -> Tuple[Strip, ...]:
 
 
 def stepper_motor_from_settings(settings: dict) -> StepperMotor:
-    """The motor: STEPPER_SETTINGS' keys for the layout and the shaft, RIG_SETTINGS' for
-    every strip (the same strip, each laser with its own noise stream: seed + j)."""
+    """The motor: STEPPER_SETTINGS' keys for the layout and the shaft,
+    STEPPER_RIG_SETTINGS' for every strip (the same strip, each laser with its own noise stream: seed + j)."""
     settings = dict(settings)
     own = check_settings(STEPPER_SETTINGS, {k: settings.pop(k) for k in list(settings)
                                             if k in STEPPER_SETTINGS}, 'stepper_motor')
@@ -313,7 +284,8 @@ def stepper_motor_from_settings(settings: dict) -> StepperMotor:
                   own['friction_radius_m'], own['friction_static_n'],
                   own['friction_dynamic_n'], own['shaft_damping_n_m_s'],
                   own['shaft_substep_s'])
-    seed = int(settings.get('seed', 0))
+    settings = check_settings(STEPPER_RIG_SETTINGS, settings, 'stepper_motor strip')
+    seed = settings['seed']
     rigs = [rig_from_settings({**settings, 'seed': (seed + j) % 2 ** 31})
             for j in range(len(strips))]
     return StepperMotor(rigs, shaft)

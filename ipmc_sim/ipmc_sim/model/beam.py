@@ -17,6 +17,7 @@ The electrically induced moment is EIM = 2 sigma I / t (flexure formula at y = t
 uniform along the free section because the stress is.
 """
 from dataclasses import dataclass
+import cmath
 import math
 
 import numpy as np
@@ -143,6 +144,17 @@ class Beam:
             ratio = np.where(phi == 0.0, float(count),
                              np.sin(0.5 * count * phi) / np.sin(0.5 * phi))
         tip = chord * np.exp(0.5j * (count - 1) * phi) * ratio
+        return tip.real, tip.imag, count * phi
+
+    def free_tip_at(self, moment_nm: float):
+        """free_tip of one sample in float arithmetic (a device stepped sample by sample):
+        (x [m], y [m], angle [rad]) of the tip under the moment alone."""
+        count = max(1, math.ceil(self.length_m / self.segment_length_m - 1e-9))
+        ds = self.length_m / count
+        phi = float(moment_nm) * (ds / self.flexural_rigidity)
+        chord = complex(ds, float(moment_nm) * (ds ** 2 / (2 * self.flexural_rigidity)))
+        ratio = float(count) if phi == 0.0 else math.sin(0.5 * count * phi) / math.sin(0.5 * phi)
+        tip = chord * cmath.exp(0.5j * (count - 1) * phi) * ratio
         return tip.real, tip.imag, count * phi
 
     def displacement_at_x(self, moment_nm, x_m: float) -> np.ndarray:

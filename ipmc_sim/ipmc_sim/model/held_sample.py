@@ -60,17 +60,34 @@ def _conv(a, b, h):
     return ratio * math.exp(max(a, b) * h)
 
 
+# A section's elements, node equation and modes depend on |V| alone, and a held series
+# (a stepper's pulses, a step response) visits a few levels again and again: each section
+# keeps its last levels' (a sample's element values cost two thirds of its time).
+_LEVELS_KEPT = 256
+
+
+def _section_level(section: ElectrodeSection, va: float):
+    """(G_ss, R, d, e0, e1, l0, l1, P) of the section at |V| = va."""
+    levels = section.__dict__.setdefault('_held_levels', {})
+    level = levels.get(va)
+    if level is None:
+        if len(levels) >= _LEVELS_KEPT:
+            levels.clear()
+        G_ss, G_f, G_s, C_f, C_s = (float(q) for q in section.elements(
+            va, steady_conductivity(section.params, va)))
+        R = section.series_resistance_ohm
+        _, w0, w1, d, e0, e1 = node_equation(G_ss, G_f, G_s, R)
+        r0, r1 = G_f / C_f, G_s / C_s
+        l0, l1, P = _modes(r0 * (w0 - 1.0), r0 * w1, r1 * w0, r1 * (w1 - 1.0),
+                           'electrode section')
+        level = levels[va] = (G_ss, R, d, e0, e1, l0, l1, P)
+    return level
+
+
 def _section(section: ElectrodeSection, v, x, h):
     """Capacitor voltages and current at h, and the current over [0, h] as
     (constant, amplitude_0, amplitude_1, rate_0, rate_1)."""
-    va = abs(v)
-    G_ss, G_f, G_s, C_f, C_s = (float(q) for q in section.elements(
-        va, steady_conductivity(section.params, va)))
-    R = section.series_resistance_ohm
-    _, w0, w1, d, e0, e1 = node_equation(G_ss, G_f, G_s, R)
-    r0, r1 = G_f / C_f, G_s / C_s
-    l0, l1, P = _modes(r0 * (w0 - 1.0), r0 * w1, r1 * w0, r1 * (w1 - 1.0),
-                       'electrode section')
+    G_ss, R, d, e0, e1, l0, l1, P = _section_level(section, abs(v))
     x_ss = v / (1.0 + R * G_ss)
     p0, p1 = _project(P, x[0] - x_ss, x[1] - x_ss)
     E0, E1 = math.exp(l0 * h), math.exp(l1 * h)
@@ -83,7 +100,14 @@ def _section(section: ElectrodeSection, v, x, h):
 def _coupling(coupling: Coupling, v, u, q, h):
     """The two parts of the stress at h (Coupling's modal form), driven by
     u = (c, a0, a1, r0, r1) [A/m]; and the stress, their sum."""
-    (m0, m1), (b0, b1) = coupling.modes(abs(v))
+    levels = coupling.__dict__.setdefault('_held_levels', {})     # as _section_level's
+    modes = levels.get(abs(v))
+    if modes is None:
+        if len(levels) >= _LEVELS_KEPT:
+            levels.clear()
+        modes = levels[abs(v)] = tuple(tuple(float(x) for x in pair)
+                                       for pair in coupling.modes(abs(v)))
+    (m0, m1), (b0, b1) = modes
     c, a0, a1, r0, r1 = u
     q_h = tuple(math.exp(m * h) * qi + b * (c * _conv(m, 0.0, h) + a0 * _conv(m, r0, h)
                                             + a1 * _conv(m, r1, h))
