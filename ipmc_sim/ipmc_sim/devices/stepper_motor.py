@@ -39,9 +39,13 @@ apart turn without pause) and the friction, not the layout. Ours, every number a
   the clamp, where it still sees a strip bent 12 mm (at 28 mm the bent strip falls short
   of the spot and the reading is NaN).
 - Strips: the first pair at 0 degrees (strip 0 on layer 0, strip 1 on layer 1), the second
-  pair at `pair_angle_rad` (135 degrees; strips 2 and 3). Two strips of one layer whose
-  chords overlap (closer than 2a; the chapter: pairs under 90 degrees apart) clash: a pin
-  one releases is already in the other's chord; the layout is refused.
+  pair at `pair_angle_rad` (135 degrees; strips 2 and 3), a multiple of 45 degrees so that
+  it finds its pins where the first pair would. Two strips of one layer whose tips come
+  within a strip's width of each other round the shaft collide: counted
+  (Shaft.collisions), not modelled as a contact; a program that collides is refused by
+  the sequencer's dry run. With 8 s pulses a tip swings some 59 degrees forward and 30 to
+  57 back, so pairs 45 or 90 degrees apart collide and 135 or 180 do not (the chapter:
+  90 degrees or more; it chose 135).
 
 Every strip is the cantilever rig's strip (ipmc_sim/rig.py, the same settings for all,
 each with its own laser as the chapter's two LG10A65PU), quasi-static and one-way coupled
@@ -49,6 +53,7 @@ as in the joint (devices/rotary_joint.py). Within a sample each strip's moment i
 the sample's end and the shaft integrated in sub-steps, each contact force linear in the
 pin's place through the strip's secant stiffness from one exact beam solve per sample.
 """
+import copy
 from dataclasses import dataclass, replace
 import math
 from typing import Sequence, Tuple
@@ -125,20 +130,17 @@ def strips_of(actuator_count: int, pair_angle_rad: float) -> Tuple[Strip, ...]:
     return first + (Strip(pair_angle_rad, 0), Strip(pair_angle_rad, 1))
 
 
-def wrapped(angle_rad: float) -> float:
-    """angle_rad in (-pi, pi]."""
-    return math.pi - (math.pi - angle_rad) % (2 * math.pi)
-
-
 class Shaft:
     """The shaft and the strips' contacts with its pins: angle [rad] (positive: the way
     the strips push) and rate [rad/s]."""
 
-    def __init__(self, strips: Sequence[Strip], pin_radius_m=5e-3, tip_path_radius_m=4.5e-3,
-                 rest_clearance_m=3e-4, inertia_kg_m2=1.3e-8, friction_radius_m=1.5e-3,
-                 friction_static_n=0.27 * GRAM_FORCE_N,
-                 friction_dynamic_n=0.21 * GRAM_FORCE_N, damping_n_m_s=1e-7,
-                 substep_s=1e-3):
+    def __init__(self, strips: Sequence[Strip], pin_radius_m: float,
+                 tip_path_radius_m: float, rest_clearance_m: float, inertia_kg_m2: float,
+                 friction_radius_m: float, friction_static_n: float,
+                 friction_dynamic_n: float, damping_n_m_s: float, substep_s: float,
+                 strip_thickness_m: float):
+        """Every number as STEPPER_SETTINGS describes it (shaft_from_settings builds one
+        from them); strip_thickness_m: the strips' [m], their width round the shaft."""
         self.strips = tuple(strips)
         self.radius_m, self.path_m = float(pin_radius_m), float(tip_path_radius_m)
         self.half_chord_m = math.sqrt(self.radius_m ** 2 - self.path_m ** 2)       # h
@@ -153,6 +155,10 @@ class Shaft:
         self.static_nm = float(friction_static_n) * float(friction_radius_m)
         self.dynamic_nm = float(friction_dynamic_n) * float(friction_radius_m)
         self.damping_n_m_s, self.substep_s = float(damping_n_m_s), float(substep_s)
+        self._layer_pairs = [(j, k) for j in range(len(self.strips))
+                             for k in range(j + 1, len(self.strips))
+                             if self.strips[j].layer == self.strips[k].layer]
+        self.strip_width_rad = float(strip_thickness_m) / self.path_m
         # The kernel's arrays (devices/shaft_kernel.py).
         self._strip_angles = np.array([s.angle_rad for s in self.strips])
         self._strip_layers = np.array([s.layer for s in self.strips], dtype=np.int64)
@@ -165,6 +171,7 @@ class Shaft:
     def reset(self):
         self.angle_rad, self.rate_rad_s = 0.0, 0.0
         self.clashes = 0                      # samples in which a pin pushed into a strip
+        self.collisions = 0                   # samples in which two strips' tips touched
         self._sides = np.zeros((len(self.strips), 4), dtype=np.int64)
 
     def advance(self, moments_nm: Sequence[float], beams, duration_s: float):
@@ -189,7 +196,23 @@ class Shaft:
             self._strip_layers, self._sides, self._geometry, self._friction, steps,
             duration_s / steps if steps else 0.0)
         self.clashes += bool(clashed)
+        # Where each tip is: held back at its pin by push / stiffness, else free.
+        tips = free - pushes / stiffness
+        self.collisions += self._strips_touch(tips)
         return [float(p) for p in pushes], self.angle_rad
+
+    def _strips_touch(self, tips_m) -> bool:
+        """Whether two strips of one layer touch: the angle between their tips round the
+        shaft, either way, below a strip's own width there (its thickness at the tip's
+        radius). Tips sweep a millimetre a second at most, so sampled every 0.1 s a
+        crossing cannot pass unseen."""
+        angles = [strip.angle_rad + math.atan2(c, self.path_m)
+                  for strip, c in zip(self.strips, tips_m)]
+        for j, k in self._layer_pairs:
+            gap = (angles[k] - angles[j]) % (2 * math.pi)
+            if min(gap, 2 * math.pi - gap) <= self.strip_width_rad:
+                return True
+        return False
 
 
 class StepperMotor:
@@ -220,6 +243,22 @@ class StepperMotor:
         voltages = checked_voltages(voltages_v, self.actuator_count)
         self._sample = self._read([s.hold(v) for s, v in zip(self._strips, voltages)])
         return self._sample
+
+    def return_time_s(self, voltage_v: float, push_s: float, limit_s: float) -> float:
+        """How long one of these strips, bent free by +voltage_v [V] for push_s [s], takes
+        under -voltage_v to bring its tip back behind the pins' path [s] (inf if not
+        within limit_s): the shortest step time the chapter allows (section 2.3.4)."""
+        strip = copy.deepcopy(self._strips[0])
+        strip.reset()
+        period = self.sample_period_s
+        for _ in range(round(push_s / period)):
+            strip.hold(voltage_v)
+        for k in range(1, round(limit_s / period) + 1):
+            held, _ = strip.hold(-voltage_v)
+            tip = strip.plant.beam.free_tip_at(strip.strip_moment(held))[1]
+            if tip - self.shaft.rest_offset_m <= -self.shaft.half_chord_m:
+                return k * period
+        return math.inf
 
     def _read(self, held, at_rest=False) -> DeviceSample:
         moments = [s.strip_moment(h) for s, (h, _) in zip(self._strips, held)]
@@ -254,38 +293,39 @@ def checked_layout(own: dict) -> Tuple[Strip, ...]:
                                  f"({own['friction_static_n']:g} N)")
     strips = strips_of(count, own['pair_angle_rad'])
     if count == 4:
-        pair, chord = own['pair_angle_rad'], 2 * math.acos(path / radius)
+        pair = own['pair_angle_rad']
         steps = pair / STEP_RAD
         if abs(steps - round(steps)) > 1e-6:
             raise StepperLayoutError(
                 f"'pair_angle_rad' must be a multiple of 45 deg (pi/4 rad), got "
                 f'{math.degrees(pair):.4g} deg: the second pair must find its pins where '
                 'the first pair would, or it waits and the motor pauses')
-        apart = abs(wrapped(pair))
-        if apart < chord - 1e-9:
+        if round(steps) % 8 == 0:
             raise StepperLayoutError(
-                f"'pair_angle_rad' puts the pairs {math.degrees(apart):.0f} deg apart, closer "
-                f"than their paths' {math.degrees(chord):.1f} deg: a pin one strip releases "
-                'is already in the path of the other strip on its layer, which clashes with '
-                'it as it returns (the chapter: pairs 90 deg or more apart); use 90, 135 or '
-                '180 deg')
+                f"'pair_angle_rad' {math.degrees(pair):.4g} deg puts the second pair on the "
+                'first: use 45 to 315 deg (the chapter: 135)')
     return strips
+
+
+def shaft_from_settings(settings: dict, strip_thickness_m: float) -> Shaft:
+    """The shaft and its strips' layout from STEPPER_SETTINGS' keys (missing ones take the
+    defaults; the layout checked, checked_layout)."""
+    own = check_settings(STEPPER_SETTINGS, settings, 'stepper_motor')
+    return Shaft(checked_layout(own), own['pin_radius_m'], own['tip_path_radius_m'],
+                 own['rest_clearance_m'], own['shaft_inertia_kg_m2'],
+                 own['friction_radius_m'], own['friction_static_n'],
+                 own['friction_dynamic_n'], own['shaft_damping_n_m_s'],
+                 own['shaft_substep_s'], strip_thickness_m)
 
 
 def stepper_motor_from_settings(settings: dict) -> StepperMotor:
     """The motor: STEPPER_SETTINGS' keys for the layout and the shaft,
-    STEPPER_RIG_SETTINGS' for every strip (the same strip, each laser with its own noise stream: seed + j)."""
-    settings = dict(settings)
-    own = check_settings(STEPPER_SETTINGS, {k: settings.pop(k) for k in list(settings)
-                                            if k in STEPPER_SETTINGS}, 'stepper_motor')
-    strips = checked_layout(own)
-    shaft = Shaft(strips, own['pin_radius_m'], own['tip_path_radius_m'],
-                  own['rest_clearance_m'], own['shaft_inertia_kg_m2'],
-                  own['friction_radius_m'], own['friction_static_n'],
-                  own['friction_dynamic_n'], own['shaft_damping_n_m_s'],
-                  own['shaft_substep_s'])
-    settings = check_settings(STEPPER_RIG_SETTINGS, settings, 'stepper_motor strip')
-    seed = settings['seed']
-    rigs = [rig_from_settings({**settings, 'seed': (seed + j) % 2 ** 31})
-            for j in range(len(strips))]
+    STEPPER_RIG_SETTINGS' for every strip (the same strip, each laser with its own noise
+    stream: seed + j)."""
+    strip = dict(settings)
+    own = {k: strip.pop(k) for k in list(strip) if k in STEPPER_SETTINGS}
+    strip = check_settings(STEPPER_RIG_SETTINGS, strip, 'stepper_motor strip')
+    shaft = shaft_from_settings(own, strip['thickness_m'])
+    rigs = [rig_from_settings({**strip, 'seed': (strip['seed'] + j) % 2 ** 31})
+            for j in range(len(shaft.strips))]
     return StepperMotor(rigs, shaft)
