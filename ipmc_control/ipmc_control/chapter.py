@@ -22,3 +22,10 @@ GS_VS_PID = {
     'sine_0p1Hz_500um': {'pid': 16.3e-9, 'gs': 2.35e-9},
     'sine_0p1Hz_3mm': {'pid': 13.6e-8, 'gs': 6.96e-8},
 }
+
+# Section 2.3: the stepper motor the chapter built, and what drives it.
+STEPPER_MOTOR = {
+    'length_total_m': 0.035, 'length_clamped_m': 0.005, 'width_m': 0.010,   # its strip
+    'pulse_voltage_v': 3.0, 'step_angle_deg': 45.0, 'four_ipmc_pair_phase_deg': 135.0,
+    'friction_static_gf': 0.27, 'friction_dynamic_gf': 0.21,
+}

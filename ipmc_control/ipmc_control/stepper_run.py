@@ -10,6 +10,8 @@ from dataclasses import dataclass
 import math
 from typing import List, Optional, Sequence, Tuple
 
+import numpy as np
+
 from ipmc_common.errors import ConfigError
 
 from .stepper_sequence import StepOutcome, StepperProgram, program_from_settings, step_outcomes
@@ -43,17 +45,16 @@ class StepperRun:
 
 
 def run_program(program: StepperProgram, motor) -> StepperRun:
-    """Run the program from rest on a simulated StepperMotor (devices/stepper_motor.py)."""
+    """Run the program from rest on a simulated StepperMotor (devices/stepper_motor.py),
+    all samples at once (StepperMotor.simulate: the numbers of a sample-by-sample run)."""
     if motor.actuator_count != program.actuator_count:
         raise ConfigError(f"the program drives {program.actuator_count} strips, the motor has "
                           f"{motor.actuator_count}: set 'actuator_count' alike")
-    motor.reset()
     period = motor.sample_period_s
-    times, angles = [0.0], [0.0]
-    for k in range(round(program.duration_s / period)):
-        sample = motor.advance(program.voltages_at(k * period))
-        times.append((k + 1) * period)
-        angles.append(sample.angle_rad)
+    count = round(program.duration_s / period)
+    voltages = np.array([program.voltages_at(k * period) for k in range(count)])
+    angles = [float(a) for a in motor.simulate(voltages)]
+    times = [k * period for k in range(count + 1)]
     return StepperRun(program, tuple(times), tuple(angles),
                       tuple(step_outcomes(program, times, angles)), motor.shaft.clashes,
                       motor.shaft.collisions)

@@ -63,6 +63,8 @@ import numpy as np
 from ipmc_common.errors import ConfigError
 from ipmc_common.settings import Setting, check_settings
 
+from ..model.augmented import simulate_augmented
+from ..model.errors import ConvergenceError
 from ..rig import RIG_SETTINGS, rig_from_settings
 from . import shaft_kernel
 from .device import DeviceSample, checked_voltages
@@ -155,10 +157,12 @@ class Shaft:
         self.static_nm = float(friction_static_n) * float(friction_radius_m)
         self.dynamic_nm = float(friction_dynamic_n) * float(friction_radius_m)
         self.damping_n_m_s, self.substep_s = float(damping_n_m_s), float(substep_s)
-        self._layer_pairs = [(j, k) for j in range(len(self.strips))
-                             for k in range(j + 1, len(self.strips))
-                             if self.strips[j].layer == self.strips[k].layer]
-        self.strip_width_rad = float(strip_thickness_m) / self.path_m
+        pairs = [(j, k) for j in range(len(self.strips)) for k in range(j + 1, len(self.strips))
+                 if self.strips[j].layer == self.strips[k].layer]
+        self._pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+        # A strip's width round the shaft: its thickness where its tip runs.
+        self._layout = np.array([self.rest_offset_m, self.path_m,
+                                 float(strip_thickness_m) / self.path_m])
         # The kernel's arrays (devices/shaft_kernel.py).
         self._strip_angles = np.array([s.angle_rad for s in self.strips])
         self._strip_layers = np.array([s.layer for s in self.strips], dtype=np.int64)
@@ -174,45 +178,38 @@ class Shaft:
         self.collisions = 0                   # samples in which two strips' tips touched
         self._sides = np.zeros((len(self.strips), 4), dtype=np.int64)
 
-    def advance(self, moments_nm: Sequence[float], beams, duration_s: float):
-        """Over duration_s [s] (0: only read) with each strip's moment [N m] and its beam:
-        (each tip's push on the pins at the end [N], along its path; negative: a pin is
-        pushing into it; the shaft angle [rad])."""
-        free = np.array([beam.free_tip_at(m)[1] - self.rest_offset_m
-                         for m, beam in zip(moments_nm, beams)])
-        # The pins each tip touches as the sample starts, and from them each strip's
-        # stiffness: the secant from its free tip to that pin (exact there), else the
-        # small-deflection 3 EI / L^3.
-        _, _, touched = shaft_kernel.contacts(self.angle_rad, free, np.ones(free.size),
-                                              self._strip_angles, self._strip_layers,
-                                              self._sides, self._geometry)
-        stiffness = np.array([
-            3.0 * beam.flexural_rigidity / beam.length_m ** 3 if math.isnan(place) else
-            beam.tip_force_at(m, place + self.rest_offset_m) / (free[j] - place)
-            for j, (m, beam, place) in enumerate(zip(moments_nm, beams, touched))])
+    def advance(self, moments_nm: Sequence[float], beam, duration_s: float):
+        """Over duration_s [s] (0: only read) with each strip's moment [N m] (the strips'
+        beam, alike for all, gives their shape and force): (each tip's push on the pins at
+        the end [N], along its path; negative: a pin is pushing into it; the shaft angle
+        [rad])."""
         steps = max(1, math.ceil(duration_s / self.substep_s - 1e-9)) if duration_s > 0 else 0
-        self.angle_rad, self.rate_rad_s, pushes, clashed = shaft_kernel.advance(
-            self.angle_rad, self.rate_rad_s, free, stiffness, self._strip_angles,
-            self._strip_layers, self._sides, self._geometry, self._friction, steps,
+        nodes, numbers = beam.kernel_numbers()
+        self.angle_rad, self.rate_rad_s, pushes, clashed, collided, ok = shaft_kernel.sample(
+            self.angle_rad, self.rate_rad_s, np.asarray(moments_nm, dtype=float), nodes,
+            numbers, self._layout, self._strip_angles, self._strip_layers, self._sides,
+            self._pairs, self._geometry, self._friction, steps,
             duration_s / steps if steps else 0.0)
+        if not ok:
+            raise ConvergenceError('the force of a strip held at a pin did not converge')
         self.clashes += bool(clashed)
-        # Where each tip is: held back at its pin by push / stiffness, else free.
-        tips = free - pushes / stiffness
-        self.collisions += self._strips_touch(tips)
+        self.collisions += bool(collided)
         return [float(p) for p in pushes], self.angle_rad
 
-    def _strips_touch(self, tips_m) -> bool:
-        """Whether two strips of one layer touch: the angle between their tips round the
-        shaft, either way, below a strip's own width there (its thickness at the tip's
-        radius). Tips sweep a millimetre a second at most, so sampled every 0.1 s a
-        crossing cannot pass unseen."""
-        angles = [strip.angle_rad + math.atan2(c, self.path_m)
-                  for strip, c in zip(self.strips, tips_m)]
-        for j, k in self._layer_pairs:
-            gap = (angles[k] - angles[j]) % (2 * math.pi)
-            if min(gap, 2 * math.pi - gap) <= self.strip_width_rad:
-                return True
-        return False
+    def run(self, moments_nm: np.ndarray, beam, sample_period_s: float) -> np.ndarray:
+        """From rest, every sample at once: moments_nm[k, j] is strip j's over sample k:
+        the angles [rad] at samples 0..n; the clash and collision counts are set."""
+        self.reset()
+        steps = max(1, math.ceil(sample_period_s / self.substep_s - 1e-9))
+        nodes, numbers = beam.kernel_numbers()
+        angles, self.clashes, self.collisions, ok = shaft_kernel.run(
+            np.ascontiguousarray(moments_nm, dtype=float), nodes, numbers, self._layout,
+            self._strip_angles, self._strip_layers, self._pairs, self._geometry,
+            self._friction, steps, sample_period_s / steps)
+        if not ok:
+            raise ConvergenceError('the force of a strip held at a pin did not converge')
+        self.angle_rad = float(angles[-1])
+        return angles
 
 
 class StepperMotor:
@@ -260,9 +257,42 @@ class StepperMotor:
                 return k * period
         return math.inf
 
+    def simulate(self, voltages_v: np.ndarray) -> np.ndarray:
+        """A whole run from rest at once, without the strips' readings (the design study):
+        voltages_v[k, j] held on strip j over sample k; the shaft's angles [rad] at samples
+        0..n, its clash and collision counts set. The same numbers as advance() sample by
+        sample: each strip's moments by the batch model (model/augmented.py), the shaft by
+        the same compiled sample."""
+        voltages_v = np.asarray(voltages_v, dtype=float)
+        if voltages_v.ndim != 2 or voltages_v.shape[1] != self.actuator_count:
+            raise ConfigError(f"'voltages' must be samples x {self.actuator_count} [V], got "
+                              f'shape {voltages_v.shape}')
+        strip = self._strips[0]
+        moments = np.empty_like(voltages_v)
+        for j in range(self.actuator_count):
+            # The batch model's moment k is at t_k, before command k: the device reads its
+            # sample k at t_k+1, after it (one more command gives the last).
+            result = simulate_augmented(strip.plant, np.append(voltages_v[:, j], 0.0),
+                                        self.sample_period_s, strip.augmentations)
+            moments[:, j] = result.moment_nm[1:]
+        return self.shaft.run(moments, strip.plant.beam, self.sample_period_s)
+
+    def push_torque_nm(self, voltage_v: float, push_s: float) -> float:
+        """The torque [N m] one of these strips, pushed from rest at +voltage_v [V] for
+        push_s [s], puts on its first pin, held where that pin waits (quasi-static): over
+        the shaft's static friction torque, the design's torque margin."""
+        strip, shaft = self._strips[0], self.shaft
+        samples = max(1, round(push_s / self.sample_period_s))
+        moment = simulate_augmented(strip.plant, np.full(samples + 1, float(voltage_v)),
+                                    self.sample_period_s, strip.augmentations).moment_nm[-1]
+        psi = shaft.start_rad                       # the first pin of layer 0, at angle 0
+        place = shaft.radius_m * math.sin(psi) + shaft.rest_offset_m
+        force = strip.plant.beam.tip_force_at(float(moment), place)
+        return force * shaft.radius_m * math.cos(psi)
+
     def _read(self, held, at_rest=False) -> DeviceSample:
         moments = [s.strip_moment(h) for s, (h, _) in zip(self._strips, held)]
-        pushes, angle = self.shaft.advance(moments, [s.plant.beam for s in self._strips],
+        pushes, angle = self.shaft.advance(moments, self._strips[0].plant.beam,
                                            0.0 if at_rest else self.sample_period_s)
         readings = tuple(s.strip_reading(h, m, p, at_rest, out) for s, (h, out), m, p
                          in zip(self._strips, held, moments, pushes))
@@ -270,9 +300,16 @@ class StepperMotor:
                             angle)
 
 
-def checked_layout(own: dict) -> Tuple[Strip, ...]:
+# A tip carried across by more than this share of its strip's free length is bent past a
+# quarter circle (y = L (1 - cos a) / a = 0.64 L at a = 90 deg): beyond it the strip
+# curls, and its push turns from across to along the path.
+REACH_SHARE = 0.64
+
+
+def checked_layout(own: dict, free_length_m: float = None) -> Tuple[Strip, ...]:
     """The strips of a checked STEPPER_SETTINGS mapping, or a StepperLayoutError naming the
-    field, the accepted range and why the layout cannot turn."""
+    field, the accepted range and why the layout cannot turn; free_length_m (the strips'
+    L_B [m], if known) must let a tip reach across the pins' path."""
     count, radius, path = own['actuator_count'], own['pin_radius_m'], own['tip_path_radius_m']
     if count not in (2, 4):
         raise StepperLayoutError(f"'actuator_count' must be 2 or 4 (one strip per pin layer, "
@@ -292,6 +329,15 @@ def checked_layout(own: dict) -> Tuple[Strip, ...]:
                                  f"must be at most 'friction_static_n' "
                                  f"({own['friction_static_n']:g} N)")
     strips = strips_of(count, own['pair_angle_rad'])
+    reach = math.sqrt(radius ** 2 - path ** 2) * 2 + own['rest_clearance_m']
+    if free_length_m is not None and reach > REACH_SHARE * free_length_m:
+        raise StepperLayoutError(
+            f"the strips' free length {free_length_m * 1e3:g} mm is too short for the pins: "
+            f'its tip must bend {reach * 1e3:.2f} mm across to carry a pin through its path '
+            f'(from {own["rest_clearance_m"] * 1e3:g} mm behind the pin circle to the far '
+            f'end), more than {REACH_SHARE:g} of its length, a quarter circle\'s reach; '
+            f"use a free length over {reach / REACH_SHARE * 1e3:.1f} mm or a smaller "
+            "'pin_radius_m'")
     if count == 4:
         pair = own['pair_angle_rad']
         steps = pair / STEP_RAD
@@ -307,11 +353,13 @@ def checked_layout(own: dict) -> Tuple[Strip, ...]:
     return strips
 
 
-def shaft_from_settings(settings: dict, strip_thickness_m: float) -> Shaft:
+def shaft_from_settings(settings: dict, strip_thickness_m: float,
+                        free_length_m: float = None) -> Shaft:
     """The shaft and its strips' layout from STEPPER_SETTINGS' keys (missing ones take the
-    defaults; the layout checked, checked_layout)."""
+    defaults; the layout checked, checked_layout, for strips of free_length_m if given)."""
     own = check_settings(STEPPER_SETTINGS, settings, 'stepper_motor')
-    return Shaft(checked_layout(own), own['pin_radius_m'], own['tip_path_radius_m'],
+    return Shaft(checked_layout(own, free_length_m), own['pin_radius_m'],
+                 own['tip_path_radius_m'],
                  own['rest_clearance_m'], own['shaft_inertia_kg_m2'],
                  own['friction_radius_m'], own['friction_static_n'],
                  own['friction_dynamic_n'], own['shaft_damping_n_m_s'],
@@ -325,7 +373,8 @@ def stepper_motor_from_settings(settings: dict) -> StepperMotor:
     strip = dict(settings)
     own = {k: strip.pop(k) for k in list(strip) if k in STEPPER_SETTINGS}
     strip = check_settings(STEPPER_RIG_SETTINGS, strip, 'stepper_motor strip')
-    shaft = shaft_from_settings(own, strip['thickness_m'])
+    shaft = shaft_from_settings(own, strip['thickness_m'],
+                                strip['length_total_m'] - strip['length_clamped_m'])
     rigs = [rig_from_settings({**strip, 'seed': (strip['seed'] + j) % 2 ** 31})
             for j in range(len(shaft.strips))]
     return StepperMotor(rigs, shaft)

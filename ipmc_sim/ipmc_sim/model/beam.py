@@ -252,6 +252,12 @@ class Beam:
                                    f'converge in {_MAX_ITERATIONS} iterations')
         return -force
 
+    def kernel_numbers(self):
+        """(nodes [m], (E I [N m^2], L_B [m], shape tolerance [m], force tolerance [m],
+        iterations)): what the compiled one-sample solves take (devices/shaft_kernel.py)."""
+        return self.nodes(), np.array([self.flexural_rigidity, self.length_m, _SHAPE_TOL_M,
+                                       _FORCE_TOL_M, float(_MAX_ITERATIONS)])
+
     def tip_loaded(self, moment_nm: float, tip_force_n: float, x_m: float):
         """One sample's curve under the moment [N m] and a force [N, +y] at the tip: (y
         where it crosses x = x_m [m], NaN if it does not reach it; the tip angle [rad]),

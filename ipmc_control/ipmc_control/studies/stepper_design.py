@@ -1,0 +1,211 @@
+"""The stepper motor's design study (pure, offline): which strip turns the motor, with what
+margin, how fast (chapter section 2.3.2, where the strip was sized in simulation).
+
+Each point of the grid (strip length, pulse voltage, step time, friction) runs the motor's
+program for one turn (8 steps) on the motor's model, from rest, and is judged as the
+sequencer judges a run (stepper_run.py): it turns when every step is made with no clash and
+no collision. Beside that verdict, per point:
+- torque margin: the torque one strip puts on its first pin after a push from rest
+  (quasi-static, StepperMotor.push_torque_nm) over the static friction torque; above 1
+  the shaft breaks away, and the step needs more (the pin must be carried through);
+- step rate: 1 / (step time + pause) [steps/s] (the two-strip motor pauses as long as a
+  step, the chapter's; four strips do not).
+Per strip length the largest reliable step rate is the highest of a turning point's, and
+the design is the shortest strip that turns at the chapter's voltage and friction; it is
+compared with the chapter's choice (35 mm long, 5 mm clamped, 10 mm wide).
+
+The points are independent: `evaluate` is what a worker runs (local processes, or a Dask
+cluster: the same function, the same numbers).
+"""
+from dataclasses import asdict, dataclass
+import functools
+import itertools
+import math
+from typing import Callable, Dict, Iterable, List, Optional, Sequence
+
+from ipmc_sim.devices.stepper_motor import GRAM_FORCE_N, stepper_motor_from_settings
+from ipmc_sim.model.errors import ConvergenceError
+
+from ..chapter import STEPPER_MOTOR
+from ..errors import ConfigError
+from ..stepper_run import run_program
+from ..stepper_sequence import program_from_settings
+
+# The chapter's dynamic friction is this share of its static one (0.21 / 0.27 gf); a study
+# that varies the friction keeps the share.
+DYNAMIC_SHARE = STEPPER_MOTOR['friction_dynamic_gf'] / STEPPER_MOTOR['friction_static_gf']
+
+
+@dataclass(frozen=True)
+class DesignPoint:
+    length_total_m: float
+    voltage_v: float
+    step_time_s: float
+    friction_static_n: float
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    length_total_m: float
+    voltage_v: float
+    step_time_s: float
+    friction_static_n: float
+    turns: bool
+    steps_made: int
+    angle_deg: float            # the shaft after the run [deg]
+    clashes: int
+    collisions: int
+    torque_margin: float        # push torque on the first pin / static friction torque
+    step_rate_hz: float         # steps per second of this program [1/s]
+    note: str = ''              # why a point could not be run, if it could not
+
+
+def grid(lengths_m: Iterable[float], voltages_v: Iterable[float],
+         step_times_s: Iterable[float], frictions_n: Iterable[float]) -> List[DesignPoint]:
+    """Every combination, length outermost."""
+    return [DesignPoint(*values) for values in
+            itertools.product(lengths_m, voltages_v, step_times_s, frictions_n)]
+
+
+def checked_base(base: dict) -> dict:
+    """The study's fixed settings (the motor's plant_sim-like keys; 'actuator_count'),
+    checked once by building the motor and its program, so that a bad key stops the study
+    before any point runs."""
+    base = dict(base)
+    count = int(base.get('actuator_count', 2))
+    if count not in (2, 4):
+        raise ConfigError(f"'actuator_count' must be 2 or 4, got {count}")
+    for key in ('length_total_m', 'voltage_v', 'step_time_s', 'friction_static_n',
+                'friction_dynamic_n'):
+        if key in base:
+            raise ConfigError(f"'{key}' is an axis of the study, not a fixed setting")
+    stepper_motor_from_settings({**base, 'actuator_count': count})
+    return {**base, 'actuator_count': count}
+
+
+@functools.lru_cache(maxsize=16)
+def _motor(settings_items: tuple):
+    """A worker's motor for these settings, kept: building one reads its material file."""
+    return stepper_motor_from_settings(dict(settings_items))
+
+
+def evaluate(point: DesignPoint, base: dict, steps: int = 8) -> DesignResult:
+    """One point: the motor of `base` with the point's strip length and friction, its
+    program of `steps` steps at the point's voltage and step time."""
+    clamped = float(base.get('length_clamped_m', STEPPER_MOTOR['length_clamped_m']))
+    if point.length_total_m <= clamped:
+        raise ConfigError(f'strip length {point.length_total_m * 1e3:g} mm: must exceed the '
+                          f'clamped {clamped * 1e3:g} mm')
+    settings = {**base, 'length_total_m': point.length_total_m,
+                'laser_position_m': point.length_total_m - clamped,   # unused: the tip
+                'friction_static_n': point.friction_static_n,
+                'friction_dynamic_n': point.friction_static_n * DYNAMIC_SHARE}
+    try:
+        motor = _motor(tuple(sorted(settings.items())))
+    except ConfigError as err:           # a strip too short for the pins: it cannot turn
+        return DesignResult(point.length_total_m, point.voltage_v, point.step_time_s,
+                            point.friction_static_n, False, 0, 0.0, 0, 0, math.nan,
+                            math.nan, str(err))
+    count = base['actuator_count']
+    pause = point.step_time_s if count == 2 else 0.0
+    program = program_from_settings({'actuator_count': count, 'voltage_v': point.voltage_v,
+                                     'step_time_s': point.step_time_s, 'pause_s': pause,
+                                     'steps': steps,
+                                     'pair_angle_rad': base.get('pair_angle_rad',
+                                                                math.radians(135.0))})
+    try:
+        run = run_program(program, motor)
+        margin = (motor.push_torque_nm(point.voltage_v, point.step_time_s)
+                  / motor.shaft.static_nm)
+    except ConvergenceError as err:
+        return DesignResult(point.length_total_m, point.voltage_v, point.step_time_s,
+                            point.friction_static_n, False, 0, 0.0, 0, 0, math.nan,
+                            1.0 / (point.step_time_s + pause), f'the beam model: {err}')
+    return DesignResult(point.length_total_m, point.voltage_v, point.step_time_s,
+                        point.friction_static_n, run.turned,
+                        sum(o.made for o in run.outcomes), math.degrees(run.angles_rad[-1]),
+                        run.clashes, run.collisions, margin,
+                        1.0 / (point.step_time_s + pause))
+
+
+def run_grid(points: Sequence[DesignPoint], base: dict, mapper: Callable,
+             on_result: Optional[Callable] = None) -> List[DesignResult]:
+    """Every point's result, in the points' order. mapper(function, points) yields the
+    results in order (a local pool's imap, or a Dask client's); on_result(k, result) is
+    called as each arrives (progress)."""
+    results = []
+    for k, result in enumerate(mapper(functools.partial(evaluate, base=base), points), 1):
+        results.append(result)
+        if on_result is not None:
+            on_result(k, result)
+    return results
+
+
+def summary(results: Sequence[DesignResult], voltage_v: float = STEPPER_MOTOR['pulse_voltage_v'],
+            friction_n: float = STEPPER_MOTOR['friction_static_gf'] * GRAM_FORCE_N) -> Dict:
+    """Per strip length at voltage_v and friction_n (the chapter's, when on the grid; else
+    the nearest): whether some step time turns it, the largest reliable step rate and the
+    best margin; the shortest strip that turns, beside the chapter's."""
+    volts = min({r.voltage_v for r in results}, key=lambda v: abs(v - voltage_v))
+    friction = min({r.friction_static_n for r in results}, key=lambda f: abs(f - friction_n))
+    lengths = {}
+    for r in results:
+        if r.voltage_v != volts or r.friction_static_n != friction:
+            continue
+        row = lengths.setdefault(r.length_total_m, {'turns': False, 'largest_step_rate_hz':
+                                                    0.0, 'best_margin': 0.0,
+                                                    'step_times_s': []})
+        if math.isfinite(r.torque_margin):
+            row['best_margin'] = max(row['best_margin'], r.torque_margin)
+        if r.turns:
+            row['turns'] = True
+            row['step_times_s'].append(r.step_time_s)
+            row['largest_step_rate_hz'] = max(row['largest_step_rate_hz'], r.step_rate_hz)
+    working = sorted(length for length, row in lengths.items() if row['turns'])
+    return {'voltage_v': volts, 'friction_static_n': friction,
+            'lengths': {f'{length:.6g}': row for length, row in sorted(lengths.items())},
+            'shortest_turning_length_m': working[0] if working else None,
+            'chapter_length_m': STEPPER_MOTOR['length_total_m'],
+            'chapter_length_turns': lengths.get(STEPPER_MOTOR['length_total_m'],
+                                                {}).get('turns')}
+
+
+def design_markdown(results: Sequence[DesignResult], base: dict) -> str:
+    """The study's report: the summary beside the chapter's choice, then every point."""
+    s = summary(results)
+    count = base['actuator_count']
+    lines = [f'# Stepper motor design study ({count} strips, '
+             f'{"a pause as long as a step" if count == 2 else "no pause"})', '']
+    shortest = s['shortest_turning_length_m']
+    chapter = STEPPER_MOTOR
+    lines.append(f"At {s['voltage_v']:g} V and {s['friction_static_n'] / GRAM_FORCE_N:g} gf "
+                 'static friction: the shortest strip that turns the motor is '
+                 + (f'**{shortest * 1e3:g} mm**' if shortest else '**none of the grid**')
+                 + f" (the chapter chose {chapter['length_total_m'] * 1e3:g} mm long, "
+                 f"{chapter['length_clamped_m'] * 1e3:g} mm clamped, "
+                 f"{chapter['width_m'] * 1e3:g} mm wide"
+                 + ('' if s['chapter_length_turns'] is None else
+                    f"; it {'turns' if s['chapter_length_turns'] else 'does not turn'} here")
+                 + ').')
+    lines += ['', '| length [mm] | turns | step times that turn [s] | largest step rate '
+              '[steps/s] | best torque margin |', '|---|---|---|---|---|']
+    for length, row in s['lengths'].items():
+        times = ', '.join(f'{t:g}' for t in row['step_times_s']) or '-'
+        lines.append(f"| {float(length) * 1e3:g} | {'yes' if row['turns'] else 'no'} | "
+                     f"{times} | {row['largest_step_rate_hz']:.3f} | "
+                     f"{row['best_margin']:.2f} |")
+    lines += ['', '## Every point', '',
+              '| length [mm] | V [V] | step [s] | friction [gf] | turns | steps made | '
+              'angle [deg] | clashes | collisions | margin | note',
+              '|---|---|---|---|---|---|---|---|---|---|---|']
+    for r in results:
+        lines.append(f'| {r.length_total_m * 1e3:g} | {r.voltage_v:g} | {r.step_time_s:g} | '
+                     f'{r.friction_static_n / GRAM_FORCE_N:g} | {"yes" if r.turns else "no"} '
+                     f'| {r.steps_made} | {r.angle_deg:.1f} | {r.clashes} | {r.collisions} '
+                     f'| {r.torque_margin:.2f} |' + (f' {r.note}' if r.note else ''))
+    return '\n'.join(lines) + '\n'
+
+
+def results_json(results: Sequence[DesignResult], base: dict) -> Dict:
+    return {'base': base, 'summary': summary(results),
+            'points': [asdict(r) for r in results]}
