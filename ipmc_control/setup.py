@@ -31,5 +31,6 @@ setup(
         'check_config = ipmc_control.cli.check_config:main',
         'index = ipmc_control.cli.index:main',
         'analyze = ipmc_control.cli.analyze:main',
+        'stepper_design = ipmc_control.cli.stepper_design:main',
     ]},
 )

@@ -92,17 +92,15 @@ def checked_program(settings: dict, motor, try_step_times: Sequence[float] =
                     STEP_TIMES_TRIED_S) -> Tuple[StepperProgram, StepperRun]:
     """The program of the sequencer's settings and its dry run on the motor's model, or a
     StepperProgramError saying what fails, why, and which of try_step_times work (each
-    tried on as many steps as take every strip through two pushes)."""
+    tried on as many steps as take every strip through two pushes).
+
+    The chapter names the strips' return time as the step time's lower limit. In this
+    model a strip returns faster than it pushes (-V unbends it in 0.6 to 0.8 of its push
+    time), so a short step fails first because the push cannot carry its pin through
+    against the friction; the return limits long steps instead, which bend a strip so far
+    that its next pin comes before it is back (a clash, whose message gives the return
+    time)."""
     program = program_from_settings(settings)
-    back = motor.return_time_s(program.voltage_v, program.step_time_s,
-                               2 * program.step_time_s)
-    if back > program.step_time_s + program.pause_s:
-        raise StepperProgramError(
-            f"'step_time_s' {program.step_time_s:g} s (with 'pause_s' {program.pause_s:g} s) "
-            f'is below the strips\' return time: after a {program.step_time_s:g} s push a '
-            f'strip needs {back:.1f} s under -{program.voltage_v:g} V to get its tip back '
-            "behind the pins' path, and the next step would start first"
-            + _working(settings, motor, try_step_times))
     run = run_program(program, motor)
     if not run.turned:
         raise StepperProgramError(

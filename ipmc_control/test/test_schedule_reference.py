@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from ipmc_control.chapter import GS_VS_PID, TABLE_2_3
+from ipmc_control.chapter import GS_VS_PID, STEPPER_MOTOR, TABLE_2_3
 from ipmc_control.cost import tracking_cost
 from ipmc_control.errors import ConfigError
 from ipmc_control.experiment_file import load_goal
@@ -48,6 +48,14 @@ def test_the_chapter_results_module_matches_the_transcription(chapter):
     for name, values in chapter['gs_vs_pid'].items():
         assert GS_VS_PID[name] == pytest.approx({'pid': values['PID'], 'gs': values['GS']},
                                                 rel=1e-12)
+    motor = chapter['stepper_motor']
+    assert {k: STEPPER_MOTOR[k] for k in ('length_total_m', 'length_clamped_m', 'width_m')} \
+        == motor['chosen_ipmc']
+    assert (STEPPER_MOTOR['pulse_voltage_v'], STEPPER_MOTOR['step_angle_deg'],
+            STEPPER_MOTOR['four_ipmc_pair_phase_deg'], STEPPER_MOTOR['friction_static_gf'],
+            STEPPER_MOTOR['friction_dynamic_gf']) == (
+        motor['pulse_voltage_V'], motor['step_angle_deg'], motor['four_ipmc_pair_phase_deg'],
+        motor['friction_static_gf'], motor['friction_dynamic_gf'])
 
 
 def test_fit_leaves_out_targets_below_the_cutoff():

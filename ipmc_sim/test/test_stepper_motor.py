@@ -12,8 +12,12 @@ import pytest
 from scipy.optimize import brentq
 
 from ipmc_sim.devices.registry import device_from_settings
-from ipmc_sim.devices.stepper_motor import (GRAM_FORCE_N, STEP_RAD, StepperLayoutError,
-                                            shaft_from_settings)
+from ipmc_sim.devices.stepper_motor import (
+    GRAM_FORCE_N,
+    STEP_RAD,
+    StepperLayoutError,
+    shaft_from_settings,
+)
 from ipmc_sim.rig import rig_from_settings
 
 MOTOR = {'device': 'stepper_motor', 'laser_resolution_m': 0.0}
@@ -27,8 +31,8 @@ def run(motor, order, pause_s, voltage_v=3.0):
     """Strip order[k] pushes step k, PUSH_S + pause_s after the last; the shaft angle
     sampled at the start of each step and at the end of the last return."""
     motor.reset()
-    period, volts = motor.sample_period_s, [0.0] * motor.actuator_count
-    ends, angles = [], []
+    period = motor.sample_period_s
+    angles = []
     starts = [k * (PUSH_S + pause_s) for k in range(len(order))]
     end = starts[-1] + 2 * PUSH_S
     for i in range(round(end / period)):

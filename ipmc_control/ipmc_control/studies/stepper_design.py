@@ -36,6 +36,10 @@ from ..stepper_sequence import program_from_settings
 DYNAMIC_SHARE = STEPPER_MOTOR['friction_dynamic_gf'] / STEPPER_MOTOR['friction_static_gf']
 
 
+# A motor's settings that the grid's points set (the laser is put at the tip: unused).
+AXES = ('length_total_m', 'friction_static_n', 'friction_dynamic_n', 'laser_position_m')
+
+
 @dataclass(frozen=True)
 class DesignPoint:
     length_total_m: float
@@ -69,17 +73,16 @@ def grid(lengths_m: Iterable[float], voltages_v: Iterable[float],
 
 def checked_base(base: dict) -> dict:
     """The study's fixed settings (the motor's plant_sim-like keys; 'actuator_count'),
-    checked once by building the motor and its program, so that a bad key stops the study
-    before any point runs."""
+    checked once by building the motor, so that a bad key stops the study before any point
+    runs; the keys of the study's axes (AXES) are set aside."""
     base = dict(base)
     count = int(base.get('actuator_count', 2))
     if count not in (2, 4):
         raise ConfigError(f"'actuator_count' must be 2 or 4, got {count}")
-    for key in ('length_total_m', 'voltage_v', 'step_time_s', 'friction_static_n',
-                'friction_dynamic_n'):
-        if key in base:
-            raise ConfigError(f"'{key}' is an axis of the study, not a fixed setting")
     stepper_motor_from_settings({**base, 'actuator_count': count})
+    # The study's axes take the place of these (the motor's own, checked above).
+    for key in AXES:
+        base.pop(key, None)
     return {**base, 'actuator_count': count}
 
 
@@ -153,10 +156,13 @@ def summary(results: Sequence[DesignResult], voltage_v: float = STEPPER_MOTOR['p
         if r.voltage_v != volts or r.friction_static_n != friction:
             continue
         row = lengths.setdefault(r.length_total_m, {'turns': False, 'largest_step_rate_hz':
-                                                    0.0, 'best_margin': 0.0,
-                                                    'step_times_s': []})
+                                                    0.0, 'best_margin': math.nan,
+                                                    'step_times_s': [], 'notes': []})
         if math.isfinite(r.torque_margin):
-            row['best_margin'] = max(row['best_margin'], r.torque_margin)
+            row['best_margin'] = max(r.torque_margin, row['best_margin'] if
+                                     math.isfinite(row['best_margin']) else -math.inf)
+        if r.note and r.note not in row['notes']:
+            row['notes'].append(r.note)
         if r.turns:
             row['turns'] = True
             row['step_times_s'].append(r.step_time_s)
@@ -188,12 +194,13 @@ def design_markdown(results: Sequence[DesignResult], base: dict) -> str:
                     f"; it {'turns' if s['chapter_length_turns'] else 'does not turn'} here")
                  + ').')
     lines += ['', '| length [mm] | turns | step times that turn [s] | largest step rate '
-              '[steps/s] | best torque margin |', '|---|---|---|---|---|']
+              '[steps/s] | best torque margin | note |', '|---|---|---|---|---|---|']
     for length, row in s['lengths'].items():
         times = ', '.join(f'{t:g}' for t in row['step_times_s']) or '-'
+        margin = f"{row['best_margin']:.2f}" if math.isfinite(row['best_margin']) else '-'
         lines.append(f"| {float(length) * 1e3:g} | {'yes' if row['turns'] else 'no'} | "
-                     f"{times} | {row['largest_step_rate_hz']:.3f} | "
-                     f"{row['best_margin']:.2f} |")
+                     f"{times} | {row['largest_step_rate_hz']:.3f} | {margin} | "
+                     f"{'; '.join(row['notes'])} |")
     lines += ['', '## Every point', '',
               '| length [mm] | V [V] | step [s] | friction [gf] | turns | steps made | '
               'angle [deg] | clashes | collisions | margin | note',
@@ -209,3 +216,46 @@ def design_markdown(results: Sequence[DesignResult], base: dict) -> str:
 def results_json(results: Sequence[DesignResult], base: dict) -> Dict:
     return {'base': base, 'summary': summary(results),
             'points': [asdict(r) for r in results]}
+
+
+def chosen_design(results: Sequence[DesignResult]) -> Optional[DesignResult]:
+    """The design the study picks: the shortest strip that turns at the summary's voltage
+    and friction, at its shortest step time that turns."""
+    s = summary(results)
+    length = s['shortest_turning_length_m']
+    if length is None:
+        return None
+    return min((r for r in results if r.turns and r.length_total_m == length
+                and r.voltage_v == s['voltage_v']
+                and r.friction_static_n == s['friction_static_n']),
+               key=lambda r: r.step_time_s)
+
+
+def design_run(result: DesignResult, base: dict, steps: int = 8) -> Dict:
+    """One design's run sample by sample on the motor with its lasers (2/3 of the free
+    length from the clamp), for the plots: time [s], voltages [V] and laser displacements
+    [m] (samples x strips), shaft angle [rad]."""
+    clamped = float(base.get('length_clamped_m', STEPPER_MOTOR['length_clamped_m']))
+    free = result.length_total_m - clamped
+    motor = stepper_motor_from_settings({
+        **base, 'length_total_m': result.length_total_m,
+        'laser_position_m': 2.0 * free / 3.0, 'friction_static_n': result.friction_static_n,
+        'friction_dynamic_n': result.friction_static_n * DYNAMIC_SHARE})
+    count = base['actuator_count']
+    program = program_from_settings({
+        'actuator_count': count, 'voltage_v': result.voltage_v,
+        'step_time_s': result.step_time_s, 'steps': steps,
+        'pause_s': result.step_time_s if count == 2 else 0.0,
+        'pair_angle_rad': base.get('pair_angle_rad', math.radians(135.0))})
+    motor.reset()
+    period = motor.sample_period_s
+    times, volts, lasers, angles = [], [], [], []
+    for k in range(round(program.duration_s / period)):
+        v = program.voltages_at(k * period)
+        sample = motor.advance(v)
+        times.append((k + 1) * period)
+        volts.append(v)
+        lasers.append([a.displacement_m for a in sample.actuators])
+        angles.append(sample.angle_rad)
+    return {'time_s': times, 'voltages_v': volts, 'displacements_m': lasers,
+            'angles_rad': angles}

@@ -16,8 +16,8 @@ the deformed shape, found by fixed-point iteration.
 The electrically induced moment is EIM = 2 sigma I / t (flexure formula at y = t / 2),
 uniform along the free section because the stress is.
 """
-from dataclasses import dataclass
 import cmath
+from dataclasses import dataclass
 import math
 
 import numpy as np
