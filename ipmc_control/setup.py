@@ -21,6 +21,7 @@ setup(
         'recorder = ipmc_control.recorder_node:main',
         'experiment_runner = ipmc_control.experiment_runner_node:main',
         'ift_supervisor = ipmc_control.ift_supervisor_node:main',
+        'stepper_sequencer = ipmc_control.stepper_sequencer_node:main',
         'run_experiment = ipmc_control.cli.run_experiment:main',
         'wait_for_graph = ipmc_control.cli.wait_for_graph:main',
         'tune = ipmc_control.cli.tune:main',
@@ -32,5 +33,6 @@ setup(
         'index = ipmc_control.cli.index:main',
         'analyze = ipmc_control.cli.analyze:main',
         'stepper_design = ipmc_control.cli.stepper_design:main',
+        'run_stepper = ipmc_control.cli.run_stepper:main',
     ]},
 )

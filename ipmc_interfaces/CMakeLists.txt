@@ -8,6 +8,8 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ActuatorState.msg"
   "msg/ControllerState.msg"
+  "msg/DeviceCommand.msg"
+  "msg/DeviceState.msg"
   "msg/ExperimentSamples.msg"
   "msg/RecorderStatus.msg"
   "msg/ReferenceSpec.msg"
@@ -15,6 +17,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/ResetPlant.srv"
   "srv/StartExperiment.srv"
   "srv/StartRecording.srv"
+  "srv/StartStepper.srv"
   "srv/StopRecording.srv"
   "action/RunExperiment.action"
   "action/Tune.action"

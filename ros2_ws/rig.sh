@@ -11,7 +11,9 @@
 # names, then CONFIG; every node reads its own section), waits until all are in the
 # graph, then runs the job JOB --config CONFIG.yaml --out OUT_DIR JOB_ARGS: run_experiment
 # (default: result.json, experiment.png), tune (tuning.json, tuning.png), sweep
-# (table_2_3.md, schedule.yaml, schedule.png) or compare (report.md, plots). The node logs
+# (table_2_3.md, schedule.yaml, schedule.png), compare (report.md, plots) or run_stepper
+# (the stepper sequencer instead of the controller and the runner: result.json,
+# stepper.png; simulated motor only). The node logs
 # and the bags (under OUT_DIR/bags) stay in OUT_DIR (default out/<config name>). On exit,
 # error or Ctrl-C every node is stopped; none is left behind. --params FILE gives every node
 # one more parameter file after CONFIG (e.g. a fitted schedule.yaml for the controller).
@@ -47,8 +49,13 @@ while [ $# -gt 0 ]; do
     shift
 done
 usage="usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--params FILE]... [--rt] [--job JOB] [-- JOB_ARGS...]"
+if [ "$job" = run_stepper ] && [ $hardware -eq 1 ]; then
+    echo "[rig] run_stepper drives the simulated motor only: the driver runs one strip (a" \
+         "multi-channel driver is not built yet)" >&2
+    exit 2
+fi
 case "$job" in
-    run_experiment|tune|sweep|compare) ;;
+    run_experiment|tune|sweep|compare|run_stepper) ;;
     *) echo "[rig] unknown job '$job'; $usage" >&2; exit 2 ;;
 esac
 if [ ${#args[@]} -lt 1 ]; then
@@ -97,7 +104,7 @@ cd "$REPO"   # relative paths in the config (parameters_file) are relative to th
 # graphs of the same names would take each other's samples and goals. Look first (discovery
 # of a running graph takes well under a second on this machine).
 if ! "$WS/run.sh" ipmc_control wait_for_graph --absent plant_sim driver controller recorder \
-        experiment_runner ift_supervisor --timeout 1.0; then
+        experiment_runner ift_supervisor stepper_sequencer --timeout 1.0; then
     echo "[rig] ROS domain $ROS_DOMAIN_ID already has a rig graph: stop it, or run this one" \
          "on a domain of its own (unset ROS_DOMAIN_ID and rig.sh picks a free one)" >&2
     exit 2
@@ -161,12 +168,18 @@ else
     start --rt ipmc_sim plant_sim -p "run_id:=$run_id"
     nodes=(plant_sim controller recorder experiment_runner)
 fi
-start --rt ipmc_control controller -p "run_id:=$run_id"
 start ipmc_control recorder
-runner_args=(-p "bag_root:=$out/bags" -p "config_files:=[$(IFS=,; echo "${chain[*]}")]")
-# A real rig cannot be reset: the runner waits until the laser reading is still instead.
-[ $hardware -eq 1 ] && runner_args+=(-p "plant_reset_service:=''")
-start ipmc_control experiment_runner "${runner_args[@]}"
+if [ "$job" = run_stepper ]; then
+    # The stepper's open-loop program takes the controller's and the runner's places.
+    start --rt ipmc_control stepper_sequencer -p "run_id:=$run_id"
+    nodes=(plant_sim stepper_sequencer recorder)
+else
+    start --rt ipmc_control controller -p "run_id:=$run_id"
+    runner_args=(-p "bag_root:=$out/bags" -p "config_files:=[$(IFS=,; echo "${chain[*]}")]")
+    # A real rig cannot be reset: the runner waits until the laser reading is still instead.
+    [ $hardware -eq 1 ] && runner_args+=(-p "plant_reset_service:=''")
+    start ipmc_control experiment_runner "${runner_args[@]}"
+fi
 if [ "$job" = tune ] || [ "$job" = sweep ]; then
     start ipmc_control ift_supervisor -p "state_dir:=$out/ift_state"
     nodes+=(ift_supervisor)

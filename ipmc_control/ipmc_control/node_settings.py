@@ -6,6 +6,7 @@ from ipmc_common.settings import Setting
 
 from .pid import ANTI_WINDUP, DERIVATIVE_ON, GAIN_LIMIT, REPORT_LAG_LIMIT
 from .schedule import CHAPTER_COEFFICIENTS
+from .stepper_sequence import SEQUENCE_SETTINGS
 
 # What a loop may control: ActuatorState's field, and what it is in words and its SI unit
 # (reports and plots say so; they show a thousandth of it: mm, mrad).
@@ -79,6 +80,20 @@ RUNNER_SETTINGS = {
                                   'no status for this long [s]', 0.2, 60.0),
     'config_files': Setting([''], 'parameter YAML files of this graph, copied into every bag'),
 }
+
+SEQUENCER_SETTINGS = {
+    **SEQUENCE_SETTINGS,
+    'rate_hz': Setting(10.0, "the device's sample rate: the program's samples are its "
+                       '[Hz]', 1.0, 1000.0),
+    'run_id': Setting('', 'identifier of the run, stamped on every command; the device '
+                      'ignores other runs (rig.sh sets it; empty: no check)'),
+}
+
+
+def sequence_settings(parameters: dict) -> dict:
+    """The program's own settings (SEQUENCE_SETTINGS) of the sequencer's parameters."""
+    return {k: v for k, v in parameters.items() if k in SEQUENCE_SETTINGS}
+
 
 SUPERVISOR_SETTINGS = {
     'state_dir': Setting('ift_state', 'directory of the session state files (resume after a '

@@ -4,7 +4,10 @@ Service `~/start` (StartRecording) opens a new bag and records `actuator_state`,
 `voltage_command` and `controller_state` of the experiment's `samples` controller samples
 from sequence `first_sequence` on (one message per topic and sample; repeats, as the
 lockstep plant re-announces a waiting sample, are written once). The bag closes by itself
-once every sample is in.
+once every sample is in. With `kind` "device" (a device of several strips run by the
+stepper sequencer) it records `device_state` and `device_command` instead, the commands
+saying which samples belong (the sequencer answers exactly the run's samples); the status
+then counts device states and commands, and has no J.
 Topic `~/status` (RecorderStatus): progress (counts, J so far, closed, complete) every
 `status_period_s` while recording and at once when the bag closes. Service `~/stop`
 (StopRecording): the same status and the controller samples written so far; with `force`
@@ -14,7 +17,9 @@ Messages are written as received (raw CDR), stamped with their header time. The 
 flushed every `flush_period_s`, so a recorder killed with SIGKILL loses at most that much;
 `bag_recover` rebuilds the rest (see README).
 """
+from dataclasses import dataclass
 import time
+from typing import Dict, Tuple
 
 from ament_index_python.packages import get_package_share_directory
 from ipmc_recordings.bags import BagError, ExperimentBagWriter, typestore_with
@@ -25,7 +30,14 @@ from ipmc_common.ros.node import run_node
 from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
 from ipmc_common.ros.qos import SAMPLE_QOS as QOS
 from ipmc_common.ros.qos import STATUS_QOS
-from ipmc_interfaces.msg import ActuatorState, ControllerState, RecorderStatus, VoltageCommand
+from ipmc_interfaces.msg import (
+    ActuatorState,
+    ControllerState,
+    DeviceCommand,
+    DeviceState,
+    RecorderStatus,
+    VoltageCommand,
+)
 from ipmc_interfaces.srv import StartRecording, StopRecording
 
 from .cost import RunningCost
@@ -37,6 +49,28 @@ NODE_NAME = 'recorder'
 TOPICS = {'actuator_state': (ActuatorState, 'ipmc_interfaces/msg/ActuatorState'),
           'voltage_command': (VoltageCommand, 'ipmc_interfaces/msg/VoltageCommand'),
           'controller_state': (ControllerState, 'ipmc_interfaces/msg/ControllerState')}
+DEVICE_TOPICS = {'device_state': (DeviceState, 'ipmc_interfaces/msg/DeviceState'),
+                 'device_command': (DeviceCommand, 'ipmc_interfaces/msg/DeviceCommand')}
+
+
+@dataclass(frozen=True)
+class WindowKind:
+    """What a recording's samples are: its topics, the one whose messages say which
+    samples belong to it (its members), and the state topic the status counts."""
+
+    topics: Dict[str, Tuple[type, str]]
+    member_topic: str
+    state_topic: str
+
+    def member_index(self, msg, first: int):
+        """The experiment sample a member message stands for."""
+        if self.member_topic == 'controller_state':
+            return msg.experiment_sample
+        return msg.sequence - first
+
+
+KINDS = {'': WindowKind(TOPICS, 'controller_state', 'actuator_state'),
+         'device': WindowKind(DEVICE_TOPICS, 'device_command', 'device_state')}
 
 
 class Recording:
@@ -50,15 +84,15 @@ class Recording:
     """
 
     def __init__(self, writer, first_sequence: int, samples: int, metadata: str,
-                 requested_path: str):
-        self.writer = writer
+                 requested_path: str, kind: WindowKind = KINDS['']):
+        self.writer, self.kind = writer, kind
         self.requested_path = requested_path           # the bag path as the start asked it
         self.first = first_sequence
         self.samples = samples
         self.metadata = metadata
         self.members = set()                           # sequences in the experiment
-        self.written = {topic: set() for topic in TOPICS}
-        self.pending = {topic: {} for topic in TOPICS}  # sequence -> (stamp, raw)
+        self.written = {topic: set() for topic in kind.topics}
+        self.pending = {topic: {} for topic in kind.topics}  # sequence -> (stamp, raw)
         self.cost = RunningCost()                      # of the controller states written
         self.saturated = set()     # experiment samples saturated (loop_record.saturation)
         self.last_error = float('nan')
@@ -68,22 +102,28 @@ class Recording:
     def asked_by(self, request) -> bool:
         """Whether a start request asks for this very recording."""
         return ((request.bag_path, request.first_sequence, request.samples,
-                 request.metadata_yaml)
-                == (self.requested_path, self.first, self.samples, self.metadata))
+                 request.metadata_yaml, KINDS.get(request.kind))
+                == (self.requested_path, self.first, self.samples, self.metadata, self.kind))
 
     @property
     def complete(self) -> bool:
         return len(self.members) == self.samples and all(
-            len(self.written[t]) == self.samples for t in TOPICS)
+            len(self.written[t]) == self.samples for t in self.kind.topics)
 
-    def add(self, topic: str, sequence: int, stamp: int, raw: bytes, state=None):
-        """Take one message (`state`: the deserialised controller state, else None)."""
+    def add(self, topic: str, sequence: int, stamp: int, raw: bytes, msg=None):
+        """Take one message (`msg`: the deserialised member message, else None)."""
         if sequence < self.first or sequence in self.written[topic]:
             return                                     # before the window, or a repeat
-        if topic == 'controller_state':
-            if state.experiment_sample >= self.samples:
+        if topic == self.kind.member_topic:
+            k = self.kind.member_index(msg, self.first)
+            if not 0 <= k < self.samples:
                 return
             self.members.add(sequence)
+            if topic == 'device_command':
+                self._write(topic, sequence, stamp, raw)
+                self._write_pending(sequence)
+                return
+            state = msg
             self.cost.add(state.error)
             k = state.experiment_sample
             if state.saturated:
@@ -94,13 +134,17 @@ class Recording:
             self.controller.append((k, stamp, state.reference, state.measurement,
                                     state.output, state.saturated, state.actuator_limited))
             self._write(topic, sequence, stamp, raw)
-            for other in ('actuator_state', 'voltage_command'):
-                if sequence in self.pending[other]:
-                    self._write(other, sequence, *self.pending[other].pop(sequence))
+            self._write_pending(sequence)
         elif sequence in self.members:
             self._write(topic, sequence, stamp, raw)
         else:
             self.pending[topic][sequence] = (stamp, raw)
+
+    def _write_pending(self, sequence: int):
+        """The other topics' messages of a sample that has just become a member."""
+        for other in self.kind.topics:
+            if other != self.kind.member_topic and sequence in self.pending[other]:
+                self._write(other, sequence, *self.pending[other].pop(sequence))
 
     def _write(self, topic, sequence, stamp, raw):
         if self.metadata is not None:          # first message: the description goes first
@@ -132,7 +176,7 @@ class RecorderNode(Node):
         reject_unknown_overrides(self)
         self.typestore = typestore_with([get_package_share_directory('ipmc_interfaces')])
         self.recording = None
-        for topic, (msg_type, _) in TOPICS.items():
+        for topic, (msg_type, _) in {**TOPICS, **DEVICE_TOPICS}.items():
             self.create_subscription(msg_type, topic,
                                      lambda raw, t=topic, m=msg_type: self.on_message(t, m, raw),
                                      QOS, raw=True)
@@ -155,15 +199,20 @@ class RecorderNode(Node):
         if request.samples == 0:
             response.accepted, response.message = False, "'samples' must be >= 1"
             return response
+        kind = KINDS.get(request.kind)
+        if kind is None:
+            response.accepted = False
+            response.message = f"'kind' must be '' or 'device', got {request.kind!r}"
+            return response
         try:
             writer = ExperimentBagWriter(
-                request.bag_path, {f'/{t}': name for t, (_, name) in TOPICS.items()},
+                request.bag_path, {f'/{t}': name for t, (_, name) in kind.topics.items()},
                 self.typestore)
         except (BagError, OSError) as err:
             response.accepted, response.message = False, str(err)
             return response
         self.recording = Recording(writer, request.first_sequence, request.samples,
-                                   request.metadata_yaml, request.bag_path)
+                                   request.metadata_yaml, request.bag_path, kind)
         self.finished = None
         self.get_logger().info(f'recording {request.bag_path} from sequence '
                                f'{request.first_sequence}, {request.samples} samples')
@@ -173,12 +222,12 @@ class RecorderNode(Node):
 
     def on_message(self, topic, msg_type, raw):
         rec = self.recording
-        if rec is None:
+        if rec is None or topic not in rec.kind.topics:
             return
         msg = deserialize_message(raw, msg_type)
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         rec.add(topic, msg.sequence, stamp, bytes(raw),
-                msg if topic == 'controller_state' else None)
+                msg if topic == rec.kind.member_topic else None)
         if rec.complete:
             self.close('complete')
 
@@ -196,11 +245,12 @@ class RecorderNode(Node):
         if rec is None:
             status.message = 'no recording'
             return False
-        n = len(rec.written['controller_state'])
+        n = len(rec.written[rec.kind.member_topic])
         status.closed = rec is self.finished
         status.complete = rec.complete
         status.bag_path = str(rec.writer.path)
-        status.actuator_states = len(rec.written['actuator_state'])
+        # A device run: its states and the sequencer's commands (no controller, no J).
+        status.actuator_states = len(rec.written[rec.kind.state_topic])
         status.controller_states = n
         status.cost_j = rec.cost.value
         status.saturated_fraction = len(rec.saturated) / n if n else 0.0
@@ -226,8 +276,9 @@ class RecorderNode(Node):
     def on_stop(self, request, response):
         if self.recording is not None and request.force:
             self.close('forced')
-        if self.fill_status(response):
-            record_to_msg((self.recording or self.finished).loop_record(), response.samples)
+        rec = self.recording or self.finished
+        if self.fill_status(response) and rec.kind is KINDS['']:
+            record_to_msg(rec.loop_record(), response.samples)
         return response
 
     def destroy_node(self):

@@ -20,7 +20,9 @@ from .node_settings import (
     CONTROLLER_SETTINGS,
     RECORDER_SETTINGS,
     RUNNER_SETTINGS,
+    SEQUENCER_SETTINGS,
     SUPERVISOR_SETTINGS,
+    sequence_settings,
 )
 from .studies.comparison import load_compare
 from .studies.rig_study import load_study
@@ -35,7 +37,10 @@ NODE_SETTINGS = {
     'recorder': RECORDER_SETTINGS,
     'experiment_runner': RUNNER_SETTINGS,
     'ift_supervisor': SUPERVISOR_SETTINGS,
+    'stepper_sequencer': SEQUENCER_SETTINGS,
 }
+# Jobs whose section is a node's: run_stepper plays the stepper_sequencer's program.
+JOB_NODE_SECTIONS = {'run_stepper': 'stepper_sequencer'}
 JOB_READERS = {
     'run_experiment': load_goal,
     'tune': load_tune,
@@ -93,7 +98,51 @@ def check_run(document, job: str = None):
                 read(document)
             except ConfigError as err:
                 raise ConfigError(f"section '{name}': {err}") from err
+    if job in JOB_NODE_SECTIONS and JOB_NODE_SECTIONS[job] not in document:
+        raise ConfigError(f"job {job} needs a '{JOB_NODE_SECTIONS[job]}' section")
     _check_joint_loop(document)
+    _check_stepper(document)
+
+
+def stepper_program(document):
+    """The stepper sequencer's program of a run and its dry run on the motor's model (the
+    plant_sim section, device stepper_motor): (program, run), or a ConfigError saying why
+    the motor would not turn (stepper_run.checked_program). The model is imported here:
+    it is the only check that needs it."""
+    from ipmc_sim.devices.registry import device_from_settings
+
+    from .stepper_run import checked_program
+
+    params = section(document, 'stepper_sequencer')
+    plant = dict(section(document, 'plant_sim', required=False))
+    device = plant.get('device', DEVICE_SETTING.default)
+    if device != 'stepper_motor':
+        raise ConfigError(f"section 'stepper_sequencer' needs plant_sim 'device' "
+                          f'stepper_motor (its model checks the program), got {device!r}')
+    for key in PLANT_NODE_SETTINGS:
+        plant.pop(key, None)
+    motor = device_from_settings(plant)
+    settings = sequence_settings(params)
+    strips = int(settings.get('actuator_count', SEQUENCER_SETTINGS['actuator_count'].default))
+    if strips != motor.actuator_count:
+        raise ConfigError(f"section 'stepper_sequencer': 'actuator_count' {strips} but the "
+                          f"motor (plant_sim) has {motor.actuator_count} strips")
+    rate = float(params.get('rate_hz', SEQUENCER_SETTINGS['rate_hz'].default))
+    if abs(rate - 1.0 / motor.sample_period_s) > 1e-9:
+        raise ConfigError(f"section 'stepper_sequencer': 'rate_hz' {rate:g} Hz but the motor "
+                          f"samples at {1.0 / motor.sample_period_s:g} Hz (plant_sim "
+                          "'sample_rate_hz')")
+    try:
+        return checked_program(settings, motor)
+    except ConfigError as err:
+        raise ConfigError(f"section 'stepper_sequencer': {err}") from err
+
+
+def _check_stepper(document):
+    """A stepper program the motor's model says will not turn is refused before anything
+    moves (its layout, its pair angle and the dry run)."""
+    if 'stepper_sequencer' in document:
+        stepper_program(document)
 
 
 def _check_joint_loop(document):

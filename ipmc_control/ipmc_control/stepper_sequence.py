@@ -17,7 +17,7 @@ from typing import List, Sequence, Tuple
 
 from ipmc_common.errors import ConfigError
 from ipmc_common.settings import Setting, check_settings
-from ipmc_sim.devices.stepper_motor import STEP_RAD, strips_of
+from ipmc_sim.devices.stepper_layout import STEP_RAD, strips_of
 
 # A step is made when the shaft has turned 45 degrees less at most this by the next step's
 # start: a pin carried through its path leaves it at the far end and the shaft coasts on

@@ -112,8 +112,9 @@ _NUMERIC = (int, float, bool, np.integer, np.floating)
 
 def read_experiment(path, topics=None) -> ExperimentData:
     """Every numeric field of every message (header stamps as `stamp_s` [s] and, exact,
-    `stamp_ns` [ns]), per topic; only
-    the topics named in `topics` (and the metadata) when given."""
+    `stamp_ns` [ns]; a numeric array field, as DeviceState's per-strip ones, as rows x
+    its length), per topic; only the topics named in `topics` (and the metadata) when
+    given."""
     path = pathlib.Path(path)
     if not (path / 'metadata.yaml').exists():
         raise BagError(f"'{path}' is not a complete bag (no metadata.yaml); if its recorder "
@@ -137,6 +138,9 @@ def read_experiment(path, topics=None) -> ExperimentData:
             for name in msg.__dataclass_fields__:
                 value = getattr(msg, name)
                 if isinstance(value, _NUMERIC):
+                    row.setdefault(name, []).append(value)
+                elif isinstance(value, np.ndarray) and value.dtype.kind in 'fiu':
+                    # A per-strip array (DeviceState, DeviceCommand): rows x strips.
                     row.setdefault(name, []).append(value)
     return ExperimentData({t: {k: np.asarray(v) for k, v in f.items()}
                            for t, f in columns.items()}, metadata)

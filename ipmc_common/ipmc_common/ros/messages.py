@@ -1,9 +1,9 @@
-"""The ActuatorState message, built in one place for the plant simulator and the driver:
-consumers must not be able to tell the two apart. A quantity the actuator does not measure
-goes out as NaN (the interface's "not measured"), never as 0."""
+"""The ActuatorState and DeviceState messages, built in one place for the plant simulator
+and the driver: consumers must not be able to tell the two apart. A quantity the actuator
+does not measure goes out as NaN (the interface's "not measured"), never as 0."""
 import math
 
-from ipmc_interfaces.msg import ActuatorState
+from ipmc_interfaces.msg import ActuatorState, DeviceState
 
 NOT_MEASURED = math.nan
 
@@ -22,6 +22,23 @@ def actuator_state(stamp, frame_id: str, sequence: int, applied_voltage_v: float
     msg.tip_angle = float(tip_angle_rad)
     msg.force = float(force_n)
     msg.joint_angle = float(joint_angle_rad)
+    return msg
+
+
+def device_state(stamp, frame_id: str, sample) -> DeviceState:
+    """A device sample of several strips (ipmc_sim's DeviceSample, or the driver's of the
+    same fields) as its message: every strip in actuator order, then the angle."""
+    msg = DeviceState()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.sequence = sample.sequence
+    strips = sample.actuators
+    msg.applied_voltage = [float(a.applied_voltage_v) for a in strips]
+    msg.current = [float(a.current_a) for a in strips]
+    msg.displacement = [float(a.displacement_m) for a in strips]
+    msg.tip_angle = [float(a.tip_angle_rad) for a in strips]
+    msg.force = [float(a.force_n) for a in strips]
+    msg.angle = float(sample.angle_rad)
     return msg
 
 

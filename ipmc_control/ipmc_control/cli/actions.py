@@ -107,6 +107,19 @@ def _call(node, srv_type, name: str, request, seconds: float = 2.0):
         node.destroy_client(client)
 
 
+def call_once(node, srv_type, name: str, request, seconds: float = 2.0):
+    """The service's answer, or None when it is not there or does not answer in time (a
+    CLI's direct calls: a reset, a recorder's start, a sequencer's arming)."""
+    return _call(node, srv_type, name, request, seconds)
+
+
+def spin_for(node, seconds: float):
+    """Spin the node for `seconds` (its subscriptions' callbacks run)."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=min(SLICE_S, max(0.0, end - time.monotonic())))
+
+
 def safe_stop(node, prog: str):
     """Stop the rig without the server that was running it: cancel every goal on the
     experiment runner, then 0 V from the controller directly."""

@@ -12,7 +12,7 @@ import sys
 from ipmc_common.errors import ConfigError
 from ipmc_common.parameter_files import load_document, merge
 
-from ..run_check import JOB_READERS, check_run
+from ..run_check import JOB_NODE_SECTIONS, JOB_READERS, check_run
 
 
 def main(argv=None):
@@ -20,7 +20,8 @@ def main(argv=None):
     parser.add_argument('--config', required=True, help='experiment parameter file')
     parser.add_argument('--params', action='append', default=[],
                         help='one more parameter file laid over it (repeatable)')
-    parser.add_argument('--job', choices=sorted(JOB_READERS), help="the run's job")
+    parser.add_argument('--job', choices=sorted({*JOB_READERS, *JOB_NODE_SECTIONS}),
+                        help="the run's job")
     args = parser.parse_args(argv)
     try:
         document = load_document(args.config)

@@ -54,7 +54,7 @@ the sample's end and the shaft integrated in sub-steps, each contact force linea
 pin's place through the strip's secant stiffness from one exact beam solve per sample.
 """
 import copy
-from dataclasses import dataclass, replace
+from dataclasses import replace
 import math
 from typing import Sequence, Tuple
 
@@ -68,11 +68,9 @@ from ..model.errors import ConvergenceError
 from ..rig import RIG_SETTINGS, rig_from_settings
 from . import shaft_kernel
 from .device import DeviceSample, checked_voltages
+from .stepper_layout import LAYER_OFFSET_RAD, PIN_SPACING_RAD, STEP_RAD, Strip, strips_of
 
 GRAM_FORCE_N = 9.80665e-3
-LAYER_OFFSET_RAD = math.radians(45.0)   # the chapter: top pins 45 deg out of phase
-PIN_SPACING_RAD = math.radians(90.0)    # the chapter: 90 deg apart on a layer
-STEP_RAD = math.radians(45.0)           # one pulse, one step
 
 STEPPER_SETTINGS = {
     'actuator_count': Setting(2, 'IPMC strips: 2 (one per pin layer, with a pause) or 4 '
@@ -114,22 +112,6 @@ STEPPER_RIG_SETTINGS = {
 
 class StepperLayoutError(ConfigError):
     """A stepper layout that cannot turn: the field, the accepted range and why."""
-
-
-@dataclass(frozen=True)
-class Strip:
-    """Where one strip sits: its angle round the shaft [rad] and its pin layer (0, 1)."""
-
-    angle_rad: float
-    layer: int
-
-
-def strips_of(actuator_count: int, pair_angle_rad: float) -> Tuple[Strip, ...]:
-    """The strips in actuator order: the first pair at 0, the second at pair_angle_rad."""
-    first = (Strip(0.0, 0), Strip(0.0, 1))
-    if actuator_count == 2:
-        return first
-    return first + (Strip(pair_angle_rad, 0), Strip(pair_angle_rad, 1))
 
 
 class Shaft:

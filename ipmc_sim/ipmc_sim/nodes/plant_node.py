@@ -5,8 +5,11 @@ Stands in for the hardware driver: subscribes `voltage_command`, publishes `actu
 with the same message and meaning, so nothing downstream can tell the two apart.
 Parameter `device` picks the device (ipmc_sim/devices/registry.py: cantilever, the default;
 first_order_delay; rotary_joint, whose tip force and joint angle fill ActuatorState's
-`force` and `joint_angle`); the node then takes that device's own settings, and refuses
-any other key.
+`force` and `joint_angle`; stepper_motor); the node then takes that device's own settings,
+and refuses any other key. A device of several strips (the stepper motor) subscribes
+`device_command` (DeviceCommand, one voltage per strip) and publishes `device_state`
+(DeviceState: every strip and the shaft's angle) instead; a command with another count
+of voltages, or a non-finite one, is refused and every strip held at 0 V.
 
 Time modes
 - realtime: a sampling thread of its own sleeps to absolute deadlines on the steady clock
@@ -29,12 +32,11 @@ import rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from ipmc_common.errors import ConfigError
-from ipmc_common.ros.messages import RunFilter, actuator_state
+from ipmc_common.ros.messages import RunFilter, actuator_state, device_state
 from ipmc_common.ros.node import run_node
 from ipmc_common.ros.params import declare_settings, reject_unknown_overrides
 from ipmc_common.ros.qos import SAMPLE_QOS
-from ipmc_interfaces.msg import ActuatorState, VoltageCommand
+from ipmc_interfaces.msg import ActuatorState, DeviceCommand, DeviceState, VoltageCommand
 from ipmc_interfaces.srv import ResetPlant
 
 from ..devices.registry import DEVICE_SETTING, device_kind
@@ -56,19 +58,23 @@ class PlantSimNode(Node):
         node_settings = declare_settings(self, PLANT_NODE_SETTINGS)
         reject_unknown_overrides(self)
         self.rig = kind.build(self.settings)
-        if self.rig.actuator_count != 1:
-            raise ConfigError(f"device '{device}' has {self.rig.actuator_count} actuators; "
-                              'plant_sim runs one-actuator devices')
+        self.multi = self.rig.actuator_count > 1       # DeviceState / DeviceCommand
         self.mode, self.frame_id = node_settings['time_mode'], node_settings['frame_id']
         self.command_timeout_s = node_settings['command_timeout_s']
         self.run_filter = RunFilter(node_settings['run_id'], self.get_logger())
         self.last_command_s = time.monotonic()
 
-        self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', SAMPLE_QOS)
-        self.create_subscription(VoltageCommand, 'voltage_command', self.on_command,
-                                 SAMPLE_QOS)
+        if self.multi:
+            self.state_pub = self.create_publisher(DeviceState, 'device_state', SAMPLE_QOS)
+            self.create_subscription(DeviceCommand, 'device_command', self.on_command,
+                                     SAMPLE_QOS)
+        else:
+            self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', SAMPLE_QOS)
+            self.create_subscription(VoltageCommand, 'voltage_command', self.on_command,
+                                     SAMPLE_QOS)
         self.create_service(ResetPlant, '~/reset', self.on_reset)
-        self.held_v = 0.0
+        self.rest_v = (0.0,) * self.rig.actuator_count
+        self.held_v = self.rest_v
         self.lock = threading.Lock()            # the rig: sampling thread vs reset service
         if self.mode == 'lockstep':
             self.clock_pub = self.create_publisher(Clock, '/clock', 10)
@@ -94,20 +100,30 @@ class PlantSimNode(Node):
             self.publish(self.rig.sample)
         self.advanced = False
 
-    def on_command(self, msg: VoltageCommand):
+    def voltages_of(self, msg):
+        """The command's voltages, one per strip, or 0 V on every strip (said) when it has
+        another count or a non-finite value."""
+        volts = tuple(msg.voltages) if self.multi else (msg.voltage,)
+        if len(volts) != self.rig.actuator_count:
+            self.get_logger().error(f'a command of {len(volts)} voltage(s) for '
+                                    f'{self.rig.actuator_count} strips: holding 0 V on all')
+            return self.rest_v
+        if not all(math.isfinite(v) for v in volts):
+            self.get_logger().error(f'non-finite voltage command {volts!r}: holding 0 V')
+            return self.rest_v
+        return volts
+
+    def on_command(self, msg):
         if not self.run_filter.accepts(msg):
             return
-        v = msg.voltage
-        if not math.isfinite(v):
-            self.get_logger().error(f'non-finite voltage command {v!r}: holding 0 V')
-            v = 0.0
+        volts = self.voltages_of(msg)
         if self.mode == 'realtime':
-            self.held_v, self.last_command_s = v, time.monotonic()
+            self.held_v, self.last_command_s = volts, time.monotonic()
             return
         if msg.sequence != self.rig.sequence:
             return                     # an answer to an older sample: already advanced
         self.advanced = True
-        self.publish(self.rig.advance((v,)))
+        self.publish(self.rig.advance(volts))
 
     # --- realtime -------------------------------------------------------------------------
     def sample_forever(self):
@@ -125,16 +141,16 @@ class PlantSimNode(Node):
                     continue
                 self.apply_command_timeout()
                 while self.rig.sequence < due:   # late: catch up, the missed not published
-                    sample = self.rig.advance((self.held_v,))
+                    sample = self.rig.advance(self.held_v)
             self.publish(sample, stamp)
 
     def apply_command_timeout(self):
         """No command for command_timeout_s: 0 V, as a rig board's own watchdog does when
         the driver or the controller has died."""
-        stale = (self.command_timeout_s > 0 and self.held_v != 0.0
+        stale = (self.command_timeout_s > 0 and self.held_v != self.rest_v
                  and time.monotonic() - self.last_command_s > self.command_timeout_s)
         if stale:
-            self.held_v = 0.0
+            self.held_v = self.rest_v
             self.get_logger().warning(f'no command for {self.command_timeout_s:g} s: 0 V')
 
     def destroy_node(self):
@@ -146,7 +162,7 @@ class PlantSimNode(Node):
     def on_reset(self, request, response):
         with self.lock:
             self.rig.reset()
-            self.held_v = 0.0
+            self.held_v = self.rest_v
         response.success = True
         response.message = 'at rest, 0 V'
         # Lockstep: sample next_sequence goes out with the next re-announcement, once the
@@ -159,6 +175,9 @@ class PlantSimNode(Node):
         if self.mode == 'lockstep':
             stamp = rclpy.time.Time(nanoseconds=round(sample.time_s * 1e9)).to_msg()
             self.clock_pub.publish(Clock(clock=stamp))
+        if self.multi:
+            self.state_pub.publish(device_state(stamp, self.frame_id, sample))
+            return
         # A free tip pushes on nothing: its force is not measured (NaN), nor is the angle of
         # a mechanism there is not (the cantilever's); the joint's are.
         strip = sample.only
