@@ -614,3 +614,40 @@ def test_the_loop_closes_on_the_rotary_joints_angle(tmp_path):
     # Its recording is a joint's, which calibrate refuses as a free strip.
     from ipmc_recordings.bag_recording import read_bag_recording
     assert read_bag_recording(result['bag_path']).info.condition == 'joint'
+
+
+def test_the_four_strip_stepper_runs_through_the_graph_as_in_process(tmp_path):
+    """rig.sh --job run_stepper on the four-strip motor (two steps of each pair): every
+    step made, the bag holding every strip's state and command per sample, readable by the
+    bag reader, and the shaft's angle the in-process dry run's at every sample."""
+    import yaml
+
+    from ipmc_common.parameter_files import load_document
+    from ipmc_control.run_check import stepper_program
+
+    config = tmp_path / 'stepper.yaml'
+    document = yaml.safe_load((REPO / 'config' / 'stepper_motor_4.yaml').read_text())
+    document['stepper_sequencer']['ros__parameters']['steps'] = 4
+    config.write_text(yaml.safe_dump(document))
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out'),
+                           '--job', 'run_stepper'], capture_output=True, text=True, cwd=REPO,
+                          timeout=180)
+    assert done.returncode == 0, done.stdout + done.stderr
+    result = json.loads((tmp_path / 'out' / 'result.json').read_text())
+    assert result['steps_made'] == result['steps_planned'] == 4
+    assert [s['strip'] for s in result['steps']] == [0, 1, 3, 2]
+    topics = read_experiment(result['bag_path']).topics
+    state, command = topics['/device_state'], topics['/device_command']
+    rows = len(state['sequence'])
+    assert state['applied_voltage'].shape == state['displacement'].shape == (rows, 4)
+    assert list(state['sequence']) == list(command['sequence'])
+    assert np.array_equal(np.diff(state['sequence']), np.ones(len(state['sequence']) - 1))
+    # The strips held what the sequencer sent (no dead band on the commanded levels).
+    assert np.array_equal(command['voltages'][:-1], state['applied_voltage'][1:])
+    # The graph advanced the motor sample by sample; the dry run ran it all at once.
+    _, dry = stepper_program(load_document(config))
+    first = state['sequence'][0]
+    graph_angles = dict(zip(state['sequence'] - first, state['angle']))
+    for k, angle in enumerate(dry.angles_rad[:len(graph_angles)]):
+        assert graph_angles[k] == pytest.approx(angle, abs=1e-9)
+    assert (tmp_path / 'out' / 'stepper.png').stat().st_size > 0

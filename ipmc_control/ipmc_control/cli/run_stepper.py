@@ -108,7 +108,8 @@ def _run(node, program, samples, rate, document, args, out) -> int:
     stopped = call_once(node, StopRecording, 'recorder/stop',
                         StopRecording.Request(force=outcome != 'done'), 10.0)
     bag_path = stopped.bag_path if stopped is not None else rec.message
-    return _report(program, bag_path, outcome, out, rate)
+    wall = stopped.wall_time_s if stopped is not None else float('nan')
+    return _report(program, bag_path, outcome, out, rate, wall)
 
 
 def _follow(node, status, bag_path: str, samples: int, duration_s: float) -> str:
@@ -132,7 +133,7 @@ def _follow(node, status, bag_path: str, samples: int, duration_s: float) -> str
     return f'no end within {WALL_LIMIT_FACTOR:g} x the program and a minute'
 
 
-def _report(program, bag_path: str, outcome: str, out, rate: float) -> int:
+def _report(program, bag_path: str, outcome: str, out, rate: float, wall_s: float) -> int:
     data = read_experiment(bag_path, ['/device_state'])
     states = data.topics.get('/device_state', {})
     if not states:
@@ -151,6 +152,9 @@ def _report(program, bag_path: str, outcome: str, out, rate: float) -> int:
                    'angle_deg': math.degrees(o.angle_rad)} for o in outcomes],
         'steps_made': len(outcomes) - len(missed), 'steps_planned': len(program.pushes),
         'final_angle_deg': math.degrees(angles[-1]),
+        # From the first to the last message the recorder wrote [s]: simulated time over
+        # it is the lockstep run's real-time factor.
+        'wall_time_s': wall_s, 'simulated_s': (len(angles) - 1) / rate,
     }
     (out / 'result.json').write_text(json.dumps(result, indent=1) + '\n')
     from ..stepper_plots import plot_stepper_run  # matplotlib: only here
