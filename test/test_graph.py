@@ -651,3 +651,28 @@ def test_the_four_strip_stepper_runs_through_the_graph_as_in_process(tmp_path):
     for k, angle in enumerate(dry.angles_rad[:len(graph_angles)]):
         assert graph_angles[k] == pytest.approx(angle, abs=1e-9)
     assert (tmp_path / 'out' / 'stepper.png').stat().st_size > 0
+    # The run is an experiment like any other: indexed, analysed, exported (ipmc-csv-2)
+    # with the numbers the bag holds.
+    from ipmc_recordings.bag_recording import device_recording_of
+    from ipmc_recordings.csv_format import read_device_csv
+    bag = result['bag_path']
+    index = subprocess.run([RUN, 'ipmc_control', 'index', str(tmp_path / 'out')],
+                           capture_output=True, text=True, cwd=REPO, timeout=60)
+    assert index.returncode == 0, index.stderr
+    row = json.loads((tmp_path / 'out' / 'index.json').read_text())['experiments'][0]
+    assert (row['condition'], row['mode'], row['samples']) == ('stepper', 'stepper', rows)
+    analyze = subprocess.run([RUN, 'ipmc_control', 'analyze', bag, '--out',
+                              str(tmp_path / 'analysis')], capture_output=True, text=True,
+                             cwd=REPO, timeout=60)
+    assert analyze.returncode == 0, analyze.stderr
+    runs = json.loads((tmp_path / 'analysis' / 'analysis.json').read_text())['stepper_runs']
+    assert runs[0]['steps_made'] == 4 and '4 of 4 steps made' in (
+        tmp_path / 'analysis' / 'analysis.md').read_text()
+    export = subprocess.run([RUN, 'ipmc_recordings', 'export_csv', bag, '--out',
+                             str(tmp_path / 'motor')], capture_output=True, text=True,
+                            cwd=REPO, timeout=60)
+    assert export.returncode == 0, export.stderr
+    exported, _ = read_device_csv(tmp_path / 'motor')
+    held = device_recording_of(read_experiment(bag), bag)
+    assert np.array_equal(exported.displacement_m, held.displacement_m, equal_nan=True)
+    assert np.array_equal(exported.angle_rad, state['angle'])

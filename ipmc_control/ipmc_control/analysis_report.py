@@ -90,8 +90,28 @@ def sweep_section(name: str, sweep, picture: str) -> List[str]:
     return lines
 
 
+def stepper_section(figures: dict, picture: str) -> List[str]:
+    """One stepper motor run: its steps, its speed, what each strip drew."""
+    lines = [f"### {figures['id']} (stepper motor, {figures['strips']} strips)", '']
+    if 'steps_planned' in figures:
+        missed = [s for s in figures['steps'] if not s['made']]
+        lines.append(f"{figures['steps_made']} of {figures['steps_planned']} steps made "
+                     f"({figures['voltage_v']:g} V, {figures['step_time_s']:g} s steps, "
+                     f"{figures['pause_s']:g} s pauses)"
+                     + (': missed ' + ', '.join(f"step {s['step']} (strip {s['strip']}, "
+                                                f"{s['turned_deg']:.1f} deg)" for s in missed)
+                        if missed else '') + '.')
+    lines.append(f"The shaft turned {figures['turned_deg']:.1f} deg in "
+                 f"{figures['duration_s']:.1f} s ({figures['mean_speed_deg_s']:.2f} deg/s). "
+                 'Per strip, peak current '
+                 + ', '.join(f'{1e3 * a:.1f}' for a in figures['peak_current_a'])
+                 + ' mA; electrical energy ' + ', '.join(f'{e:.2f}' for e in figures['energy_j'])
+                 + ' J.')
+    return lines + ['', f'![]({picture})', '']
+
+
 def report_markdown(analyses, pictures, sessions, sweeps, overlay: str,
-                    unreadable) -> str:
+                    unreadable, stepper_runs=()) -> str:
     lines = ['# Analysis', '',
              'J is eq. 2.15 over the controller\'s samples; overshoot and settling (into '
              '+-5% of the step, at least 10 um) per set-point change; steady-state error is '
@@ -103,6 +123,10 @@ def report_markdown(analyses, pictures, sessions, sweeps, overlay: str,
             lines += [f'Overlay: ![]({overlay})', '']
         for a in analyses:
             lines += experiment_section(a)
+    if stepper_runs:
+        lines += ['## Stepper motor runs', '']
+        for figures, picture in stepper_runs:
+            lines += stepper_section(figures, picture)
     if sessions or sweeps:
         lines += ['## Tuning', '']
         for name, (session, picture) in sessions.items():

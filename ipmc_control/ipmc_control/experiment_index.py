@@ -2,8 +2,9 @@
 terminal, JSON and CSV. Columns (None / empty where they do not apply):
 
   id, started_at (ISO 8601), source (plant_sim | driver | import | csv), condition,
-  reference (stairs | levels | step | sine | recorded | open loop), reference_size_m (the
-  amplitude, or the largest |level|), mode (pid | gs | open loop | recorded), kp [V/m],
+  reference (stairs | levels | step | sine | recorded | open loop | program: a stepper's),
+  reference_size_m (the amplitude, or the largest |level|), mode (pid | gs | open loop |
+  recorded | stepper), kp [V/m],
   ki [V/(m s)], kd [V s/m], cost_j [m^2] (eq. 2.15), peak_voltage_v [V], duration_s [s],
   samples, gaps (sample intervals longer than 1.5 nominal periods), path.
 """
@@ -38,6 +39,8 @@ def gaps_of(time_s, sample_rate_hz: float) -> int:
 
 
 def _reference(experiment: Experiment):
+    if experiment.is_device:
+        return 'program', None
     reference = experiment.metadata.get('reference')
     if isinstance(reference, dict) and reference.get('kind'):
         levels = [abs(float(v)) for v in reference.get('levels_m') or []]
@@ -53,7 +56,8 @@ def index_row(experiment: Experiment) -> dict:
     recording, meta = experiment.recording, experiment.metadata
     kind, size = _reference(experiment)
     gains = meta.get('gains') if isinstance(meta.get('gains'), dict) else {}
-    mode = meta.get('mode') or ('recorded' if experiment.loop is not None else 'open loop')
+    mode = meta.get('mode') or ('stepper' if experiment.is_device else
+                                'recorded' if experiment.loop is not None else 'open loop')
     volts = recording.input_voltage_v
     volts = volts[np.isfinite(volts)]
     t = recording.time_s

@@ -5,13 +5,24 @@ LoopRecord when it ran closed loop, and the bag's description.
 """
 from dataclasses import dataclass, field
 import pathlib
-from typing import List, Optional
+from typing import List, Optional, Union
 
-from ipmc_recordings.bag_recording import metadata_of, recording_of
+from ipmc_recordings.bag_recording import (
+    device_recording_of,
+    is_device_run,
+    metadata_of,
+    recording_of,
+)
 from ipmc_recordings.bags import BagError, read_experiment
-from ipmc_recordings.csv_format import files_of, read_csv_recording
+from ipmc_recordings.csv_format import (
+    DEVICE_FORMAT,
+    csv_format_of,
+    files_of,
+    read_csv_recording,
+    read_device_csv,
+)
 from ipmc_recordings.loading import is_bag, is_csv_recording
-from ipmc_recordings.recording import Recording
+from ipmc_recordings.recording import DeviceRecording, Recording
 
 from .loop_record import LoopRecord
 from .recorded_loops import loop_record_of
@@ -21,10 +32,15 @@ from .recorded_loops import loop_record_of
 class Experiment:
     path: pathlib.Path
     id: str
-    recording: Recording
+    recording: Union[Recording, DeviceRecording]   # a device's run: every strip, the shaft
     loop: Optional[LoopRecord]            # None: open loop (no reference)
     metadata: dict = field(default_factory=dict)
     warnings: tuple = ()                  # of reading it (a CSV's gaps, unknown columns)
+
+    @property
+    def is_device(self) -> bool:
+        """A run of a device of several strips (the stepper motor), not one strip's."""
+        return isinstance(self.recording, DeviceRecording)
 
     @property
     def source(self) -> str:
@@ -50,12 +66,19 @@ def load_experiment(path) -> Experiment:
     if is_bag(path):
         data = read_experiment(path)
         meta = metadata_of(data)
+        if is_device_run(data):
+            return Experiment(path, str(meta.get('experiment_id', path.name)),
+                              device_recording_of(data, path), None, meta)
         recording = recording_of(data, path)
         return Experiment(path, str(meta.get('experiment_id', path.name)), recording,
                           loop_record_of(data, path), meta)
     if is_csv_recording(path):
-        recording, warnings = read_csv_recording(path)
         yaml_path, _ = files_of(path)
+        if csv_format_of(path) == DEVICE_FORMAT:
+            device, warnings = read_device_csv(path)
+            return Experiment(yaml_path.with_suffix(''), yaml_path.stem, device, None, {},
+                              tuple(warnings))
+        recording, warnings = read_csv_recording(path)
         return Experiment(yaml_path.with_suffix(''), yaml_path.stem, recording,
                           _loop_of_csv(recording), {}, tuple(warnings))
     raise BagError(f"'{path}' is neither an experiment bag (a folder with metadata.yaml) "

@@ -63,6 +63,7 @@ class StepperProgram:
     settle_s: float
     actuator_count: int
     pushes: Tuple[Push, ...]
+    pair_angle_rad: float = math.radians(135.0)
 
     @property
     def duration_s(self) -> float:
@@ -118,6 +119,13 @@ def push_order(step_count: int, actuator_count: int, pair_angle_rad: float) -> L
     return order
 
 
+def program_of_run(program: dict) -> StepperProgram:
+    """The program a recorded run's metadata describes (run_stepper writes it), rebuilt."""
+    keys = ('actuator_count', 'voltage_v', 'step_time_s', 'pause_s', 'steps',
+            'pair_angle_rad', 'settle_s')
+    return program_from_settings({k: program[k] for k in keys if k in program})
+
+
 def program_from_settings(settings: dict) -> StepperProgram:
     """The program of SEQUENCE_SETTINGS' keys, each checked; the step count from
     target_angle_rad when it is set (a multiple of 45 degrees, or refused)."""
@@ -137,7 +145,7 @@ def program_from_settings(settings: dict) -> StepperProgram:
     period = s['step_time_s'] + s['pause_s']
     pushes = tuple(Push(k, j, k * period) for k, j in enumerate(order))
     return StepperProgram(s['voltage_v'], s['step_time_s'], s['pause_s'], s['settle_s'],
-                          s['actuator_count'], pushes)
+                          s['actuator_count'], pushes, s['pair_angle_rad'])
 
 
 @dataclass(frozen=True)
@@ -169,6 +177,6 @@ def step_outcomes(program: StepperProgram, times_s: Sequence[float],
             break
         start, finish = angle_at(push.start_s), angle_at(end)
         turned = finish - start
-        outcomes.append(StepOutcome(push.step, push.strip, turned, finish,
-                                    turned >= STEP_RAD - MISSED_STEP_TOLERANCE_RAD))
+        outcomes.append(StepOutcome(push.step, push.strip, float(turned), float(finish),
+                                    bool(turned >= STEP_RAD - MISSED_STEP_TOLERANCE_RAD)))
     return outcomes

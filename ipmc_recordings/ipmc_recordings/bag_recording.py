@@ -9,6 +9,7 @@ Imported bags (import_csv) are written in the Recording's own convention and say
 metadata (a `recording:` section: the CSV's YAML, and `source_sha256`), so that exporting
 one gives back the numbers it was imported from.
 """
+from dataclasses import replace
 import datetime
 import pathlib
 
@@ -19,10 +20,11 @@ import yaml
 from ipmc_common.geometry import Geometry
 
 from .bags import BagError, ExperimentBagWriter, ExperimentData, read_experiment
-from .recording import Recording, RecordingInfo
+from .recording import DeviceRecording, Recording, RecordingInfo
 
 STATE, COMMAND, CONTROL, EXTRA = ('/actuator_state', '/voltage_command', '/controller_state',
                                   '/recording/extra')
+DEVICE_STATE, DEVICE_COMMAND = '/device_state', '/device_command'
 TOPIC_TYPES = {STATE: 'ipmc_interfaces/msg/ActuatorState',
                COMMAND: 'ipmc_interfaces/msg/VoltageCommand',
                CONTROL: 'ipmc_interfaces/msg/ControllerState',
@@ -64,11 +66,19 @@ def metadata_of(data: ExperimentData) -> dict:
     return meta if isinstance(meta, dict) else {}
 
 
+def is_device_run(data: ExperimentData) -> bool:
+    """Whether a bag holds a device of several strips (a DeviceRecording), not one strip."""
+    return DEVICE_STATE in data.topics and STATE not in data.topics
+
+
 def recording_of(data: ExperimentData, path) -> Recording:
     """The recording of a bag already read (read_experiment), for callers that also want
     its other topics."""
     meta = metadata_of(data)
     states = data.topics.get(STATE)
+    if not states and is_device_run(data):
+        raise BagError(f"'{path}' is a run of a device of several strips (a stepper motor), "
+                       'not one strip: read it with device_recording_of')
     if not states:
         raise BagError(f"'{path}' holds no actuator states")
     order = np.argsort(states['sequence'], kind='stable')
@@ -90,6 +100,35 @@ def recording_of(data: ExperimentData, path) -> Recording:
         signals['joint_angle_rad'] = state['joint_angle']
     extra = _extra(path) if imported and EXTRA in data.topics else {}
     return Recording.of(time_s, _info(path, meta), extra, **signals)
+
+
+def device_recording_of(data: ExperimentData, path) -> DeviceRecording:
+    """The run of a device of several strips in a bag already read (the recorder's kind
+    "device": /device_state and /device_command), in the Recording's conventions."""
+    meta = metadata_of(data)
+    states = data.topics.get(DEVICE_STATE)
+    if not states:
+        raise BagError(f"'{path}' holds no device states")
+    order = np.argsort(states['sequence'], kind='stable')
+    state = {k: v[order] for k, v in states.items()}
+    seq = state['sequence']
+    strips = state['applied_voltage'].shape[1]
+    command = np.full((seq.size, strips), np.nan)
+    commands = data.topics.get(DEVICE_COMMAND) or {}
+    if commands:
+        row_of = {int(s): i for i, s in enumerate(commands['sequence'])}
+        for i, s in enumerate(seq):
+            j = row_of.get(int(s))
+            if j is not None:
+                command[i] = commands['voltages'][j]
+    # A state at t_k reports the voltages held since t_k-1: those held from t_k on are the
+    # next state's.
+    voltage = np.vstack([state['applied_voltage'][1:], np.full((1, strips), np.nan)])
+    info = _info(path, meta)
+    return DeviceRecording(state['stamp_s'] - state['stamp_s'][0], command, voltage,
+                           state['current'], state['displacement'], state['force'],
+                           state['angle'], replace(info, condition='stepper'),
+                           dict(meta.get('program') or {}))
 
 
 def _started_at(meta: dict) -> str:

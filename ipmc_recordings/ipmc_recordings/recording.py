@@ -100,3 +100,53 @@ class Recording:
 
     def with_info(self, **changes) -> 'Recording':
         return replace(self, info=replace(self.info, **changes))
+
+
+@dataclass(frozen=True)
+class DeviceRecording:
+    """A recorded run of a device of several strips (the stepper motor): per-strip signals
+    as samples x strips (column j is strip j, in actuator order), the mechanism's angle, and
+    the program that drove it (the run's metadata: actuator_count, voltage_v, step_time_s,
+    pause_s, steps, strips_by_step). Same conventions as Recording: the voltage on a row is
+    the one held from that row's time to the next; NaN: not measured."""
+
+    time_s: np.ndarray                      # [s], strictly increasing
+    voltage_command_v: np.ndarray           # samples x strips [V]
+    voltage_v: np.ndarray                   # samples x strips [V]
+    current_a: np.ndarray                   # samples x strips [A]
+    displacement_m: np.ndarray              # samples x strips, each strip's laser [m]
+    force_n: np.ndarray                     # samples x strips, each tip's push [N]
+    angle_rad: np.ndarray                   # the shaft's angle from the run's start [rad]
+    info: RecordingInfo = RecordingInfo(condition='stepper')
+    program: Dict = field(default_factory=dict)
+
+    STRIP_SIGNALS = ('voltage_command_v', 'voltage_v', 'current_a', 'displacement_m',
+                     'force_n')
+
+    def __post_init__(self):
+        n = np.asarray(self.time_s).size
+        object.__setattr__(self, 'time_s', np.asarray(self.time_s, dtype=float))
+        object.__setattr__(self, 'angle_rad', np.asarray(self.angle_rad, dtype=float))
+        if self.angle_rad.shape != (n,):
+            raise ValueError(f"'angle_rad' has {self.angle_rad.shape} samples, time_s {n}")
+        count = None
+        for name in self.STRIP_SIGNALS:
+            array = np.asarray(getattr(self, name), dtype=float)
+            if array.ndim != 2 or array.shape[0] != n or (count is not None
+                                                          and array.shape[1] != count):
+                raise ValueError(f"'{name}' has shape {array.shape}: samples x strips, "
+                                 f'{n} samples')
+            count = array.shape[1]
+            object.__setattr__(self, name, array)
+
+    def __len__(self) -> int:
+        return self.time_s.size
+
+    @property
+    def actuator_count(self) -> int:
+        return self.voltage_v.shape[1]
+
+    @property
+    def input_voltage_v(self) -> np.ndarray:
+        """What each strip saw: measured where it was, the command elsewhere."""
+        return np.where(np.isfinite(self.voltage_v), self.voltage_v, self.voltage_command_v)

@@ -211,3 +211,62 @@ def test_when_the_current_was_sampled_is_kept_through_import_and_export(tmp_path
                             str(tmp_path / 'out' / 'step')]) == 0
     assert read_csv_recording(tmp_path / 'out' / 'step')[0].info.current_sampled == \
         'before_switch'
+
+
+def device_run(strips=2, samples=5):
+    """A hand-made run of a device of several strips, with NaN where a strip's laser had
+    no reading and the last sample's held voltage unknown (as a live bag gives them)."""
+    from ipmc_recordings.recording import DeviceRecording, RecordingInfo
+
+    from ipmc_common.geometry import Geometry
+
+    rng = np.random.default_rng(3)
+    grid = rng.normal(size=(samples, strips))
+    displacement = 1e-3 * grid
+    displacement[2, 1] = np.nan
+    voltage = 3.0 * np.sign(grid)
+    voltage[-1] = np.nan
+    info = RecordingInfo(condition='stepper', sample_rate_hz=10.0,
+                         geometry=Geometry(0.035, 0.005, 0.010, 0.0002), laser_position_m=0.02,
+                         started_at='2026-12-25T10:00:00+00:00', current_sampled='before_switch')
+    return DeviceRecording(0.1 * np.arange(samples), 3.0 * np.sign(grid), voltage,
+                           0.01 * grid, displacement, np.abs(grid) * 1e-4,
+                           np.cumsum(np.abs(grid[:, 0])), info,
+                           {'actuator_count': strips, 'steps': 2, 'step_time_s': 8.0})
+
+
+def test_a_device_run_round_trips_through_ipmc_csv_2(tmp_path):
+    from ipmc_recordings.csv_format import csv_format_of, read_device_csv, write_device_csv
+
+    run = device_run()
+    write_device_csv(run, tmp_path / 'motor')
+    assert csv_format_of(tmp_path / 'motor.yaml') == 'ipmc-csv-2'
+    back, warnings = read_device_csv(tmp_path / 'motor')
+    assert warnings == []
+    for name in ('time_s', 'angle_rad') + run.STRIP_SIGNALS:
+        assert np.array_equal(getattr(back, name), getattr(run, name), equal_nan=True), name
+    assert (back.program, back.info.condition, back.info.current_sampled) == (
+        run.program, 'stepper', 'before_switch')
+    header = (tmp_path / 'motor.csv').read_text().splitlines()[0].split(',')
+    assert header[:2] == ['time_s', 'angle_rad'] and 'displacement_m_1' in header
+    # The one-strip reader names the other for it; ipmc-csv-1 files still read as before.
+    with pytest.raises(ConfigError, match="got 'ipmc-csv-2' .*read_device_csv"):
+        read_csv_recording(tmp_path / 'motor')
+
+
+@pytest.mark.parametrize('change, message', [
+    (lambda doc, csv: doc['recording'].update(actuators=0), "'recording.actuators' must be"),
+    (lambda doc, csv: doc['recording'].pop('actuators'), "missing key 'recording.actuators'"),
+    (lambda doc, csv: doc['recording'].update(actuators=3), "missing column 'voltage_command_v_2'"),
+    (lambda doc, csv: doc['recording'].update(strips=2), "'recording.strips' is not a key of "
+                                                          'ipmc-csv-2'),
+])
+def test_a_bad_device_recording_is_named(tmp_path, change, message):
+    from ipmc_recordings.csv_format import read_device_csv, write_device_csv
+
+    yaml_path, csv_path = write_device_csv(device_run(), tmp_path / 'motor')
+    doc = yaml.safe_load(yaml_path.read_text())
+    change(doc, csv_path)
+    yaml_path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ConfigError, match=message):
+        read_device_csv(tmp_path / 'motor')

@@ -7,7 +7,9 @@ PATH is an experiment bag, a CSV recording (NAME or NAME.yaml), a `tune` output 
 (sweep.json: the schedule with its tuned points, as Fig. 2.23), or any other folder (every
 experiment under it). Per experiment: J (eq. 2.15), overshoot, settling time and
 steady-state error per set-point change, RMS error per reference segment, control effort
-and electrical energy (ipmc_control.analysis). Writes DIR/analysis.md, DIR/analysis.json,
+and electrical energy (ipmc_control.analysis); per stepper motor run, every step made or
+missed, the shaft's speed and each strip's peak current and energy
+(ipmc_control.stepper_analysis). Writes DIR/analysis.md, DIR/analysis.json,
 DIR/<id>.png per experiment (response and error, voltage and current), DIR/overlay.png for
 two or more experiments, DIR/session_<name>.png and DIR/sweep_<name>.png. Exit 2 when a PATH
 is none of these or DIR cannot be written; 1 when some experiment could not be read.
@@ -30,6 +32,7 @@ from ..experiments import find_experiments, load_experiment
 from ..pid import Gains
 from ..plots import plot_overlay, plot_recording, plot_schedule, plot_tuning
 from ..sessions import is_sweep, is_tuning_session, load_sweep_folder, load_tuning_session
+from ..stepper_analysis import stepper_figures
 
 
 def _plan(paths):
@@ -49,6 +52,18 @@ def _plan(paths):
     return experiments, sessions, sweeps
 
 
+def _stepper_run(experiment, out):
+    """(figures, picture) of a stepper motor run: its steps, speed and strips, and its
+    plot (every strip's voltage and laser, the shaft), as run_stepper's."""
+    from ..stepper_plots import plot_stepper_run
+    rec = experiment.recording
+    figures = stepper_figures(experiment.id, rec)
+    picture = f'{_safe(experiment.id)}.png'
+    plot_stepper_run(rec.time_s, rec.input_voltage_v, rec.displacement_m, rec.angle_rad,
+                     out / picture, experiment.id)
+    return figures, picture
+
+
 def _safe(name: str) -> str:
     return ''.join(c if c.isalnum() or c in '-_.' else '_' for c in name)
 
@@ -66,12 +81,15 @@ def _main(argv):
     except (BagError, ConfigError) as err:
         print(f'analyze: {err}', file=sys.stderr)
         return 2
-    analyses, pictures, recordings, unreadable = [], {}, {}, []
+    analyses, pictures, recordings, unreadable, stepper_runs = [], {}, {}, [], []
     for path in paths:
         try:
             experiment = load_experiment(path)
         except (BagError, ConfigError, ValueError, KeyError) as err:
             unreadable.append(f'{path}: {err}')
+            continue
+        if experiment.is_device:
+            stepper_runs.append(_stepper_run(experiment, out))
             continue
         analysis = analyze_experiment(experiment.id, experiment.recording, experiment.loop,
                                       experiment.metadata)
@@ -96,16 +114,18 @@ def _main(argv):
                                 chapter=TABLE_2_3).name
         sweep_pictures[name] = (sweep, picture)
     (out / 'analysis.md').write_text(report_markdown(analyses, pictures, session_pictures,
-                                                     sweep_pictures, overlay, unreadable))
+                                                     sweep_pictures, overlay, unreadable,
+                                                     stepper_runs))
     (out / 'analysis.json').write_text(json.dumps({
         'experiments': [a.as_dict() for a in analyses],
+        'stepper_runs': [figures for figures, _ in stepper_runs],
         'sessions': {name: s.rows for name, s in sessions.items()},
         'sweeps': {name: s.rows for name, s in sweeps.items()},
         'unreadable': unreadable}, indent=1) + '\n')
     for problem in unreadable:
         print(f'analyze: unreadable: {problem}', file=sys.stderr)
-    print(f'analyze: {len(analyses)} experiments, {len(sessions)} IFT sessions, '
-          f'{len(sweeps)} sweeps -> {out / "analysis.md"}')
+    print(f'analyze: {len(analyses)} experiments, {len(stepper_runs)} stepper runs, '
+          f'{len(sessions)} IFT sessions, {len(sweeps)} sweeps -> {out / "analysis.md"}')
     return 1 if unreadable else 0
 
 

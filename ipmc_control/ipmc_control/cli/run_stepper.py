@@ -79,12 +79,13 @@ def _run(node, program, samples, rate, document, args, out) -> int:
     run_id = f"{stamp.strftime('%Y%m%dT%H%M%S')}_stepper"
     bag = pathlib.Path(out).resolve() / 'bags' / run_id
     metadata = yaml.safe_dump({
-        'experiment_id': run_id, 'kind': 'stepper',
+        'experiment_id': run_id, 'kind': 'stepper', 'mode': 'stepper',
         'started_at': stamp.isoformat(timespec='milliseconds'),
         'first_sequence': first, 'samples': samples, 'sample_rate_hz': rate,
         'program': {'actuator_count': program.actuator_count, 'voltage_v': program.voltage_v,
                     'step_time_s': program.step_time_s, 'pause_s': program.pause_s,
-                    'steps': len(program.pushes),
+                    'steps': len(program.pushes), 'pair_angle_rad': program.pair_angle_rad,
+                    'settle_s': program.settle_s,
                     'strips_by_step': [p.strip for p in program.pushes]},
         'config_files': {str(args.config): pathlib.Path(args.config).read_text()}},
         sort_keys=False)

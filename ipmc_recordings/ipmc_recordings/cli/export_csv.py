@@ -1,4 +1,5 @@
-"""export_csv: an experiment bag (live or imported) to the CSV format ipmc-csv-1.
+"""export_csv: an experiment bag (live or imported) to the CSV format ipmc-csv-1, or a
+device run of several strips (the stepper motor) to ipmc-csv-2.
 
     export_csv BAG --out NAME [--geometry L_T,L_C,W,T] [--laser-position X]
 
@@ -6,6 +7,7 @@ Writes NAME.csv and NAME.yaml. A live bag from plant_sim knows its strip; a driv
 not: give --geometry [m] and --laser-position [m] then. Exit 2 on bad input, naming it.
 """
 import argparse
+from dataclasses import replace
 import pathlib
 import sys
 
@@ -13,9 +15,13 @@ from ipmc_common.errors import ConfigError
 from ipmc_common.geometry import Geometry
 from ipmc_common.output import output_folder, writes_reported
 
-from ..bag_recording import read_bag_recording
-from ..bags import BagError
-from ..csv_format import write_csv_recording
+from ..bag_recording import device_recording_of, is_device_run, recording_of
+from ..bags import BagError, read_experiment
+from ..csv_format import write_csv_recording, write_device_csv
+
+
+def _with_info(recording, **changes):
+    return replace(recording, info=replace(recording.info, **changes))
 
 
 def _main(argv):
@@ -26,17 +32,20 @@ def _main(argv):
     parser.add_argument('--laser-position', type=float, help='[m] when the bag does not say')
     args = parser.parse_args(argv)
     try:
-        recording = read_bag_recording(args.bag)
+        data = read_experiment(args.bag)
+        device = is_device_run(data)
+        recording = (device_recording_of if device else recording_of)(data, args.bag)
         if args.geometry:
             values = [float(v) for v in args.geometry.split(',')]
             if len(values) != 4:
                 raise ConfigError(f"'--geometry' needs L_T,L_C,W,T [m], got {args.geometry!r}")
-            recording = recording.with_info(geometry=Geometry(*values))
+            recording = _with_info(recording, geometry=Geometry(*values))
         if args.laser_position is not None:
-            recording = recording.with_info(laser_position_m=args.laser_position)
+            recording = _with_info(recording, laser_position_m=args.laser_position)
         out = pathlib.Path(args.out)
         output_folder(out.parent)
-        yaml_path, csv_path = write_csv_recording(recording, out)
+        write = write_device_csv if device else write_csv_recording
+        yaml_path, csv_path = write(recording, out)
     except (BagError, ConfigError, ValueError) as err:
         print(f'export_csv: {err}', file=sys.stderr)
         return 2
