@@ -676,3 +676,36 @@ def test_the_four_strip_stepper_runs_through_the_graph_as_in_process(tmp_path):
     held = device_recording_of(read_experiment(bag), bag)
     assert np.array_equal(exported.displacement_m, held.displacement_m, equal_nan=True)
     assert np.array_equal(exported.angle_rad, state['angle'])
+    # And replayed: the bag's device states to a live subscriber, as recorded.
+    import threading
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from ipmc_common.ros.qos import SAMPLE_QOS
+    from ipmc_interfaces.msg import DeviceState
+    rclpy.init()
+    try:
+        node = rclpy.create_node('stepper_replay_listener')
+        got = []
+        node.create_subscription(DeviceState, '/device_state', got.append, SAMPLE_QOS)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        stop = threading.Event()
+        spinner = threading.Thread(target=lambda: [executor.spin_once(0.05)
+                                                   for _ in iter(stop.is_set, True)])
+        spinner.start()
+        replay = subprocess.run([RUN, 'ipmc_recordings', 'replay', '--ros-args', '-p',
+                                 f'bag:={bag}', '-p', 'speed:=100.0', '-p',
+                                 "topics:=['/device_state']", '-p', 'wait_for_subscribers:=1'],
+                                capture_output=True, text=True, cwd=REPO, timeout=60)
+        stop.set()
+        spinner.join()
+        destroy_with_waitables(node)
+    finally:
+        rclpy.shutdown()
+    assert replay.returncode == 0, replay.stdout + replay.stderr
+    assert [m.sequence for m in got] == list(state['sequence'])
+    assert np.array_equal([m.angle for m in got], state['angle'])
+    assert np.array_equal(np.array([m.displacement for m in got]), state['displacement'],
+                          equal_nan=True)

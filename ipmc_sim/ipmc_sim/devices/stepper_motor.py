@@ -35,7 +35,8 @@ apart turn without pause) and the friction, not the layout. Ours, every number a
 - The strips: the cantilever rig's settings (ipmc_sim/rig.py) with two defaults of their
   own (STEPPER_RIG_SETTINGS): the chapter rig's material file, whose strip the joint and
   the IFT rig use (Table 2.2's own file bends it 2.5 times slower: with it the 35 mm strip
-  does not turn this motor at 3 V, which the design study shows), and the laser 20 mm from
+  turns this motor at 3 V only with 20 s steps, 8 to 16 s falling short: the design
+  study with that file says so), and the laser 20 mm from
   the clamp, where it still sees a strip bent 12 mm (at 28 mm the bent strip falls short
   of the spot and the reading is NaN).
 - Strips: the first pair at 0 degrees (strip 0 on layer 0, strip 1 on layer 1), the second
@@ -226,7 +227,8 @@ class StepperMotor:
     def return_time_s(self, voltage_v: float, push_s: float, limit_s: float) -> float:
         """How long one of these strips, bent free by +voltage_v [V] for push_s [s], takes
         under -voltage_v to bring its tip back behind the pins' path [s] (inf if not
-        within limit_s): the shortest step time the chapter allows (section 2.3.4)."""
+        within limit_s). The chapter names it as the step time's lower limit (section
+        2.3.4); here it limits long steps instead (ipmc_control/stepper_run.py)."""
         strip = copy.deepcopy(self._strips[0])
         strip.reset()
         period = self.sample_period_s
