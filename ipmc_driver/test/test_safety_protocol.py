@@ -76,3 +76,24 @@ def test_protocol_parsing():
         protocol.parse_ok('MEAS 1 2 3')
     with pytest.raises(TransportError, match='not a number'):
         protocol.parse_meas('MEAS x 2 3')
+
+
+def test_a_board_of_several_channels_reads_them_all_in_one_line():
+    readings = [protocol.Measurement(1e-3, 0.02, 3.0), protocol.Measurement(float('nan'), -0.01,
+                                                                            -3.0)]
+    line = protocol.format_meas(readings, 0.785)
+    assert line.startswith('MEAS ') and line.endswith(' ANGLE 0.785\n')
+    back, angle = protocol.parse_meas_channels(line, 2)
+    assert angle == 0.785 and back[0] == readings[0]
+    assert math.isnan(back[1].displacement_m) and back[1].applied_voltage_v == -3.0
+    # No encoder: the angle is NaN, "not measured".
+    _, angle = protocol.parse_meas_channels(protocol.format_meas(readings), 2)
+    assert math.isnan(angle)
+    assert protocol.set_line([1.5, -3.0]) == b'SET 1.5 -3.0\n'
+    assert protocol.set_line(1.5) == b'SET 1.5\n'
+    assert protocol.parse_ok_channels('OK 1.5 -3.0', 2) == (1.5, -3.0)
+    assert protocol.parse_channels('CHANNELS 4') == 4
+    with pytest.raises(TransportError, match='3 numbers for each of 2 channels'):
+        protocol.parse_meas_channels('MEAS 1 2 3', 2)
+    with pytest.raises(TransportError, match='"OK" and 2 voltages'):
+        protocol.parse_ok_channels('OK 1.5', 2)

@@ -3,8 +3,10 @@
     device_emulator --config config/pid_stairs_1mm.yaml [--link /tmp/ipmc_rig]
 
 Speaks the driver's line protocol (ipmc_driver.protocol). The model (the `plant_sim` section
-of the config and its base files: geometry, laser, seed) advances on the wall clock at its
-sample rate with the last SET voltage held; READ returns the latest sample. Prints the pty
+of the config and its base files: its `device`, geometry, laser, seed) advances on the wall
+clock at its sample rate with the last SET voltage held; READ returns the latest sample. A
+device of several strips (the stepper motor) is a board of as many channels: SET takes one
+voltage per channel, READ answers every channel and the shaft's ANGLE. Prints the pty
 path (and makes --link a symlink to it) so the driver's `port` parameter can point at it.
 Stops on SIGINT/SIGTERM.
 """
@@ -22,7 +24,7 @@ from ipmc_common.parameter_files import load_document, section
 from ipmc_driver import protocol
 from ipmc_driver.protocol import Measurement
 
-from .rig import rig_from_plant_section
+from .devices.registry import device_from_plant_section
 
 IDENT = 'ID ipmc-device-emulator 1'
 
@@ -39,12 +41,14 @@ class Board:
 
     def __init__(self, rig, clock=time.monotonic, has_watchdog=True, trace=None):
         self.rig, self.clock = rig, clock
+        self.channels = rig.actuator_count
         self.start = clock()
-        self.held_v = 0.0
+        self.rest_v = (0.0,) * self.channels
+        self.held_v = self.rest_v
         self.has_watchdog, self.trace = has_watchdog, trace
         self.watchdog_s = None
         self.last_set = None
-        self.applied_v = 0.0
+        self.applied_v = self.rest_v
 
     def catch_up(self):
         period = self.rig.sample_period_s
@@ -53,10 +57,10 @@ class Board:
             t = self.start + self.rig.sequence * period     # this sample's voltage starts now
             if (self.watchdog_s is not None and self.last_set is not None
                     and t - self.last_set > self.watchdog_s):
-                self.held_v = 0.0            # no SET for too long: the board's own 0 V
-            self.rig.advance((self.held_v,))
+                self.held_v = self.rest_v    # no SET for too long: the board's own 0 V
+            self.rig.advance(self.held_v)
             if self.held_v != self.applied_v and self.trace:
-                self.trace(t, self.held_v)
+                self.trace(t, self.held_v[0] if self.channels == 1 else self.held_v)
             self.applied_v = self.held_v
 
     def answer(self, line: str) -> str:
@@ -64,10 +68,16 @@ class Board:
         words = line.split()
         if words == ['ID']:
             return IDENT + '\n'
+        if words == ['CHANNELS']:
+            return f'CHANNELS {self.channels}\n'
         if words == ['READ']:
             s = self.rig.sample
-            return protocol.format_meas(Measurement(s.displacement_m, s.current_a,
-                                                    s.applied_voltage_v))
+            if self.channels == 1:
+                return protocol.format_meas(Measurement(s.displacement_m, s.current_a,
+                                                        s.applied_voltage_v))
+            return protocol.format_meas([Measurement(a.displacement_m, a.current_a,
+                                                     a.applied_voltage_v)
+                                         for a in s.actuators], s.angle_rad)
         if len(words) == 2 and words[0] == 'WATCHDOG' and self.has_watchdog:
             try:
                 seconds = float(words[1])
@@ -77,17 +87,20 @@ class Board:
                 return f'ERR watchdog must be > 0 s, got {words[1]}\n'
             self.watchdog_s, self.last_set = seconds, self.clock()
             return f'OK WATCHDOG {seconds!r}\n'
-        if len(words) == 2 and words[0] == 'SET':
+        if words and words[0] == 'SET':
+            if len(words) != self.channels + 1:
+                return (f'ERR SET needs {self.channels} voltage(s), one per channel, got '
+                        f'{len(words) - 1}\n')
             try:
-                v = float(words[1])
+                volts = [float(w) for w in words[1:]]
             except ValueError:
-                return f'ERR not a number: {words[1]}\n'
-            if not abs(v) < float('inf') or v != v:
+                return f'ERR not a number: {" ".join(words[1:])}\n'
+            if not all(abs(v) < float('inf') for v in volts):
                 return 'ERR non-finite voltage\n'
-            limit = self.rig.plant.driver.limit_v
-            self.held_v = min(max(v, -limit), limit)
+            limit = self.rig.driver_limit_v
+            self.held_v = tuple(min(max(v, -limit), limit) for v in volts)
             self.last_set = self.clock()
-            return f'OK {self.held_v!r}\n'
+            return 'OK ' + ' '.join(repr(v) for v in self.held_v) + '\n'
         return f'ERR unknown request: {line.strip()!r}\n'
 
 
@@ -106,7 +119,7 @@ def main(argv=None):
         plant = dict(section(load_document(args.config), 'plant_sim', required=False))
         plant['sample_rate_hz'] = args.rate
         trace_file = open(args.trace, 'a', buffering=1) if args.trace else None
-        board = Board(rig_from_plant_section(plant), has_watchdog=not args.no_watchdog,
+        board = Board(device_from_plant_section(plant), has_watchdog=not args.no_watchdog,
                       trace=(lambda t, v: trace_file.write(f'{t!r} {v!r}\n'))
                       if trace_file else None)
     except ConfigError as err:

@@ -147,6 +147,11 @@ class SimulatedRig:
         self._sample = self._reading(self.at_rest(), at_rest=True)
 
     @property
+    def driver_limit_v(self) -> float:
+        """The driver's output limit [V]."""
+        return self.plant.driver.limit_v
+
+    @property
     def sample(self) -> DeviceSample:
         """The reading at the current sample t_k."""
         return self._sample

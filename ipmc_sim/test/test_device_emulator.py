@@ -50,3 +50,20 @@ def test_the_boards_watchdog_sets_zero_volts_without_the_driver():
     clock.t = 1.05
     assert protocol.parse_meas(board.answer('READ')).applied_voltage_v == 1.0
     assert Board(board.rig, clock, has_watchdog=False).answer('WATCHDOG 0.2').startswith('ERR')
+
+
+def test_a_stepper_motor_is_a_board_of_as_many_channels():
+    from ipmc_sim.devices.registry import device_from_plant_section
+
+    clock = FakeClock()
+    board = Board(device_from_plant_section({'device': 'stepper_motor', 'actuator_count': 4,
+                                             'time_mode': 'lockstep'}), clock)
+    assert board.answer('CHANNELS') == 'CHANNELS 4\n'
+    assert board.answer('SET 5.0 0 0 0') == 'OK 3.0 0.0 0.0 0.0\n'   # each within the rail
+    assert board.answer('SET 3.0').startswith('ERR SET needs 4 voltage(s)')
+    clock.t = 8.0                                   # 8 s of the first strip's push
+    readings, angle = protocol.parse_meas_channels(board.answer('READ'), 4)
+    assert board.rig.sequence == 80
+    assert [m.applied_voltage_v for m in readings] == [3.0, 0.0, 0.0, 0.0]
+    assert readings[0].current_a > 0 and readings[1].current_a == 0.0
+    assert 0.7 < angle < 0.9                        # the first step: 45 degrees and a bit

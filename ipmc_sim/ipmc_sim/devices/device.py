@@ -67,6 +67,7 @@ class Device(Protocol):
 
     actuator_count: int            # strips, one voltage each
     sample_period_s: float         # [s]
+    driver_limit_v: float          # the driver's output limit, every channel's [V]
     sequence: int                  # k of the present sample; +1 per advance, kept on reset
 
     @property

@@ -210,6 +210,11 @@ class StepperMotor:
         return self._strips[0].sequence
 
     @property
+    def driver_limit_v(self) -> float:
+        """The strips' driver's output limit [V] (one driver for all, its channels)."""
+        return self._strips[0].driver_limit_v
+
+    @property
     def sample(self) -> DeviceSample:
         return self._sample
 
