@@ -18,6 +18,9 @@ plant_sim:
     rest_clearance_m: 0.0003         # a resting tip 0.3 mm behind the circle
     friction_radius_m: 0.001         # the chapter's 0.27 / 0.21 gf act on a 2 mm axle
     sample_rate_hz: 10.0
+driver:                              # rig.sh --hardware: the board of the 2 strips
+  ros__parameters:
+    channels: 2
 stepper_sequencer:
   ros__parameters:
     actuator_count: 2

@@ -14,6 +14,9 @@ plant_sim:
     thickness_m: 0.0002
     laser_position_m: 0.020
     sample_rate_hz: 10.0
+driver:                              # rig.sh --hardware: the board of the 4 strips
+  ros__parameters:
+    channels: 4
 stepper_sequencer:
   ros__parameters:
     actuator_count: 4

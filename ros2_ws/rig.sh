@@ -13,7 +13,8 @@
 # (default: result.json, experiment.png), tune (tuning.json, tuning.png), sweep
 # (table_2_3.md, schedule.yaml, schedule.png), compare (report.md, plots) or run_stepper
 # (the stepper sequencer instead of the controller and the runner: result.json,
-# stepper.png; simulated motor only). The node logs
+# stepper.png; on hardware the config's `driver: channels` must be the motor's strips).
+# The node logs
 # and the bags (under OUT_DIR/bags) stay in OUT_DIR (default out/<config name>). On exit,
 # error or Ctrl-C every node is stopped; none is left behind. --params FILE gives every node
 # one more parameter file after CONFIG (e.g. a fitted schedule.yaml for the controller).
@@ -49,11 +50,6 @@ while [ $# -gt 0 ]; do
     shift
 done
 usage="usage: $0 CONFIG.yaml [OUT_DIR] [--hardware | --emulate] [--params FILE]... [--rt] [--job JOB] [-- JOB_ARGS...]"
-if [ "$job" = run_stepper ] && [ $hardware -eq 1 ]; then
-    echo "[rig] run_stepper drives the simulated motor only: the driver runs one strip (a" \
-         "multi-channel driver is not built yet)" >&2
-    exit 2
-fi
 case "$job" in
     run_experiment|tune|sweep|compare|run_stepper) ;;
     *) echo "[rig] unknown job '$job'; $usage" >&2; exit 2 ;;
@@ -164,6 +160,7 @@ if [ $hardware -eq 1 ]; then
         -p "run_id:=$run_id"
     else start --rt ipmc_driver driver -p "run_id:=$run_id"; fi
     nodes=(driver controller recorder experiment_runner)
+    [ "$job" = run_stepper ] && nodes=(driver stepper_sequencer recorder)
 else
     start --rt ipmc_sim plant_sim -p "run_id:=$run_id"
     nodes=(plant_sim controller recorder experiment_runner)
@@ -172,7 +169,7 @@ start ipmc_control recorder
 if [ "$job" = run_stepper ]; then
     # The stepper's open-loop program takes the controller's and the runner's places.
     start --rt ipmc_control stepper_sequencer -p "run_id:=$run_id"
-    nodes=(plant_sim stepper_sequencer recorder)
+    [ $hardware -eq 1 ] || nodes=(plant_sim stepper_sequencer recorder)
 else
     start --rt ipmc_control controller -p "run_id:=$run_id"
     runner_args=(-p "bag_root:=$out/bags" -p "config_files:=[$(IFS=,; echo "${chain[*]}")]")

@@ -709,3 +709,31 @@ def test_the_four_strip_stepper_runs_through_the_graph_as_in_process(tmp_path):
     assert np.array_equal([m.angle for m in got], state['angle'])
     assert np.array_equal(np.array([m.displacement for m in got]), state['displacement'],
                           equal_nan=True)
+
+
+def test_the_stepper_runs_on_the_driver_of_an_emulated_board_of_four_channels(tmp_path):
+    """rig.sh --emulate --job run_stepper: the lifecycle driver with `channels: 4` drives a
+    board of four channels (the device emulator running the motor in real time, 100 Hz
+    inside) through the one-line protocol; a short program (15 mm strips, 4 s steps, two
+    steps) is made, and the bag holds every channel per sample with the board's encoder."""
+    import yaml
+
+    document = yaml.safe_load((REPO / 'config' / 'stepper_motor_4.yaml').read_text())
+    document['plant_sim']['ros__parameters'].update(length_total_m=0.015,
+                                                    laser_position_m=0.006)
+    document['stepper_sequencer']['ros__parameters'].update(steps=2, step_time_s=4.0,
+                                                            settle_s=1.0)
+    config = tmp_path / 'stepper.yaml'
+    config.write_text(yaml.safe_dump(document))
+    done = subprocess.run([str(REPO / 'ros2_ws' / 'rig.sh'), str(config), str(tmp_path / 'out'),
+                           '--emulate', '--job', 'run_stepper'], capture_output=True, text=True,
+                          cwd=REPO, timeout=180)
+    assert done.returncode == 0, done.stdout + done.stderr
+    result = json.loads((tmp_path / 'out' / 'result.json').read_text())
+    assert result['steps_made'] == 2 and [s['strip'] for s in result['steps']] == [0, 1]
+    state = read_experiment(result['bag_path']).topics['/device_state']
+    assert state['applied_voltage'].shape[1] == 4
+    assert np.isnan(state['force']).all()               # the board has no force cells
+    assert np.isfinite(state['angle']).all() and state['angle'][-1] > np.radians(85.0)
+    assert 'publisher\'s context is invalid' not in (tmp_path / 'out' / 'logs' /
+                                                     'driver.log').read_text()

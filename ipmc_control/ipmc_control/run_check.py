@@ -132,6 +132,10 @@ def stepper_program(document):
         raise ConfigError(f"section 'stepper_sequencer': 'rate_hz' {rate:g} Hz but the motor "
                           f"samples at {1.0 / motor.sample_period_s:g} Hz (plant_sim "
                           "'sample_rate_hz')")
+    driver = section(document, 'driver', required=False)
+    if 'channels' in driver and int(driver['channels']) != strips:
+        raise ConfigError(f"section 'driver': 'channels' {driver['channels']} but the "
+                          f"stepper_sequencer drives {strips} strips")
     try:
         return checked_program(settings, motor)
     except ConfigError as err:

@@ -17,6 +17,10 @@ DRIVER_SETTINGS = {
                                 'to 0 V', 1, 1000),
     'run_id': Setting('', 'identifier of the run; the actuator ignores commands of other '
                       'runs (rig.sh sets it; empty: no check)'),
+    'channels': Setting(1, 'channels of the board: 1 (one strip: actuator_state and '
+                        'voltage_command) or more (a stepper motor\'s strips: device_state '
+                        'and device_command, one entry per channel); the board must have as '
+                        'many [1]', 1, 64),
     'board_watchdog_s': Setting(0.25, "the board's own watchdog, armed at configure: with no "
                                 'SET for this long the board goes to 0 V by itself, at least '
                                 '2 sample periods [s]', 0.01, 10.0),

@@ -1,7 +1,8 @@
 """How the driver reaches the rig board: the line protocol over a serial port.
 
 A board on another link (USB HID, TCP) is another class with the same methods: open(),
-arm_watchdog(s), set_voltage(v) -> applied V, read() -> Measurement, close(); the node calls
+arm_watchdog(s), set_voltage(v) -> applied V, read() -> Measurement, close(), and for a
+board of several channels channels(), set_voltages(vs), read_channels(n); the node calls
 nothing else.
 """
 from . import protocol
@@ -62,6 +63,26 @@ class SerialTransport:
     def read(self) -> Measurement:
         """One reading of displacement, current and applied voltage."""
         return protocol.parse_meas(self._ask(protocol.read_line()))
+
+    # A board of several channels (a stepper motor's strips): the same requests, one value
+    # per channel.
+    def channels(self) -> int:
+        """How many channels the board has (a board that does not know CHANNELS: one)."""
+        try:
+            return protocol.parse_channels(self._ask(protocol.channels_line()))
+        except TransportError as err:
+            if 'device error' in str(err):
+                return 1
+            raise
+
+    def set_voltages(self, voltages_v) -> tuple:
+        """Apply one voltage per channel; the voltages the board reports applying [V]."""
+        return protocol.parse_ok_channels(self._ask(protocol.set_line(list(voltages_v))),
+                                          len(voltages_v))
+
+    def read_channels(self, channels: int):
+        """(a Measurement per channel, the encoder's angle [rad], NaN without one)."""
+        return protocol.parse_meas_channels(self._ask(protocol.read_line()), channels)
 
     def close(self):
         """Disconnect (after 0 V has been set)."""

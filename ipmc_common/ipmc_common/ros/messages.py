@@ -25,20 +25,20 @@ def actuator_state(stamp, frame_id: str, sequence: int, applied_voltage_v: float
     return msg
 
 
-def device_state(stamp, frame_id: str, sample) -> DeviceState:
-    """A device sample of several strips (ipmc_sim's DeviceSample, or the driver's of the
-    same fields) as its message: every strip in actuator order, then the angle."""
+def device_state(stamp, frame_id: str, sequence: int, applied_voltage_v, current_a,
+                 displacement_m, tip_angle_rad, force_n, angle_rad: float) -> DeviceState:
+    """A device of several strips at one sample: per-strip sequences in actuator order (NaN
+    where not measured), then the mechanism's angle [rad]."""
     msg = DeviceState()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
-    msg.sequence = sample.sequence
-    strips = sample.actuators
-    msg.applied_voltage = [float(a.applied_voltage_v) for a in strips]
-    msg.current = [float(a.current_a) for a in strips]
-    msg.displacement = [float(a.displacement_m) for a in strips]
-    msg.tip_angle = [float(a.tip_angle_rad) for a in strips]
-    msg.force = [float(a.force_n) for a in strips]
-    msg.angle = float(sample.angle_rad)
+    msg.sequence = sequence
+    msg.applied_voltage = [float(v) for v in applied_voltage_v]
+    msg.current = [float(v) for v in current_a]
+    msg.displacement = [float(v) for v in displacement_m]
+    msg.tip_angle = [float(v) for v in tip_angle_rad]
+    msg.force = [float(v) for v in force_n]
+    msg.angle = float(angle_rad)
     return msg
 
 

@@ -4,8 +4,10 @@
 
 Before anything moves the program (the config's `stepper_sequencer` section) is dry-run on
 the motor's model (its `plant_sim` section): a program that would not turn is refused with
-why and the step times that would (exit 2). Then, on the graph rig.sh starts (plant_sim,
-stepper_sequencer, recorder): the plant is reset to rest, the recorder opens a bag of the
+why and the step times that would (exit 2). Then, on the graph rig.sh starts (plant_sim, or
+with --hardware the driver of `channels` strips; stepper_sequencer, recorder): the plant is
+reset to rest (a real rig cannot be: the run starts half a second after its latest state,
+the strips where they are), the recorder opens a bag of the
 run's device states and commands (kind "device", under OUT/bags), the sequencer is armed
 for the same first sample, and the recorder's status is followed until the bag closes.
 Writes result.json (the bag, every step: made or missed, how far the shaft turned) and
@@ -28,8 +30,8 @@ import yaml
 from ipmc_common.errors import ConfigError
 from ipmc_common.output import output_folder, writes_reported
 from ipmc_common.parameter_files import load_document, section
-from ipmc_common.ros.qos import STATUS_QOS
-from ipmc_interfaces.msg import RecorderStatus
+from ipmc_common.ros.qos import SAMPLE_QOS, STATUS_QOS
+from ipmc_interfaces.msg import DeviceState, RecorderStatus
 from ipmc_interfaces.srv import ResetPlant, StartRecording, StartStepper, StopRecording
 
 from ..node_settings import SEQUENCER_SETTINGS
@@ -66,15 +68,35 @@ def _main(argv):
         return _run(node, program, samples, rate, document, args, out)
 
 
+def _first_sequence(node, rate: float, latest) -> int:
+    """The run's first sample: the simulated plant reset to rest (in lockstep it waits at
+    that sample), or on a real rig, which cannot be reset, START_MARGIN_S after the latest
+    state (the strips are where the last run left them: start from rest by hand)."""
+    reset = call_once(node, ResetPlant, 'plant_sim/reset', ResetPlant.Request(), 2.0)
+    if reset is not None:
+        if not reset.success:
+            raise RuntimeError(f'the plant did not reset: {reset.message}')
+        return reset.next_sequence + (0 if reset.lockstep else
+                                      math.ceil(START_MARGIN_S * rate))
+    end = time.monotonic() + 5.0
+    while latest['sequence'] is None and time.monotonic() < end:
+        spin_for(node, 0.05)
+    if latest['sequence'] is None:
+        raise RuntimeError('no plant_sim to reset and no device_state from a driver in 5 s')
+    return latest['sequence'] + math.ceil(START_MARGIN_S * rate)
+
+
 def _run(node, program, samples, rate, document, args, out) -> int:
-    status = {'last': None}
+    status, latest = {'last': None}, {'sequence': None}
     node.create_subscription(RecorderStatus, 'recorder/status',
                              lambda msg: status.update(last=msg), STATUS_QOS)
-    reset = call_once(node, ResetPlant, 'plant_sim/reset', ResetPlant.Request(), 10.0)
-    if reset is None or not reset.success:
-        print('run_stepper: the plant did not reset (is plant_sim running?)', file=sys.stderr)
+    node.create_subscription(DeviceState, 'device_state',
+                             lambda msg: latest.update(sequence=msg.sequence), SAMPLE_QOS)
+    try:
+        first = _first_sequence(node, rate, latest)
+    except RuntimeError as err:
+        print(f'run_stepper: {err}', file=sys.stderr)
         return 1
-    first = reset.next_sequence + (0 if reset.lockstep else math.ceil(START_MARGIN_S * rate))
     stamp = datetime.datetime.now(datetime.timezone.utc)
     run_id = f"{stamp.strftime('%Y%m%dT%H%M%S')}_stepper"
     bag = pathlib.Path(out).resolve() / 'bags' / run_id

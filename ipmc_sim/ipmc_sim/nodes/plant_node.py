@@ -176,7 +176,12 @@ class PlantSimNode(Node):
             stamp = rclpy.time.Time(nanoseconds=round(sample.time_s * 1e9)).to_msg()
             self.clock_pub.publish(Clock(clock=stamp))
         if self.multi:
-            self.state_pub.publish(device_state(stamp, self.frame_id, sample))
+            strips = sample.actuators
+            self.state_pub.publish(device_state(
+                stamp, self.frame_id, sample.sequence, [a.applied_voltage_v for a in strips],
+                [a.current_a for a in strips], [a.displacement_m for a in strips],
+                [a.tip_angle_rad for a in strips], [a.force_n for a in strips],
+                sample.angle_rad))
             return
         # A free tip pushes on nothing: its force is not measured (NaN), nor is the angle of
         # a mechanism there is not (the cantilever's); the joint's are.
