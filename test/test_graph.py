@@ -735,5 +735,7 @@ def test_the_stepper_runs_on_the_driver_of_an_emulated_board_of_four_channels(tm
     assert state['applied_voltage'].shape[1] == 4
     assert np.isnan(state['force']).all()               # the board has no force cells
     assert np.isfinite(state['angle']).all() and state['angle'][-1] > np.radians(85.0)
-    assert 'publisher\'s context is invalid' not in (tmp_path / 'out' / 'logs' /
-                                                     'driver.log').read_text()
+    # rig.sh's SIGTERM lands under a running tick: the driver stops without a traceback
+    # (rcl may still say that a last log line could not reach /rosout).
+    log = (tmp_path / 'out' / 'logs' / 'driver.log').read_text()
+    assert 'Traceback' not in log and 'RCLError' not in log
