@@ -257,6 +257,15 @@ def _time_checked(csv_path, t, sample_rate_hz: float) -> List[str]:
             for k in np.flatnonzero(steps > GAP_PERIODS * period)]
 
 
+def _write_table(csv_path, names, columns):
+    """The CSV file: a header row, then a row per sample, every number in full precision."""
+    with open(csv_path, 'w', newline='') as f:
+        writer = csv.writer(f)
+        writer.writerow(names)
+        for row in zip(*columns):
+            writer.writerow([_cell(v) for v in row])
+
+
 def _cell(value: float) -> str:
     return 'nan' if not math.isfinite(value) else repr(float(value))
 
@@ -276,11 +285,7 @@ def write_csv_recording(recording: Recording, path) -> Tuple[pathlib.Path, pathl
     columns = [recording.time_s] + [getattr(recording, n) for n in names[1:]]
     names += list(recording.extra)
     columns += list(recording.extra.values())
-    with open(csv_path, 'w', newline='') as f:
-        writer = csv.writer(f)
-        writer.writerow(names)
-        for row in zip(*columns):
-            writer.writerow([_cell(v) for v in row])
+    _write_table(csv_path, names, columns)
     document = {'recording': {
         'format': FORMAT, 'csv': csv_path.name, 'sample_rate_hz': info.sample_rate_hz,
         'geometry': asdict(info.geometry),
@@ -355,11 +360,7 @@ def write_device_csv(recording: DeviceRecording, path) -> Tuple[pathlib.Path, pa
     columns = [recording.time_s, recording.angle_rad] + [
         getattr(recording, name)[:, j] for j in range(recording.actuator_count)
         for name in STRIP_COLUMNS]
-    with open(csv_path, 'w', newline='') as f:
-        writer = csv.writer(f)
-        writer.writerow(names)
-        for row in zip(*columns):
-            writer.writerow([_cell(v) for v in row])
+    _write_table(csv_path, names, columns)
     document = {'recording': {
         'format': DEVICE_FORMAT, 'csv': csv_path.name, 'actuators': recording.actuator_count,
         'sample_rate_hz': info.sample_rate_hz, 'geometry': asdict(info.geometry),

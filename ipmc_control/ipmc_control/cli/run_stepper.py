@@ -65,7 +65,7 @@ def _main(argv):
         'rate_hz', SEQUENCER_SETTINGS['rate_hz'].default))
     samples = round(program.duration_s * rate)
     with client_node('run_stepper') as node:
-        return _run(node, program, samples, rate, document, args, out)
+        return _run(node, program, samples, rate, args, out)
 
 
 def _first_sequence(node, rate: float, latest) -> int:
@@ -86,7 +86,7 @@ def _first_sequence(node, rate: float, latest) -> int:
     return latest['sequence'] + math.ceil(START_MARGIN_S * rate)
 
 
-def _run(node, program, samples, rate, document, args, out) -> int:
+def _run(node, program, samples, rate, args, out) -> int:
     status, latest = {'last': None}, {'sequence': None}
     node.create_subscription(RecorderStatus, 'recorder/status',
                              lambda msg: status.update(last=msg), STATUS_QOS)
