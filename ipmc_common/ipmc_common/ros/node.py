@@ -46,6 +46,13 @@ def run_node(node_class, name: str, args=None, threads: int = 1, until=None):
             executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # A SIGTERM that shuts the context down while spin builds its next wait set makes
+        # rclpy raise RCLError ("the given context is not valid") instead of
+        # ExternalShutdownException (seen on a loaded machine, rig.sh stopping a driver):
+        # the same clean stop. While the context is up it is a real failure.
+        if rclpy.ok():
+            raise
     finally:
         destroy_with_waitables(node)
         rclpy.try_shutdown()
