@@ -641,6 +641,7 @@ def test_the_four_strip_stepper_runs_through_the_graph_as_in_process(tmp_path):
     rows = len(state['sequence'])
     assert state['applied_voltage'].shape == state['displacement'].shape == (rows, 4)
     assert list(state['sequence']) == list(command['sequence'])
+    assert list(command['experiment_sample']) == list(range(rows))   # one per state answered
     assert np.array_equal(np.diff(state['sequence']), np.ones(len(state['sequence']) - 1))
     # The strips held what the sequencer sent (no dead band on the commanded levels).
     assert np.array_equal(command['voltages'][:-1], state['applied_voltage'][1:])

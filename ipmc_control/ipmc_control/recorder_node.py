@@ -63,10 +63,9 @@ class WindowKind:
     state_topic: str
 
     def member_index(self, msg, first: int):
-        """The experiment sample a member message stands for."""
-        if self.member_topic == 'controller_state':
-            return msg.experiment_sample
-        return msg.sequence - first
+        """The experiment sample a member message stands for (a controller state's or a
+        device command's experiment_sample)."""
+        return msg.experiment_sample
 
 
 KINDS = {'': WindowKind(TOPICS, 'controller_state', 'actuator_state'),

@@ -1,10 +1,13 @@
 """stepper_sequencer: plays the stepper motor's open-loop program on a device of 2 or 4 strips.
 
 Subscribes `device_state` (DeviceState); armed, it answers every state with a
-`device_command` (DeviceCommand) carrying its sequence and the program's voltages for that
-sample (stepper_sequence.py: +V push, -V return, pause), for the program's samples; idle it
-answers nothing, so a lockstep plant waits and a driver's watchdog holds 0 V. The same in
-lockstep and in real time: it answers each state as it comes. At each step's end it judges
+`device_command` (DeviceCommand) carrying its sequence, the program's sample it plays
+(`experiment_sample`: one per state answered, so in real time a dropped state delays the
+program by a sample instead of skipping one, as the controller's loop does) and the
+program's voltages for that sample (stepper_sequence.py: +V push, -V return, pause), for
+the program's samples; idle it answers nothing, so a lockstep plant waits and a driver's
+watchdog holds 0 V. The same in lockstep and in real time: it answers each state as it
+comes. At each step's end it judges
 the shaft's angle and logs a missed step (the shaft turned less than 45 degrees less
 MISSED_STEP_TOLERANCE_RAD over it).
 
@@ -45,6 +48,7 @@ class StepperSequencerNode(Node):
         self.last_sequence = -1
         self.angles = {}                # experiment sample -> shaft angle [rad]
         self.judged = 0                 # steps judged so far
+        self.answered = 0               # states answered: the program's next sample
         self.cmd_pub = self.create_publisher(DeviceCommand, 'device_command', QOS)
         self.create_subscription(DeviceState, 'device_state', self.on_state, QOS)
         self.create_service(StartStepper, '~/start', self.on_start)
@@ -61,36 +65,37 @@ class StepperSequencerNode(Node):
                                 f'{request.sample_rate_hz:g} Hz')
             return response
         self.armed, self.last_sequence = request.first_sequence, request.first_sequence - 1
-        self.angles, self.judged = {}, 0
+        self.angles, self.judged, self.answered = {}, 0, 0
         response.accepted, response.message = True, f'armed from {request.first_sequence}'
         return response
 
     def on_stop(self, _, response):
         if self.armed is not None:
-            self.publish(self.last_sequence + 1, (0.0,) * self.program.actuator_count, None)
+            self.publish(self.last_sequence + 1, self.answered,
+                         (0.0,) * self.program.actuator_count, None)
         self.armed = None
         response.success, response.message = True, 'stopped, 0 V on every strip'
         return response
 
     def on_state(self, msg: DeviceState):
         if self.armed is None or msg.sequence <= self.last_sequence:
-            return                                # idle, or a repeat (re-announced)
-        k = msg.sequence - self.armed
-        if k < 0:
-            return
+            return                        # idle, before the run, or a repeat (re-announced)
+        k = self.answered           # the program's sample: one per state answered
         if len(msg.applied_voltage) != self.program.actuator_count:
             self.get_logger().error(f'the device has {len(msg.applied_voltage)} strips, the '
                                     f'program drives {self.program.actuator_count}: stopped')
             self.armed = None
             return
         self.last_sequence = msg.sequence
+        self.answered += 1
         self.angles[k] = msg.angle
         self.judge(k / self.rate_hz)
         if k >= self.samples:
             self.get_logger().info('program done')
             self.armed = None
             return
-        self.publish(msg.sequence, self.program.voltages_at(k / self.rate_hz), msg.header.stamp)
+        self.publish(msg.sequence, k, self.program.voltages_at(k / self.rate_hz),
+                     msg.header.stamp)
 
     def judge(self, time_s: float):
         """Say each step whose end has come: made, or missed (the turn over it)."""
@@ -115,9 +120,9 @@ class StepperSequencerNode(Node):
             k -= 1                                # a sample dropped in real time
         return self.angles[k] if k >= 0 else math.nan
 
-    def publish(self, sequence: int, voltages, stamp):
-        cmd = DeviceCommand(sequence=sequence, voltages=[float(v) for v in voltages],
-                            run_id=self.run_id)
+    def publish(self, sequence: int, sample: int, voltages, stamp):
+        cmd = DeviceCommand(sequence=sequence, experiment_sample=sample,
+                            voltages=[float(v) for v in voltages], run_id=self.run_id)
         if stamp is not None:
             cmd.header.stamp = stamp
         self.cmd_pub.publish(cmd)

@@ -8,6 +8,10 @@ std_msgs/Header header
 # from that sample only when the command carrying its sequence has arrived.
 uint64 sequence
 
+# The program's sample this command plays: 0, 1, ... one per state answered, so a state
+# dropped in real time skips no sample of the program (the controller's experiment_sample).
+uint64 experiment_sample
+
 # Commanded voltage of each strip [V]. Non-finite values are refused (0 V on every strip).
 float64[] voltages
 

@@ -157,14 +157,17 @@ def _follow(node, status, bag_path: str, samples: int, duration_s: float) -> str
 
 
 def _report(program, bag_path: str, outcome: str, out, rate: float, wall_s: float) -> int:
-    data = read_experiment(bag_path, ['/device_state'])
+    data = read_experiment(bag_path, ['/device_state', '/device_command'])
     states = data.topics.get('/device_state', {})
-    if not states:
+    commands = data.topics.get('/device_command', {})
+    if not states or not commands:
         print(f'run_stepper: {outcome}; the bag {bag_path} holds no device state',
               file=sys.stderr)
         return 1
-    first = int(states['sequence'][0])
-    times = [(int(s) - first) / rate for s in states['sequence']]
+    # The program's time of each state: the sample its command played (a state dropped in
+    # real time delays the program, it skips none of it).
+    played = dict(zip(commands['sequence'].tolist(), commands['experiment_sample'].tolist()))
+    times = [played[int(s)] / rate for s in states['sequence']]
     angles = [float(a) for a in states['angle']]
     outcomes = step_outcomes(program, times, angles)
     missed = [o for o in outcomes if not o.made]
