@@ -56,16 +56,12 @@ DEVICE_TOPICS = {'device_state': (DeviceState, 'ipmc_interfaces/msg/DeviceState'
 @dataclass(frozen=True)
 class WindowKind:
     """What a recording's samples are: its topics, the one whose messages say which
-    samples belong to it (its members), and the state topic the status counts."""
+    samples belong to it (its members, by their `experiment_sample`), and the state topic
+    the status counts."""
 
     topics: Dict[str, Tuple[type, str]]
     member_topic: str
     state_topic: str
-
-    def member_index(self, msg, first: int):
-        """The experiment sample a member message stands for (a controller state's or a
-        device command's experiment_sample)."""
-        return msg.experiment_sample
 
 
 KINDS = {'': WindowKind(TOPICS, 'controller_state', 'actuator_state'),
@@ -114,30 +110,29 @@ class Recording:
         if sequence < self.first or sequence in self.written[topic]:
             return                                     # before the window, or a repeat
         if topic == self.kind.member_topic:
-            k = self.kind.member_index(msg, self.first)
-            if not 0 <= k < self.samples:
+            k = msg.experiment_sample
+            if k >= self.samples:
                 return
             self.members.add(sequence)
-            if topic == 'device_command':
-                self._write(topic, sequence, stamp, raw)
-                self._write_pending(sequence)
-                return
-            state = msg
-            self.cost.add(state.error)
-            k = state.experiment_sample
-            if state.saturated:
-                self.saturated.add(k)
-            if state.actuator_limited and k > 0:
-                self.saturated.add(k - 1)              # the actuator cut sample k-1 short
-            self.last_error = state.error
-            self.controller.append((k, stamp, state.reference, state.measurement,
-                                    state.output, state.saturated, state.actuator_limited))
+            if topic == 'controller_state':
+                self._take_controller_state(k, stamp, msg)
             self._write(topic, sequence, stamp, raw)
             self._write_pending(sequence)
         elif sequence in self.members:
             self._write(topic, sequence, stamp, raw)
         else:
             self.pending[topic][sequence] = (stamp, raw)
+
+    def _take_controller_state(self, k: int, stamp: int, state):
+        """J, saturation and the loop's samples from controller state k."""
+        self.cost.add(state.error)
+        if state.saturated:
+            self.saturated.add(k)
+        if state.actuator_limited and k > 0:
+            self.saturated.add(k - 1)              # the actuator cut sample k-1 short
+        self.last_error = state.error
+        self.controller.append((k, stamp, state.reference, state.measurement,
+                                state.output, state.saturated, state.actuator_limited))
 
     def _write_pending(self, sequence: int):
         """The other topics' messages of a sample that has just become a member."""
