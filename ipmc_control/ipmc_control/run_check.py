@@ -109,7 +109,7 @@ def stepper_program(document):
     plant_sim section, device stepper_motor): (program, run), or a ConfigError saying why
     the motor would not turn (stepper_run.checked_program). The model is imported here:
     it is the only check that needs it."""
-    from ipmc_sim.devices.registry import device_from_settings
+    from ipmc_sim.devices.registry import device_from_plant_section
 
     from .stepper_run import checked_program
 
@@ -119,9 +119,7 @@ def stepper_program(document):
     if device != 'stepper_motor':
         raise ConfigError(f"section 'stepper_sequencer' needs plant_sim 'device' "
                           f'stepper_motor (its model checks the program), got {device!r}')
-    for key in PLANT_NODE_SETTINGS:
-        plant.pop(key, None)
-    motor = device_from_settings(plant)
+    motor = device_from_plant_section(plant)
     settings = sequence_settings(params)
     strips = int(settings.get('actuator_count', SEQUENCER_SETTINGS['actuator_count'].default))
     if strips != motor.actuator_count:
