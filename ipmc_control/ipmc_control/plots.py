@@ -13,7 +13,8 @@ from .loop_record import LoopRecord  # noqa: E402
 from .node_settings import SIGNALS, gain_units  # noqa: E402
 
 
-def _save(fig, png_path) -> pathlib.Path:
+def save_figure(fig, png_path) -> pathlib.Path:
+    """Lay the figure out, write it as a PNG (120 dpi), close it; its path."""
     fig.tight_layout()
     png_path = pathlib.Path(png_path)
     fig.savefig(png_path, dpi=120)
@@ -41,7 +42,7 @@ def plot_experiment(record: LoopRecord, png_path, title: str = '',
     ax2.set_xlabel('time [s]')
     for ax in (ax1, ax2):
         ax.grid(True, alpha=0.3)
-    return _save(fig, png_path)
+    return save_figure(fig, png_path)
 
 
 def plot_tuning(normal_runs, costs, gains, png_path,
@@ -77,7 +78,7 @@ def plot_tuning(normal_runs, costs, gains, png_path,
     right.legend(loc='best')
     for ax in (top, left, right):
         ax.grid(True, alpha=0.3)
-    return _save(fig, png_path)
+    return save_figure(fig, png_path)
 
 
 def plot_schedule(targets_m, gains, fit, png_path, chapter=None) -> pathlib.Path:
@@ -99,7 +100,7 @@ def plot_schedule(targets_m, gains, fit, png_path, chapter=None) -> pathlib.Path
         ax.set_ylabel(f'{name} [{unit}]')
         ax.grid(True, which='both', alpha=0.3)
     axes[0].legend(loc='best', fontsize=8)
-    return _save(fig, png_path)
+    return save_figure(fig, png_path)
 
 
 def plot_comparison(title, runs, png_path) -> pathlib.Path:
@@ -116,7 +117,7 @@ def plot_comparison(title, runs, png_path) -> pathlib.Path:
     ax.set_title(title)
     ax.legend(loc='best', fontsize=8)
     ax.grid(True, alpha=0.3)
-    return _save(fig, png_path)
+    return save_figure(fig, png_path)
 
 
 def plot_recording(recording, loop, png_path, title: str = '') -> pathlib.Path:
@@ -151,7 +152,7 @@ def plot_recording(recording, loop, png_path, title: str = '') -> pathlib.Path:
     bottom.set_xlabel('time [s]')
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    return _save(fig, png_path)
+    return save_figure(fig, png_path)
 
 
 def plot_overlay(runs, png_path, title: str = '') -> pathlib.Path:
@@ -168,7 +169,7 @@ def plot_overlay(runs, png_path, title: str = '') -> pathlib.Path:
     ax.set_title(title)
     ax.legend(loc='best', fontsize=7)
     ax.grid(True, alpha=0.3)
-    return _save(fig, png_path)
+    return save_figure(fig, png_path)
 
 
 def plot_chapter_case(results, png_path) -> pathlib.Path:
@@ -199,4 +200,4 @@ def plot_chapter_case(results, png_path) -> pathlib.Path:
     ax.grid(True, which='both', axis='y', alpha=0.3)
     # Outside the axes: inside, it hid the Table 2.3 points of the first targets.
     ax.legend(fontsize=7, loc='upper left', bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
-    return _save(fig, png_path)
+    return save_figure(fig, png_path)

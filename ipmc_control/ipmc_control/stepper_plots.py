@@ -10,7 +10,7 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .plots import _save  # noqa: E402
+from .plots import save_figure  # noqa: E402
 
 
 def plot_stepper_run(time_s, voltages_v, displacements_m, angles_rad, png_path,
@@ -40,7 +40,7 @@ def plot_stepper_run(time_s, voltages_v, displacements_m, angles_rad, png_path,
         ax.grid(True, alpha=0.3)
     if title:
         axes[0].set_title(title)
-    return _save(fig, png_path)
+    return save_figure(fig, png_path)
 
 
 def plot_stepper_design(results: Sequence, png_path) -> pathlib.Path:
@@ -65,4 +65,4 @@ def plot_stepper_design(results: Sequence, png_path) -> pathlib.Path:
     ax2.set_xlabel('strip length, total [mm]')
     for ax in (ax1, ax2):
         ax.grid(True, alpha=0.3)
-    return _save(fig, png_path)
+    return save_figure(fig, png_path)

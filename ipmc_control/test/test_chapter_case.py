@@ -108,7 +108,7 @@ def test_the_case_plot_gives_every_variant_its_own_look(monkeypatch, tmp_path):
     # The default colour cycle has ten colours: an eleventh variant took the first's.
     from ipmc_control import plots
     figures = []
-    monkeypatch.setattr(plots, '_save', lambda fig, path: figures.append(fig))
+    monkeypatch.setattr(plots, 'save_figure', lambda fig, path: figures.append(fig))
     rows = [{'name': f'table_2_3 {k} mm initial', 'table': 'table_2_3', 'ratio': 1.0 + k}
             for k in range(3)]
     results = {f'v{k}': {'rows': rows, 'fit': {'fit_on': 'all' if k == 11 else 'table_2_3'}}
