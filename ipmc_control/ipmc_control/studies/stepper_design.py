@@ -86,6 +86,25 @@ def checked_base(base: dict) -> dict:
     return {**base, 'actuator_count': count}
 
 
+def _motor_settings(base: dict, point, laser_m: float) -> dict:
+    """The motor of a point (a DesignPoint or its DesignResult): base with its strip length
+    and friction (the dynamic at the chapter's share), the laser laser_m from the clamp."""
+    return {**base, 'length_total_m': point.length_total_m, 'laser_position_m': laser_m,
+            'friction_static_n': point.friction_static_n,
+            'friction_dynamic_n': point.friction_static_n * DYNAMIC_SHARE}
+
+
+def _program(base: dict, point, steps: int):
+    """The program of a point: its voltage and step time, a pause as long as a step with two
+    strips (the chapter's) and none with four."""
+    count = base['actuator_count']
+    return program_from_settings({
+        'actuator_count': count, 'voltage_v': point.voltage_v,
+        'step_time_s': point.step_time_s, 'steps': steps,
+        'pause_s': point.step_time_s if count == 2 else 0.0,
+        'pair_angle_rad': base.get('pair_angle_rad', math.radians(135.0))})
+
+
 @functools.lru_cache(maxsize=16)
 def _motor(settings_items: tuple):
     """A worker's motor for these settings, kept: building one reads its material file."""
@@ -99,23 +118,16 @@ def evaluate(point: DesignPoint, base: dict, steps: int = 8) -> DesignResult:
     if point.length_total_m <= clamped:
         raise ConfigError(f'strip length {point.length_total_m * 1e3:g} mm: must exceed the '
                           f'clamped {clamped * 1e3:g} mm')
-    settings = {**base, 'length_total_m': point.length_total_m,
-                'laser_position_m': point.length_total_m - clamped,   # unused: the tip
-                'friction_static_n': point.friction_static_n,
-                'friction_dynamic_n': point.friction_static_n * DYNAMIC_SHARE}
+    # The laser at the tip: this run reads none.
+    settings = _motor_settings(base, point, laser_m=point.length_total_m - clamped)
     try:
         motor = _motor(tuple(sorted(settings.items())))
     except ConfigError as err:           # a strip too short for the pins: it cannot turn
         return DesignResult(point.length_total_m, point.voltage_v, point.step_time_s,
                             point.friction_static_n, False, 0, 0.0, 0, 0, math.nan,
                             math.nan, str(err))
-    count = base['actuator_count']
-    pause = point.step_time_s if count == 2 else 0.0
-    program = program_from_settings({'actuator_count': count, 'voltage_v': point.voltage_v,
-                                     'step_time_s': point.step_time_s, 'pause_s': pause,
-                                     'steps': steps,
-                                     'pair_angle_rad': base.get('pair_angle_rad',
-                                                                math.radians(135.0))})
+    program = _program(base, point, steps)
+    pause = program.pause_s
     try:
         run = run_program(program, motor)
         margin = (motor.push_torque_nm(point.voltage_v, point.step_time_s)
@@ -237,16 +249,8 @@ def design_run(result: DesignResult, base: dict, steps: int = 8) -> Dict:
     [m] (samples x strips), shaft angle [rad]."""
     clamped = float(base.get('length_clamped_m', STEPPER_MOTOR['length_clamped_m']))
     free = result.length_total_m - clamped
-    motor = stepper_motor_from_settings({
-        **base, 'length_total_m': result.length_total_m,
-        'laser_position_m': 2.0 * free / 3.0, 'friction_static_n': result.friction_static_n,
-        'friction_dynamic_n': result.friction_static_n * DYNAMIC_SHARE})
-    count = base['actuator_count']
-    program = program_from_settings({
-        'actuator_count': count, 'voltage_v': result.voltage_v,
-        'step_time_s': result.step_time_s, 'steps': steps,
-        'pause_s': result.step_time_s if count == 2 else 0.0,
-        'pair_angle_rad': base.get('pair_angle_rad', math.radians(135.0))})
+    motor = stepper_motor_from_settings(_motor_settings(base, result, laser_m=2.0 * free / 3.0))
+    program = _program(base, result, steps)
     motor.reset()
     period = motor.sample_period_s
     times, volts, lasers, angles = [], [], [], []
