@@ -1,8 +1,10 @@
 """Start real node processes of the rig graph for a test, and stop them all afterwards."""
+import contextlib
 import os
 import pathlib
 import signal
 import subprocess
+import threading
 import time
 
 import yaml
@@ -140,6 +142,25 @@ class Graph:
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
+
+
+@contextlib.contextmanager
+def spinning(node):
+    """The node's callbacks run on a thread of their own inside the block (a listener
+    while a replay or another process publishes)."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    stop = threading.Event()
+    spinner = threading.Thread(target=lambda: [executor.spin_once(0.05)
+                                               for _ in iter(stop.is_set, True)])
+    spinner.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        spinner.join()
 
 
 def record_stairs(tmp: pathlib.Path) -> dict:

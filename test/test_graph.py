@@ -8,7 +8,7 @@ import signal
 import subprocess
 import time
 
-from graph import REPO, RUN, Graph, experiment_config, record_stairs, send_stairs_goal
+from graph import REPO, RUN, Graph, experiment_config, record_stairs, send_stairs_goal, spinning
 from ipmc_recordings.bags import read_experiment, recover
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -678,10 +678,7 @@ def test_the_four_strip_stepper_runs_through_the_graph_as_in_process(tmp_path):
     assert np.array_equal(exported.displacement_m, held.displacement_m, equal_nan=True)
     assert np.array_equal(exported.angle_rad, state['angle'])
     # And replayed: the bag's device states to a live subscriber, as recorded.
-    import threading
-
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
 
     from ipmc_common.ros.qos import SAMPLE_QOS
     from ipmc_interfaces.msg import DeviceState
@@ -690,18 +687,12 @@ def test_the_four_strip_stepper_runs_through_the_graph_as_in_process(tmp_path):
         node = rclpy.create_node('stepper_replay_listener')
         got = []
         node.create_subscription(DeviceState, '/device_state', got.append, SAMPLE_QOS)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        stop = threading.Event()
-        spinner = threading.Thread(target=lambda: [executor.spin_once(0.05)
-                                                   for _ in iter(stop.is_set, True)])
-        spinner.start()
-        replay = subprocess.run([RUN, 'ipmc_recordings', 'replay', '--ros-args', '-p',
-                                 f'bag:={bag}', '-p', 'speed:=100.0', '-p',
-                                 "topics:=['/device_state']", '-p', 'wait_for_subscribers:=1'],
-                                capture_output=True, text=True, cwd=REPO, timeout=60)
-        stop.set()
-        spinner.join()
+        with spinning(node):
+            replay = subprocess.run([RUN, 'ipmc_recordings', 'replay', '--ros-args', '-p',
+                                     f'bag:={bag}', '-p', 'speed:=100.0', '-p',
+                                     "topics:=['/device_state']", '-p',
+                                     'wait_for_subscribers:=1'],
+                                    capture_output=True, text=True, cwd=REPO, timeout=60)
         destroy_with_waitables(node)
     finally:
         rclpy.shutdown()

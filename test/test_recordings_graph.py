@@ -4,10 +4,9 @@ replay node republishing the bag to a live subscriber."""
 import json
 import os
 import subprocess
-import threading
 import time
 
-from graph import REPO, RUN, record_stairs
+from graph import REPO, RUN, record_stairs, spinning
 from ipmc_recordings.bag_recording import read_bag_recording
 from ipmc_recordings.bags import read_experiment
 from ipmc_recordings.recording import SIGNALS
@@ -99,7 +98,6 @@ def test_live_bag_index_analyze_export_import_give_the_same_numbers(live_run, tm
 
 def test_replay_publishes_exactly_the_bag_to_a_live_subscriber(live_run):
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
 
     from ipmc_common.ros.qos import SAMPLE_QOS
     from ipmc_interfaces.msg import ActuatorState, VoltageCommand
@@ -118,19 +116,12 @@ def test_replay_publishes_exactly_the_bag_to_a_live_subscriber(live_run):
         node.create_subscription(ActuatorState, '/actuator_state', on_state, SAMPLE_QOS)
         node.create_subscription(VoltageCommand, '/voltage_command',
                                  lambda m: received['/voltage_command'].append(m), SAMPLE_QOS)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        stop = threading.Event()
-        spinner = threading.Thread(target=lambda: [executor.spin_once(0.05)
-                                                   for _ in iter(stop.is_set, True)])
-        spinner.start()
-        # 60 s of recording at 20x: 3 s, each message at its own recorded instant.
-        done = run('ipmc_recordings', 'replay', '--ros-args', '-p',
-                   f"bag:={result['bag_path']}", '-p', 'speed:=20.0',
-                   '-p', "topics:=['/actuator_state','/voltage_command']",
-                   '-p', 'wait_for_subscribers:=1', timeout=60)
-        stop.set()
-        spinner.join()
+        with spinning(node):
+            # 60 s of recording at 20x: 3 s, each message at its own recorded instant.
+            done = run('ipmc_recordings', 'replay', '--ros-args', '-p',
+                       f"bag:={result['bag_path']}", '-p', 'speed:=20.0',
+                       '-p', "topics:=['/actuator_state','/voltage_command']",
+                       '-p', 'wait_for_subscribers:=1', timeout=60)
         destroy_with_waitables(node)
     finally:
         rclpy.shutdown()
