@@ -15,6 +15,7 @@ import numpy as np
 from .ift import StepSizes
 from .loop_record import LoopRecord
 from .pid import Gains
+from .signals import milli
 
 
 class TuningStopped(Exception):
@@ -23,19 +24,20 @@ class TuningStopped(Exception):
 
 def why_unusable(settings, normal: LoopRecord, last_good_cost_j: Optional[float]) -> str:
     """'' when the normal experiment can be used, else why not (for the user). `settings`:
-    a TuningSettings (bound_m, max_saturated_fraction, reject_cost_increase)."""
+    a TuningSettings (bound_m, unit, max_saturated_fraction, reject_cost_increase)."""
     error = normal.error_m
     worst = float(np.max(np.abs(error))) if np.all(np.isfinite(error)) else float('inf')
     if worst > settings.bound_m:
-        return (f'|error| reached {worst * 1e3:.3g} mm (bound {settings.bound_m * 1e3:.3g} '
-                'mm)')
+        return (f'|error| reached {milli(worst, settings.unit)} (bound '
+                f'{milli(settings.bound_m, settings.unit)})')
     if normal.saturated_fraction > settings.max_saturated_fraction:
         return (f'output saturated {normal.saturated_fraction:.0%} of the time '
                 f'(bound {settings.max_saturated_fraction:.0%})')
     cost = settings.criterion(normal)
     if (settings.reject_cost_increase and last_good_cost_j is not None
             and cost > last_good_cost_j):
-        return f'J rose to {cost:.4g} m^2 from {last_good_cost_j:.4g} m^2'
+        return (f'J rose to {cost:.4g} {settings.unit}^2 from {last_good_cost_j:.4g} '
+                f'{settings.unit}^2')
     return ''
 
 

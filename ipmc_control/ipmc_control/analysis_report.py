@@ -6,6 +6,7 @@ import math
 from typing import List
 
 from .analysis import ExperimentAnalysis
+from .signals import gain_units
 
 
 def _f(value, spec: str, scale: float = 1.0) -> str:
@@ -64,10 +65,11 @@ def experiment_section(a: ExperimentAnalysis) -> List[str]:
 
 
 def session_section(name: str, session, picture: str) -> List[str]:
+    u, g = session.unit, gain_units(session.unit)
     lines = [f'### IFT session {name}', '',
              f'J fell by {session.improvement_percent:.1f}% (Fig. 2.21 style: {picture}).', '',
-             '| iteration | Kp [V/m] | Ki [V/(m s)] | Kd [V s/m] | J [m^2] | J from its bag '
-             '[m^2] |', '|---:|---:|---:|---:|---:|---:|']
+             f'| iteration | Kp [{g["kp"]}] | Ki [{g["ki"]}] | Kd [{g["kd"]}] | J [{u}^2] | '
+             f'J from its bag [{u}^2] |', '|---:|---:|---:|---:|---:|---:|']
     for row, run in zip(session.rows, session.normal_runs):
         lines.append(f'| {row["iteration"]} | {row["kp"]:.2f} | {row["ki"]:.2f} | '
                      f'{row["kd"]:.2f} | {row["cost_j"]:.4e} | {run.cost_j:.4e} |')
@@ -76,14 +78,15 @@ def session_section(name: str, session, picture: str) -> List[str]:
 
 def sweep_section(name: str, sweep, picture: str) -> List[str]:
     s, fit = sweep.fit.schedule, sweep.fit
+    u, g = sweep.unit, gain_units(sweep.unit)
     lines = [f'### Sweep {name}', '',
-             '| target [mm] | Kp [V/m] | Ki [V/(m s)] | Kd [V s/m] | J initial [m^2] | '
-             'J final [m^2] |', '|---:|---:|---:|---:|---:|---:|']
+             f'| target [m{u}] | Kp [{g["kp"]}] | Ki [{g["ki"]}] | Kd [{g["kd"]}] | '
+             f'J initial [{u}^2] | J final [{u}^2] |', '|---:|---:|---:|---:|---:|---:|']
     for row in sweep.rows:
         lines.append(f'| {row["target_m"] * 1e3:g} | {row["kp"]:.2f} | {row["ki"]:.2f} | '
                      f'{row["kd"]:.2f} | {row["cost_j_initial"]:.3e} | '
                      f'{row["cost_j_final"]:.3e} |')
-    lines += ['', f'Schedule K = a ln(r) + b above {s.cutoff_m * 1e3:g} mm: '
+    lines += ['', f'Schedule K = a ln(r) + b above {s.cutoff_m * 1e3:g} m{u}: '
               + '; '.join(f'{name} a = {getattr(s, name)[0]:.2f}, b = {getattr(s, name)[1]:.2f} '
                           f'(R^2 {fit.r_squared[name]:.2f})' for name in ('kp', 'ki', 'kd')),
               '', f'![]({picture})', '']

@@ -17,8 +17,10 @@ from ipmc_common.checks import check_range
 from ipmc_common.parameter_files import section
 
 from .errors import ConfigError
+from .node_settings import measured_signal
 from .pid import GAIN_LIMIT
 from .reference import Reference
+from .signals import SIGNALS, check_reference, gain_units
 
 SECTION = 'run_experiment'
 _KEYS = {'reference', 'duration_s', 'sample_rate_hz', 'mode', 'kp', 'ki', 'kd', 'label'}
@@ -63,8 +65,12 @@ def reference_from_dict(ref) -> Reference:
 
 
 def load_goal(document) -> GoalSpec:
+    """The section's goal; the reference and the gains in the unit of the signal the
+    document's controller measures (signals.py)."""
     params = section(document, SECTION, _KEYS)
-    reference = reference_from_dict(params.get('reference'))
+    signal = measured_signal(document)
+    reference = check_reference(reference_from_dict(params.get('reference')), signal)
+    units = gain_units(SIGNALS[signal].unit)
     mode = params.get('mode', 'pid')
     if mode not in ('pid', 'gain_scheduled'):
         raise ConfigError(f"'mode' must be pid or gain_scheduled, got {mode!r}")
@@ -77,7 +83,6 @@ def load_goal(document) -> GoalSpec:
                     low_open=True),
         check_range('sample_rate_hz', params.get('sample_rate_hz', 10.0), 1.0, 1000.0, 'Hz'),
         mode,
-        check_range('kp', params.get('kp', 1000.0), 0.0, GAIN_LIMIT, 'V/m'),
-        check_range('ki', params.get('ki', 500.0), 0.0, GAIN_LIMIT, 'V/(m s)'),
-        check_range('kd', params.get('kd', 0.0), 0.0, GAIN_LIMIT, 'V s/m'),
+        *(check_range(k, params.get(k, default), 0.0, GAIN_LIMIT, units[k])
+          for k, default in (('kp', 1000.0), ('ki', 500.0), ('kd', 0.0))),
         label)

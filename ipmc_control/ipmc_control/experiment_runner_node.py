@@ -239,7 +239,7 @@ class ExperimentRunnerNode(Node):
         else:
             goal_handle.abort()
         self.get_logger().info(f'experiment {result.experiment_id}: {result.message}, '
-                               f'J = {result.cost_j:.4g} m^2')
+                               f'J = {result.cost_j:.4g} (m^2, or rad^2 on a joint)')
         return result
 
     def follow(self, goal_handle, samples: int, bag_path: str) -> str:

@@ -15,6 +15,7 @@ import math
 import pathlib
 import threading
 import time
+from typing import Tuple
 
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import GetParameters
@@ -37,13 +38,14 @@ from .node_settings import SUPERVISOR_SETTINGS
 from .online import run_online
 from .pid import PidConfig, config_from_parameters
 from .ros_calls import CallFailed, call_service
+from .signals import micro_label
 from .tuning import Tuner, TuningStopped
 from .tuning_state import load_state, save_state
 
 NODE_NAME = 'ift_supervisor'
 CONTROLLER_PARAMETERS = ('rate_hz', 'output_min_v', 'output_max_v', 'anti_windup',
                          'tracking_time_s', 'derivative_filter_s', 'derivative_on',
-                         'report_lag_samples')
+                         'report_lag_samples', 'measured_signal')
 
 
 class Cancelled(Exception):
@@ -83,7 +85,9 @@ class IftSupervisorNode(Node):
         ActionServer(self, Tune, '~/tune', self.execute, callback_group=group,
                      cancel_callback=lambda _: CancelResponse.ACCEPT)
 
-    def controller_config(self) -> PidConfig:
+    def controller_config(self) -> Tuple[PidConfig, str]:
+        """The controller's PID configuration, and the signal it measures (the unit of the
+        session's target, J and gains)."""
         reply = call_service(self.params, GetParameters.Request(
             names=list(CONTROLLER_PARAMETERS)), 'controller parameters')
         get = {}
@@ -98,7 +102,8 @@ class IftSupervisorNode(Node):
         if len(get) != len(CONTROLLER_PARAMETERS):
             raise ConfigError(f"the controller '{self.controller}' did not report its "
                               'parameters')
-        return config_from_parameters(get)
+        signal = get.pop('measured_signal')
+        return config_from_parameters(get), signal
 
     def execute(self, goal_handle):
         result = Tune.Result()
@@ -116,8 +121,8 @@ class IftSupervisorNode(Node):
     def _tune(self, goal_handle, result):
         goal, bags = goal_handle.request, []
         try:
-            spec = tune_spec_from_goal(goal)
-            config = self.controller_config()
+            config, signal = self.controller_config()
+            spec = tune_spec_from_goal(goal, signal)
             if config.derivative_on != 'error':
                 raise ConfigError(f"the controller's 'derivative_on' is "
                                   f"{config.derivative_on!r}: IFT (eq. 2.20) tunes the 1-DOF "
@@ -127,7 +132,7 @@ class IftSupervisorNode(Node):
             if spec.online_every:
                 self._online(goal_handle, spec, config, run, bags, result)
                 return
-            name = spec.label or f'target_{spec.settings.target_m * 1e6:.0f}um'
+            name = spec.label or f'target_{micro_label(spec.settings.target_m, spec.settings.unit)}'
             path = pathlib.Path(spec.state_file or self.state_dir / f'{name}.json')
             result.state_file = str(path)
             state = load_state(path)
@@ -168,10 +173,11 @@ class IftSupervisorNode(Node):
         result.improvement_percent = tuner.table_row()['improvement_percent']
         result.bag_paths = state.bags          # those before a resume too
         result.success = True
-        lam = spec.settings.effort_weight
-        criterion = f'J + lambda u^2 (lambda {lam:g} m^2/V^2)' if lam else 'J'
+        lam, unit = spec.settings.effort_weight, spec.settings.unit
+        criterion = f'J + lambda u^2 (lambda {lam:g} {unit}^2/V^2)' if lam else 'J'
         result.message = (f'{len(state.history)} iterations: {criterion} {result.cost_j[0]:.4g} '
-                          f'-> {result.final_cost_j:.4g} m^2 ({result.improvement_percent:.1f}%)')
+                          f'-> {result.final_cost_j:.4g} {unit}^2 '
+                          f'({result.improvement_percent:.1f}%)')
         goal_handle.succeed()
 
     def _online(self, goal_handle, spec, config, run, bags, result):
@@ -199,7 +205,8 @@ class IftSupervisorNode(Node):
         result.success = True
         result.message = (f'online, one period in {spec.online_every} of '
                           f'{spec.online_periods} a gradient experiment: J of the normal '
-                          f'periods {result.cost_j[0]:.4g} -> {result.final_cost_j:.4g} m^2; '
+                          f'periods {result.cost_j[0]:.4g} -> {result.final_cost_j:.4g} '
+                          f'{spec.settings.unit}^2; '
                           f'J over the whole run {online.deviation_percent:.0f}% above that '
                           'of the normal periods alone')
         goal_handle.succeed()

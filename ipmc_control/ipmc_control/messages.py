@@ -40,8 +40,9 @@ def tune_goal_from_spec(spec, goal):
     return goal
 
 
-def tune_spec_from_goal(goal):
-    """Tune.Goal -> TuneSpec; raises ConfigError naming the bad field."""
+def tune_spec_from_goal(goal, signal: str = 'displacement'):
+    """Tune.Goal -> TuneSpec for a loop on `signal` (the controller's measured_signal: the
+    goal's unit); raises ConfigError naming the bad field."""
     params = {name: getattr(goal, name) for name in _TUNE_FIELDS}
     params['iterations'] = int(goal.iterations)
     for k in ('kp', 'ki', 'kd'):
@@ -49,7 +50,7 @@ def tune_spec_from_goal(goal):
         params[f'step_size_{k}'] = getattr(goal, f'step_size_{k}')
     if goal.reference.kind:
         params['reference'] = reference_from_msg(goal.reference).as_dict()
-    return TuneSpec(settings_from_dict(params), goal.state_file, goal.label,
+    return TuneSpec(settings_from_dict(params, signal), goal.state_file, goal.label,
                     int(goal.online_every), int(goal.online_periods))
 
 

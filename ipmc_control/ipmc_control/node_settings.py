@@ -6,18 +6,8 @@ from ipmc_common.settings import Setting
 
 from .pid import ANTI_WINDUP, DERIVATIVE_ON, GAIN_LIMIT, REPORT_LAG_LIMIT
 from .schedule import CHAPTER_COEFFICIENTS
+from .signals import MEASURED_SIGNALS, gain_units
 from .stepper_sequence import SEQUENCE_SETTINGS
-
-# What a loop may control: ActuatorState's field, and what it is in words and its SI unit
-# (reports and plots say so; they show a thousandth of it: mm, mrad).
-SIGNALS = {'displacement': ('displacement', 'm'), 'joint_angle': ('joint angle', 'rad')}
-MEASURED_SIGNALS = tuple(SIGNALS)
-
-
-def gain_units(unit: str = 'm') -> dict:
-    """Kp, Ki, Kd's units for a loop on a signal in `unit` (m, or rad: per radian)."""
-    return {'kp': f'V/{unit}', 'ki': f'V/({unit} s)', 'kd': f'V s/{unit}'}
-
 
 GAIN_UNITS = gain_units('m')                                # the laser's loop
 _INITIAL_GAINS = {'kp': 1000.0, 'ki': 500.0, 'kd': 0.0}     # the chapter's
@@ -50,7 +40,7 @@ CONTROLLER_SETTINGS = {
     'run_id': Setting('', 'identifier of the run, stamped on every command; the actuator '
                       'ignores other runs (rig.sh sets it; empty: no check)'),
     'schedule_cutoff_m': Setting(3e-4, 'schedule cut-off: gains held below this |reference| '
-                                 '[m]', 1e-6, 0.1),
+                                 '[m, or rad on a joint]', 1e-6, 0.1),
     'measured_signal': Setting('displacement', 'the field of actuator_state the loop '
                                'controls: displacement (the laser, [m]) or joint_angle (the '
                                "rotary joint's angle, [rad]: the reference, the error and the "

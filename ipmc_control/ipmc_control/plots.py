@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .loop_record import LoopRecord  # noqa: E402
-from .node_settings import SIGNALS, gain_units  # noqa: E402
+from .signals import SIGNALS, gain_units  # noqa: E402
 
 
 def save_figure(fig, png_path) -> pathlib.Path:
@@ -28,7 +28,7 @@ def plot_experiment(record: LoopRecord, png_path, title: str = '',
     loop controlled (node_settings.SIGNALS: the laser's displacement, or a joint's angle)."""
     if not len(record):
         raise ValueError('the experiment has no samples to plot')
-    what, unit = SIGNALS[signal]
+    what, unit = SIGNALS[signal].what, SIGNALS[signal].unit
     t = record.time_s
     fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5))
     ax1.plot(t, 1e3 * record.reference_m, 'k--', label='reference')
@@ -50,7 +50,7 @@ def plot_tuning(normal_runs, costs, gains, png_path,
     """An IFT session as in Fig. 2.21: the normal experiment of every iteration (initial to
     final, LoopRecords), J per iteration, and the gains. `gains`: dict kp/ki/kd -> list per
     iteration; `signal` as for plot_experiment."""
-    what, unit = SIGNALS[signal]
+    what, unit = SIGNALS[signal].what, SIGNALS[signal].unit
     fig = plt.figure(figsize=(10, 6.5))
     top = fig.add_subplot(2, 1, 1)
     for i, run in enumerate(normal_runs):
@@ -81,13 +81,14 @@ def plot_tuning(normal_runs, costs, gains, png_path,
     return save_figure(fig, png_path)
 
 
-def plot_schedule(targets_m, gains, fit, png_path, chapter=None) -> pathlib.Path:
-    """Tuned gains against the target with the fitted K = a ln(r) + b (as Fig. 2.23);
-    `chapter`: {target: (Kp, Ki, Kd, ...)} drawn as open markers."""
+def plot_schedule(targets_m, gains, fit, png_path, chapter=None,
+                  unit: str = 'm') -> pathlib.Path:
+    """Tuned gains against the target [unit: m, or rad on a joint] with the fitted
+    K = a ln(r) + b (as Fig. 2.23); `chapter`: {target: (Kp, Ki, Kd, ...)} drawn as open
+    markers."""
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.8))
     r = np.geomspace(min(targets_m), max(targets_m), 200)
-    for i, (ax, (name, unit)) in enumerate(zip(axes, (('kp', 'V/m'), ('ki', 'V/(m s)'),
-                                                      ('kd', 'V s/m')))):
+    for i, (ax, (name, gain_unit)) in enumerate(zip(axes, gain_units(unit).items())):
         ax.semilogx(1e3 * np.asarray(targets_m), [getattr(g, name) for g in gains], 'o',
                     label='IFT (this rig)')
         ax.semilogx(1e3 * r, [getattr(fit.schedule.gains(x), name) for x in r], '-',
@@ -96,8 +97,8 @@ def plot_schedule(targets_m, gains, fit, png_path, chapter=None) -> pathlib.Path
             ax.semilogx([1e3 * t for t in chapter], [v[i] for v in chapter.values()], 's',
                         mfc='none', label='chapter, Table 2.3')
         ax.axvline(1e3 * fit.schedule.cutoff_m, color='k', lw=0.8, ls=':')
-        ax.set_xlabel('target [mm]')
-        ax.set_ylabel(f'{name} [{unit}]')
+        ax.set_xlabel(f'target [m{unit}]')
+        ax.set_ylabel(f'{name} [{gain_unit}]')
         ax.grid(True, which='both', alpha=0.3)
     axes[0].legend(loc='best', fontsize=8)
     return save_figure(fig, png_path)

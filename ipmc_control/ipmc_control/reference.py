@@ -1,4 +1,5 @@
-"""Reference displacement trajectories, sampled at t_k = k T (pure; mirrors ReferenceSpec.msg)."""
+"""Reference trajectories of the loop's signal, sampled at t_k = k T (pure; mirrors
+ReferenceSpec.msg). Values are in the signal's unit (signals.py: m, or rad on a joint)."""
 from dataclasses import dataclass, field
 import math
 from typing import Tuple
@@ -8,15 +9,17 @@ import numpy as np
 from ipmc_common.checks import check_range
 
 from .errors import ConfigError
+from .signals import WIDEST_REFERENCE
 
 KINDS = ('stairs', 'levels', 'step', 'sine')
-MAX_DISPLACEMENT_M = 0.05   # no IPMC cantilever moves 5 cm; larger is a unit error
 
 
 @dataclass(frozen=True)
 class Reference:
     """kind: 'stairs' (+A, 0, -A, 0, each hold_s, then 0), 'levels' (levels_m each hold_s,
-    then the last), 'step' (A), 'sine' (A sin(2 pi f t)). A = amplitude_m [m]."""
+    then the last), 'step' (A), 'sine' (A sin(2 pi f t)). A = amplitude_m [m, or rad on a
+    joint]; within the widest signal's limit here, its own signal's by
+    signals.check_reference."""
 
     kind: str
     amplitude_m: float = 0.0
@@ -28,8 +31,8 @@ class Reference:
         if self.kind not in KINDS:
             raise ConfigError(f"'reference.kind' must be one of {', '.join(KINDS)}, "
                               f"got {self.kind!r}")
-        check_range('reference.amplitude_m', self.amplitude_m, -MAX_DISPLACEMENT_M,
-                    MAX_DISPLACEMENT_M, 'm')
+        check_range('reference.amplitude_m', self.amplitude_m, -WIDEST_REFERENCE,
+                    WIDEST_REFERENCE, 'm or rad')
         if self.kind in ('stairs', 'levels'):
             check_range('reference.hold_s', self.hold_s, 0.0, 1e5, 's', low_open=True)
         if self.kind == 'sine':
@@ -40,12 +43,12 @@ class Reference:
                 raise ConfigError("'reference.levels_m' must hold at least one level for "
                                   "kind 'levels'")
             for i, level in enumerate(self.levels_m):
-                check_range(f'reference.levels_m[{i}]', level, -MAX_DISPLACEMENT_M,
-                            MAX_DISPLACEMENT_M, 'm')
+                check_range(f'reference.levels_m[{i}]', level, -WIDEST_REFERENCE,
+                            WIDEST_REFERENCE, 'm or rad')
         object.__setattr__(self, 'levels_m', tuple(float(v) for v in self.levels_m))
 
     def at(self, t_s: float) -> float:
-        """Reference [m] at time t_s [s] since the start of the experiment."""
+        """Reference [m or rad] at time t_s [s] since the start of the experiment."""
         if self.kind == 'step':
             return self.amplitude_m
         if self.kind == 'sine':

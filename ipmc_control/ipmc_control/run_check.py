@@ -160,10 +160,21 @@ def _check_joint_loop(document):
                           f"device with a joint (plant_sim 'device' rotary_joint), got "
                           f"{device!r}")
     limit = plant.get('joint_limit_rad', device_settings(device)['joint_limit_rad'].default)
+    peaks = {}
     if 'run_experiment' in document:
         reference = load_goal(document).reference
-        peak = max([abs(reference.amplitude_m)] + [abs(v) for v in reference.levels_m])
+        peaks["section 'run_experiment': 'reference'"] = max(
+            [abs(reference.amplitude_m)] + [abs(v) for v in reference.levels_m])
+    if 'tune' in document:
+        # (Its reference: the stair step at +-target_m, or a reference of its own.)
+        settings = load_tune(document).settings
+        peaks["section 'tune': the normal experiment's reference"] = max(
+            abs(v) for v in settings.normal_reference.sample(settings.samples,
+                                                             1.0 / settings.sample_rate_hz))
+    if 'sweep' in document:
+        peaks["section 'sweep': 'targets_m'"] = max(abs(t) for t in load_sweep(document)[0])
+    for where, peak in peaks.items():
         if peak > limit:
-            raise ConfigError(f"section 'run_experiment': 'reference' reaches {peak:g} rad, "
-                              f"beyond the joint's end stops at +-{limit:g} rad (plant_sim "
-                              "'joint_limit_rad'); the loop would push it into its stops")
+            raise ConfigError(f"{where} reaches {peak:g} rad, beyond the joint's end stops at "
+                              f"+-{limit:g} rad (plant_sim 'joint_limit_rad'); the loop would "
+                              'push it into its stops')

@@ -19,6 +19,7 @@ from .loop_record import LoopRecord
 from .pid import Gains
 from .recorded_loops import read_loop_record
 from .schedule import ScheduleFit, fit_log_schedule
+from .signals import SIGNALS, signal_named
 
 
 def is_tuning_session(folder) -> bool:
@@ -52,6 +53,18 @@ class TuningSession:
     rows: List[dict]               # iteration, kp, ki, kd, cost_j (tuning.json), bag
     normal_runs: List[LoopRecord]  # the normal experiment of each row, from its bag
     improvement_percent: float
+    signal: str = 'displacement'   # the loop's measured_signal (signals.py)
+
+    @property
+    def unit(self) -> str:         # of the target and J: m, or rad on a joint
+        return SIGNALS[self.signal].unit
+
+
+def _signal_of(document: dict) -> str:
+    """The measured_signal a tune or sweep wrote (files before it: the laser's)."""
+    name = document.get('measured_signal', 'displacement')
+    signal_named(name)
+    return name
 
 
 def load_tuning_session(folder) -> TuningSession:
@@ -72,7 +85,8 @@ def load_tuning_session(folder) -> TuningSession:
              'kd': result['kd'][i], 'cost_j': costs[i], 'bag': str(_bag(folder, b))}
             for i, b in enumerate(bags)]
     runs = [read_loop_record(row['bag']) for row in rows]
-    return TuningSession(folder, rows, runs, float(result.get('improvement_percent', 0.0)))
+    return TuningSession(folder, rows, runs, float(result.get('improvement_percent', 0.0)),
+                         _signal_of(result))
 
 
 @dataclass(frozen=True)
@@ -80,6 +94,11 @@ class SweepFolder:
     folder: pathlib.Path
     rows: List[dict]               # target_m, kp, ki, kd, cost_j_initial, cost_j_final, ...
     fit: ScheduleFit
+    signal: str = 'displacement'   # the loop's measured_signal (signals.py)
+
+    @property
+    def unit(self) -> str:         # of the targets: m, or rad on a joint
+        return SIGNALS[self.signal].unit
 
 
 def load_sweep_folder(folder) -> SweepFolder:
@@ -99,4 +118,5 @@ def load_sweep_folder(folder) -> SweepFolder:
                                document.get('schedule_fit', 'least_squares'))
     except ValueError as err:
         raise ConfigError(f"'{folder}': {err}") from err
-    return SweepFolder(folder, rows, fit)
+    return SweepFolder(folder, rows, fit,
+                       _signal_of(document))

@@ -27,6 +27,7 @@ from .ift import IftError, StepSizes, gauss_newton_step
 from .loop_record import LoopRecord
 from .pid import Gains, PidConfig
 from .reference import Reference
+from .signals import SIGNALS, check_reference, check_within, signal_named
 from .tuning_state import FinalRun, Iteration, TuningState
 
 __all__ = ['TuningSettings', 'Request', 'Event', 'Tuner', 'TuningStopped']
@@ -37,7 +38,8 @@ SATURATED_SAMPLES = ('use', 'exclude')
 
 @dataclass(frozen=True)
 class TuningSettings:
-    """What a user sets for one tuning run (units in the names)."""
+    """What a user sets for one tuning run (units in the names; on a joint's angle the
+    target, the bound and the gains are per radian, signals.py)."""
 
     target_m: float = 1e-3
     iterations: int = 5
@@ -52,7 +54,7 @@ class TuningSettings:
     gradient_experiment: str = 'standard'
     perturbation: float = 0.1
     saturated_samples: str = 'use'       # or 'exclude' from the gradient and R
-    error_bound_m: float = 0.0           # 0: 3 x target (at least 1 mm)
+    error_bound_m: float = 0.0           # 0: 3 x target (at least 1 mm, or 1 mrad)
     max_saturated_fraction: float = 0.5
     # Not in the chapter: a step that raises J is also taken back (halved and retried), so
     # the J history only falls (saturation and noise can make a Gauss-Newton step overshoot).
@@ -61,9 +63,15 @@ class TuningSettings:
     # Not in the chapter: lambda [m^2/V^2] of Hjalmarsson's J = 1/(2N) sum(e^2 + lambda u^2),
     # which makes a chattering voltage cost; 0 (default): the chapter's eq. 2.15.
     effort_weight: float = 0.0
+    # What the loop controls (the controller's measured_signal, not a key of the tune:
+    # section: the loaders and the supervisor take it from the controller).
+    signal: str = 'displacement'
 
     def __post_init__(self):
-        check_range('target_m', self.target_m, 0.0, 0.05, 'm', low_open=True)
+        signal_named(self.signal)
+        if not self.target_m > 0.0:
+            raise ConfigError(f"'target_m' must be > 0 {self.unit}, got {self.target_m!r}")
+        check_within('target_m', self.target_m, self.signal)
         if not (isinstance(self.iterations, int) and 1 <= self.iterations <= 100):
             raise ConfigError(f"'iterations' must be an integer in [1, 100], "
                               f"got {self.iterations!r}")
@@ -71,7 +79,12 @@ class TuningSettings:
         check_range('duration_s', self.duration_s, 0.0, 86400.0, 's', low_open=True)
         check_range('sample_rate_hz', self.sample_rate_hz, 1.0, 1000.0, 'Hz')
         check_range('perturbation', self.perturbation, 0.0, 1.0, '', low_open=True)
-        check_range('error_bound_m', self.error_bound_m, 0.0, 0.05, 'm')
+        if self.error_bound_m < 0.0:
+            raise ConfigError(f"'error_bound_m' must be >= 0 {self.unit}, got "
+                              f'{self.error_bound_m!r}')
+        check_within('error_bound_m', self.error_bound_m, self.signal)
+        if self.reference is not None:
+            check_reference(self.reference, self.signal)
         check_range('effort_weight', self.effort_weight, 0.0, 1e-3, 'm^2/V^2')
         check_range('max_saturated_fraction', self.max_saturated_fraction, 0.0, 1.0, '',
                     low_open=True)
@@ -80,6 +93,11 @@ class TuningSettings:
             if getattr(self, name) not in allowed:
                 raise ConfigError(f"'{name}' must be one of {', '.join(allowed)}, "
                                   f"got {getattr(self, name)!r}")
+
+    @property
+    def unit(self) -> str:
+        """Of the target, the error and the bound: m, or rad (J in its square)."""
+        return SIGNALS[self.signal].unit
 
     @property
     def samples(self) -> int:

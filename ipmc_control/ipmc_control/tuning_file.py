@@ -22,11 +22,13 @@ from dataclasses import dataclass, fields, replace
 from .errors import ConfigError
 from .experiment_file import reference_from_dict, section
 from .ift import StepSizes
+from .node_settings import measured_signal
 from .pid import Gains
 from .tuning import TuningSettings
 
 SECTION = 'tune'
-_SETTINGS = {f.name for f in fields(TuningSettings)} - {'initial', 'step_sizes', 'reference'}
+_SETTINGS = ({f.name for f in fields(TuningSettings)}
+             - {'initial', 'step_sizes', 'reference', 'signal'})
 _KEYS = _SETTINGS | {'kp', 'ki', 'kd', 'step_size_kp', 'step_size_ki', 'step_size_kd',
                      'reference', 'state_file', 'label', 'online_every', 'online_periods'}
 
@@ -40,8 +42,9 @@ class TuneSpec:
     online_periods: int = 0
 
 
-def settings_from_dict(params: dict) -> TuningSettings:
-    """TuningSettings from flat keys (as in the YAML and the Tune goal)."""
+def settings_from_dict(params: dict, signal: str = 'displacement') -> TuningSettings:
+    """TuningSettings from flat keys (as in the YAML and the Tune goal), for a loop on
+    `signal` (signals.py: the unit of the target, the bound and the gains)."""
     defaults = TuningSettings()
     for name in ('gradient_experiment', 'saturated_samples'):
         if name in params and not isinstance(params[name], str):
@@ -57,10 +60,13 @@ def settings_from_dict(params: dict) -> TuningSettings:
                         for k in ('kp', 'ki', 'kd')))
     reference = (reference_from_dict(params['reference']) if params.get('reference')
                  else None)
-    return replace(defaults, **settings, initial=initial, step_sizes=steps, reference=reference)
+    return replace(defaults, **settings, initial=initial, step_sizes=steps, reference=reference,
+                   signal=signal)
 
 
 def load_tune(document) -> TuneSpec:
+    """The section's session, in the unit of the signal the document's controller
+    measures."""
     params = section(document, SECTION, _KEYS)
     for name in ('state_file', 'label'):
         if not isinstance(params.get(name, ''), str):
@@ -71,5 +77,6 @@ def load_tune(document) -> TuneSpec:
         if isinstance(value, bool) or not isinstance(value, int) or value < 0:
             raise ConfigError(f"'{name}' must be an integer >= 0, got {value!r}")
         online.append(value)
-    return TuneSpec(settings_from_dict(params), params.get('state_file', ''),
+    return TuneSpec(settings_from_dict(params, measured_signal(document)),
+                    params.get('state_file', ''),
                     params.get('label', ''), *online)

@@ -10,7 +10,8 @@ from ipmc_control.run_check import check_run
 REPO = pathlib.Path(__file__).resolve().parents[2]
 RIG_FILES = ['pid_stairs_1mm.yaml', 'ift_tune_1p5mm.yaml', 'ift_sweep.yaml', 'gs_vs_pid.yaml',
              'rig_study.yaml', 'rig_study_seeds.yaml', 'simulated_rig.yaml',
-             'schedule_simulated_rig.yaml', 'rotary_joint_step_1mm.yaml']
+             'schedule_simulated_rig.yaml', 'rotary_joint_step_1mm.yaml',
+             'rotary_joint_hold_0p02rad.yaml', 'rotary_joint_sweep.yaml']
 
 
 @pytest.mark.parametrize('name', RIG_FILES)
@@ -58,8 +59,11 @@ def on_the_joint(plant=None, **reference):
 
 
 def test_a_loop_on_the_joints_angle_is_checked_against_the_joint():
-    # (A reference is at most 0.05 in its unit, rad here: the reference types' range.)
-    check_run(on_the_joint(amplitude_m=0.04), 'run_experiment')     # within the 40 degrees
+    # 0.5 rad: within the 40 degrees (a unit error on the laser, signals.py).
+    check_run(on_the_joint(amplitude_m=0.5), 'run_experiment')
+    with pytest.raises(ConfigError, match=r"'reference' reaches 0.8 rad, beyond the joint's "
+                                          r"end stops at \+-0.698132 rad"):
+        check_run(on_the_joint(amplitude_m=0.8), 'run_experiment')
     with pytest.raises(ConfigError, match=r"'reference' reaches 0.03 rad, beyond the joint's "
                                           r"end stops at \+-0.02 rad \(plant_sim "
                                           r"'joint_limit_rad'\)"):
@@ -68,6 +72,19 @@ def test_a_loop_on_the_joints_angle_is_checked_against_the_joint():
     with pytest.raises(ConfigError, match="'measured_signal' joint_angle needs a device with "
                                           "a joint.*got 'cantilever'"):
         check_run(on_the_joint({}, amplitude_m=0.01), 'run_experiment')
+
+
+def test_a_tuning_and_a_sweep_on_the_joint_stay_within_its_stops(monkeypatch):
+    monkeypatch.chdir(REPO)
+    doc = load_document(REPO / 'config' / 'rotary_joint_sweep.yaml')
+    doc['plant_sim']['ros__parameters']['joint_limit_rad'] = 0.06
+    with pytest.raises(ConfigError, match=r"section 'sweep': 'targets_m' reaches 0.1 rad, "
+                                          r"beyond the joint's end stops at \+-0.06 rad"):
+        check_run(doc, 'sweep')
+    doc['tune']['ros__parameters']['target_m'] = 0.07
+    with pytest.raises(ConfigError, match=r"section 'tune': the normal experiment's "
+                                          r"reference reaches 0.07 rad"):
+        check_run(doc, 'tune')
 
 
 def test_the_runs_job_needs_its_section():

@@ -118,8 +118,9 @@ def test_other_references():
         [1e-4, 1e-4, 2e-3, 2e-3, 2e-3, 2e-3]
     with pytest.raises(ConfigError, match="'reference.kind' must be one of"):
         Reference('ramp', 1e-3)
-    with pytest.raises(ConfigError, match=r"'reference.amplitude_m' must be in \[-0.05, 0.05\] m"):
-        Reference('step', 1.0)
+    with pytest.raises(ConfigError, match=r"'reference.amplitude_m' must be in \[-1.5708, "
+                       r"1.5708\] m or rad"):
+        Reference('step', 2.0)
     with pytest.raises(ConfigError, match="'reference.levels_m' must hold"):
         Reference('levels')
 
@@ -168,3 +169,34 @@ def test_schedule_parameters_round_trip():
                         cutoff_m=5e-4)
     assert schedule_from_parameters(schedule_parameters(s)) == s
     assert schedule_from_parameters(schedule_parameters(s)).gains(2e-3) == s.gains(2e-3)
+
+
+def test_the_reference_bound_follows_the_signal():
+    """0.2 is a unit error on the laser (metres) and a macro target on a joint (radians):
+    each loader takes the bound of the signal the document's controller measures."""
+    from ipmc_control.experiment_file import load_goal
+    from ipmc_control.signals import check_reference
+    from ipmc_control.studies.sweep import load_sweep
+    from ipmc_control.tuning_file import load_tune
+    assert check_reference(Reference('step', 0.2), 'joint_angle').amplitude_m == 0.2
+    with pytest.raises(ConfigError, match=r"'reference.levels_m\[1\]' must be in \[-0.05, 0.05\] "
+                       r"m for a loop on the displacement \(no IPMC cantilever moves 5 cm\)"):
+        check_reference(Reference('levels', levels_m=(0.01, 0.2)), 'displacement')
+
+    def document(signal, **sections):
+        return {'controller': {'ros__parameters': {'measured_signal': signal}},
+                **{k: {'ros__parameters': v} for k, v in sections.items()}}
+    joint = document('joint_angle', run_experiment={'reference': {'kind': 'step',
+                                                                  'amplitude_m': 0.2}},
+                     tune={'target_m': 0.2}, sweep={'targets_m': [0.01, 0.2],
+                                                    'schedule_cutoff_m': 0.01})
+    assert load_goal(joint).reference.amplitude_m == 0.2
+    assert load_tune(joint).settings.target_m == 0.2 and load_tune(joint).settings.unit == 'rad'
+    assert load_sweep(joint)[:2] == ([0.01, 0.2], 0.01)
+    laser = {**joint, 'controller': {'ros__parameters': {}}}
+    for load, field in ((load_goal, 'reference.amplitude_m'), (load_tune, 'target_m'),
+                        (load_sweep, r'targets_m\[1\]')):
+        with pytest.raises(ConfigError, match=f"'{field}' must be in [(\\[].*0.05\\] m"):
+            load(laser)
+    with pytest.raises(ConfigError, match=r"'target_m' must be in \[-1.5708, 1.5708\] rad"):
+        load_tune(document('joint_angle', tune={'target_m': 2.0}))

@@ -104,14 +104,15 @@ def _main(argv):
     for name, session in sessions.items():
         gains = {k: [row[k] for row in session.rows] for k in ('kp', 'ki', 'kd')}
         picture = plot_tuning(session.normal_runs, [row['cost_j'] for row in session.rows],
-                              gains, out / f'session_{_safe(name)}.png').name
+                              gains, out / f'session_{_safe(name)}.png',
+                              session.signal).name
         session_pictures[name] = (session, picture)
     sweep_pictures = {}
     for name, sweep in sweeps.items():
         targets = [row['target_m'] for row in sweep.rows]
         picture = plot_schedule(targets, [Gains(r['kp'], r['ki'], r['kd']) for r in sweep.rows],
                                 sweep.fit, out / f'sweep_{_safe(name)}.png',
-                                chapter=TABLE_2_3).name
+                                TABLE_2_3 if sweep.unit == 'm' else None, sweep.unit).name
         sweep_pictures[name] = (sweep, picture)
     (out / 'analysis.md').write_text(report_markdown(analyses, pictures, session_pictures,
                                                      sweep_pictures, overlay, unreadable,

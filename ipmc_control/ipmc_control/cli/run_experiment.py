@@ -20,8 +20,9 @@ from ipmc_interfaces.action import RunExperiment
 
 from ..experiment_file import load_goal
 from ..messages import record_from_msg, reference_to_msg
-from ..node_settings import SIGNALS, measured_signal
+from ..node_settings import measured_signal
 from ..plots import plot_experiment
+from ..signals import SIGNALS
 from .actions import client_node, run_goal
 
 
@@ -42,7 +43,7 @@ def _main(argv):
         return 2
     if args.check:
         return 0
-    unit = SIGNALS[signal][1]           # of the error and J: m, or rad for a joint's angle
+    unit = SIGNALS[signal].unit           # of the error and J: m, or rad for a joint's angle
 
     with client_node('run_experiment') as node:
         client = ActionClient(node, RunExperiment, 'run_experiment')

@@ -3,9 +3,10 @@
     sweep --config config/ift_sweep.yaml --out out/sweep
 
 Tunes with the config's `tune:` section once per target of `sweep: targets_m` (through the
-ift_supervisor), then fits K = a ln(r) + b (eqs. 2.21-2.23) to the tuned gains at the
-targets at or above `schedule_cutoff_m` (plan and table: ipmc_control.studies.sweep), and
-writes into --out:
+ift_supervisor; displacements [m], or angles [rad] when the controller measures a joint's
+angle, config/rotary_joint_sweep.yaml), then fits K = a ln(r) + b (eqs. 2.21-2.23) to
+the tuned gains at the targets at or above `schedule_cutoff_m` (plan and table:
+ipmc_control.studies.sweep), and writes into --out:
   table_2_3.md    our Table 2.3 beside the chapter's, and the fit with its R^2;
   sweep.json      every session's gains and J;
   schedule.yaml   the schedule as a `controller: ros__parameters:` file for the graph;
@@ -26,10 +27,10 @@ from ipmc_interfaces.action import Tune
 
 from ..chapter import TABLE_2_3
 from ..messages import record_from_msg, tune_goal_from_spec
-from ..node_settings import SIGNALS, measured_signal
 from ..pid import Gains
 from ..plots import plot_schedule
 from ..schedule import fit_log_schedule, schedule_parameters
+from ..signals import milli
 from ..studies.sweep import load_sweep, specs_per_target, table_markdown
 from ..tuning import tracking_costs
 from ..tuning_file import load_tune
@@ -54,21 +55,20 @@ def _main(argv):
         return 2
     if args.check:
         return 0
-    # (Its table and plots are written for a displacement, in mm: a sweep over a joint's
-    # angles prints its J per experiment in rad^2, the rest is issue #31's to follow.)
-    on_feedback = feedback_printer(SIGNALS[measured_signal(document)][1])
+    unit = specs[0].settings.unit          # of the targets, J and the gains: m, or rad
+    on_feedback = feedback_printer(unit)
     with client_node('sweep') as node:
         client = ActionClient(node, Tune, 'ift_supervisor/tune')
         rows, failed = [], []
         for spec in specs:
-            print(f'sweep: target {spec.settings.target_m * 1e3:g} mm', flush=True)
+            print(f'sweep: target {milli(spec.settings.target_m, unit)}', flush=True)
             result, cancelled = run_goal(node, client, tune_goal_from_spec(spec, Tune.Goal()),
                                          'sweep', on_feedback, 7200.0)
             if cancelled:
                 return 1
             if result is None or not result.success:
                 failed.append(spec.settings.target_m)
-                print(f'sweep: {spec.settings.target_m * 1e3:g} mm failed: '
+                print(f'sweep: {milli(spec.settings.target_m, unit)} failed: '
                       f'{result.message if result else "no result"}', flush=True)
                 continue
             rows.append({'target_m': spec.settings.target_m, 'kp': result.final_kp,
@@ -81,9 +81,11 @@ def _main(argv):
                          'history': {'kp': list(result.kp), 'ki': list(result.ki),
                                      'kd': list(result.kd), 'cost_j': list(result.cost_j)},
                          'bag_paths': list(result.bag_paths)})
-            print(f'sweep: {spec.settings.target_m * 1e3:g} mm: {result.message}', flush=True)
+            print(f'sweep: {milli(spec.settings.target_m, unit)}: {result.message}', flush=True)
     (out / 'sweep.json').write_text(json.dumps({'rows': rows, 'failed_targets_m': failed,
-                                                'schedule_fit': method}, indent=1) + '\n')
+                                                'schedule_fit': method,
+                                                'measured_signal': specs[0].settings.signal},
+                                               indent=1) + '\n')
     targets = [row['target_m'] for row in rows]
     gains = [Gains(row['kp'], row['ki'], row['kd']) for row in rows]
     try:
@@ -92,12 +94,13 @@ def _main(argv):
         print(f'sweep: no schedule: {err}', file=sys.stderr)
         return 1
     (out / 'table_2_3.md').write_text(
-        table_markdown(rows, fit, specs[0].settings.effort_weight))
+        table_markdown(rows, fit, specs[0].settings.effort_weight, unit))
     (out / 'schedule.yaml').write_text(
         '# Gain schedule fitted by `sweep` (eqs. 2.21-2.23 form); load with --params-file.\n'
         + yaml.safe_dump({'controller': {'ros__parameters':
                                          schedule_parameters(fit.schedule)}}))
-    plot_schedule(targets, gains, fit, out / 'schedule.png', TABLE_2_3)
+    plot_schedule(targets, gains, fit, out / 'schedule.png',
+                  TABLE_2_3 if unit == 'm' else None, unit)
     print((out / 'table_2_3.md').read_text())
     print(f'sweep: table, schedule and plot in {out}')
     return 0 if not failed else 1

@@ -22,8 +22,9 @@ from ipmc_common.parameter_files import load_document
 from ipmc_interfaces.action import Tune
 
 from ..messages import record_from_msg, tune_goal_from_spec
-from ..node_settings import SIGNALS, gain_units, measured_signal
+from ..node_settings import measured_signal
 from ..plots import plot_tuning
+from ..signals import SIGNALS, gain_units
 from ..tuning_file import load_tune
 from .actions import client_node, run_goal
 
@@ -61,7 +62,7 @@ def _main(argv):
         return 2
     if args.check:
         return 0
-    unit = SIGNALS[signal][1]           # of the target, J and the gains: m, or rad
+    unit = SIGNALS[signal].unit           # of the target, J and the gains: m, or rad
     with client_node('tune') as node:
         client = ActionClient(node, Tune, 'ift_supervisor/tune')
         s = spec.settings
@@ -79,6 +80,7 @@ def _main(argv):
     normal_runs = [record_from_msg(run) for run in result.iterations]
     summary = {
         'success': result.success, 'message': result.message, 'target_m': s.target_m,
+        'measured_signal': signal,
         'kp': list(result.kp), 'ki': list(result.ki), 'kd': list(result.kd),
         'cost_j': list(result.cost_j),
         'tracking_cost_j': [run.cost_j for run in normal_runs],
