@@ -77,13 +77,13 @@ def test_a_loop_on_the_joints_angle_is_checked_against_the_joint():
 def test_a_tuning_and_a_sweep_on_the_joint_stay_within_its_stops(monkeypatch):
     monkeypatch.chdir(REPO)
     doc = load_document(REPO / 'config' / 'rotary_joint_sweep.yaml')
-    doc['plant_sim']['ros__parameters']['joint_limit_rad'] = 0.06
-    with pytest.raises(ConfigError, match=r"section 'sweep': 'targets_m' reaches 0.1 rad, "
-                                          r"beyond the joint's end stops at \+-0.06 rad"):
+    doc['plant_sim']['ros__parameters']['joint_limit_rad'] = 0.04
+    with pytest.raises(ConfigError, match=r"section 'sweep': 'targets_m' reaches 0.05 rad, "
+                                          r"beyond the joint's end stops at \+-0.04 rad"):
         check_run(doc, 'sweep')
-    doc['tune']['ros__parameters']['target_m'] = 0.07
+    doc['tune']['ros__parameters']['target_m'] = 0.045
     with pytest.raises(ConfigError, match=r"section 'tune': the normal experiment's "
-                                          r"reference reaches 0.07 rad"):
+                                          r"reference reaches 0.045 rad"):
         check_run(doc, 'tune')
 
 

@@ -64,10 +64,13 @@ def table_markdown(rows, fit, effort_weight: float = 0.0, unit: str = 'm') -> st
     lambda [unit^2/V^2] the criterion's own fall is given beside them."""
     effort, chapter = effort_weight > 0.0, unit == 'm'
     g = gain_units(unit)
+    # J in 1e-9 m^2 as the chapter's table; a joint's angles are larger: 1e-6 rad^2.
+    scale = 1e9 if chapter else 1e6
     lines = [f'| target [m{unit}] | Kp [{g["kp"]}] | Ki [{g["ki"]}] | Kd [{g["kd"]}] | '
-             f'J initial [1e-9 {unit}^2] | J final [1e-9 {unit}^2] | improvement [%] | '
-             + ('criterion improvement [%] | ' if effort else '')
-             + ('chapter Kp / Ki / Kd | chapter J initial / final [1e-9] | '
+             f'J initial [{1 / scale:g} {unit}^2] | J final [{1 / scale:g} {unit}^2] | '
+             'improvement [%] |'
+             + (' criterion improvement [%] |' if effort else '')
+             + (' chapter Kp / Ki / Kd | chapter J initial / final [1e-9] | '
                 'chapter improvement [%] |' if chapter else ''),
              '|' + '---|' * (7 + effort + 3 * chapter)]
     for row in rows:
@@ -80,7 +83,7 @@ def table_markdown(rows, fit, effort_weight: float = 0.0, unit: str = 'm') -> st
         j1 = row.get('tracking_cost_j_final', row['cost_j_final'])
         criterion = f" {row['improvement_percent']:.1f} |" if effort else ''
         lines.append(f"| {row['target_m'] * 1e3:g} | {row['kp']:.1f} | {row['ki']:.1f} | "
-                     f"{row['kd']:.1f} | {j0 * 1e9:.4g} | {j1 * 1e9:.4g} | "
+                     f"{row['kd']:.1f} | {j0 * scale:.4g} | {j1 * scale:.4g} | "
                      f"{100.0 * (1.0 - j1 / j0):.1f} |{criterion}{theirs}")
     if effort:
         lines += ['', f'J is eq. 2.15\'s; IFT minimised J + lambda/(2N) sum u^2 with lambda '
