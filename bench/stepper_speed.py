@@ -35,16 +35,14 @@ from ipmc_control.stepper_sequence import program_from_settings  # noqa: E402
 from ipmc_control.studies.stepper_design import checked_base, grid, run_grid  # noqa: E402
 from ipmc_sim.devices.registry import device_from_settings  # noqa: E402
 from ipmc_sim.devices.stepper_motor import GRAM_FORCE_N  # noqa: E402
-from ipmc_sim.rig import PLANT_NODE_SETTINGS  # noqa: E402
+from ipmc_sim.rig import device_part  # noqa: E402
 
 CONFIG = REPO / 'config' / 'stepper_motor_4.yaml'
 PRELOAD = ('ipmc_control.studies.stepper_design', 'ipmc_sim.model.kernels:load_all')
 
 
 def motor_settings() -> dict:
-    plant = dict(section(load_document(CONFIG), 'plant_sim'))
-    for key in PLANT_NODE_SETTINGS:
-        plant.pop(key, None)
+    plant = device_part(section(load_document(CONFIG), 'plant_sim'))
     plant['parameters_file'] = str(REPO / plant['parameters_file'])
     return plant
 

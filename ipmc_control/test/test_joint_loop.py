@@ -7,9 +7,9 @@ import pytest
 
 from ipmc_control.closed_loop import loop_runner, run_loop
 from ipmc_control.pid import Gains, Pid, PidConfig
-from ipmc_control.tuning import Tuner, TuningSettings
 from ipmc_control.schedule import fit_log_schedule
 from ipmc_control.studies.sweep import table_markdown
+from ipmc_control.tuning import Tuner, TuningSettings
 from ipmc_sim.devices.registry import device_from_settings
 
 CONFIG = PidConfig(period_s=0.1, derivative_on='error', output_min_v=-3.0, output_max_v=3.0)

@@ -289,11 +289,16 @@ def beam_mode(s: dict, geometry: Geometry, params) -> BeamMode:
     return mode
 
 
-def rig_from_plant_section(section: dict, params=None) -> SimulatedRig:
-    """The rig of a parameter file's plant_sim section (the node's own clock and frame
-    settings are checked and set aside): what the device emulator and the studies run.
-    `params` as for rig_from_settings."""
+def device_part(section) -> dict:
+    """The device's settings of a parameter file's plant_sim section: the node's own clock
+    and frame settings (PLANT_NODE_SETTINGS) checked and set aside."""
     section = dict(section or {})
     node_only = {k: section.pop(k) for k in list(section) if k in PLANT_NODE_SETTINGS}
     check_settings(PLANT_NODE_SETTINGS, node_only, 'plant_sim')
-    return rig_from_settings(section, params)
+    return section
+
+
+def rig_from_plant_section(section: dict, params=None) -> SimulatedRig:
+    """The rig of a parameter file's plant_sim section (device_part): what the studies run.
+    `params` as for rig_from_settings."""
+    return rig_from_settings(device_part(section), params)

@@ -28,7 +28,7 @@ from ipmc_common.parallel import Workers
 from ipmc_common.parameter_files import load_document, section
 from ipmc_common.progress import Progress
 from ipmc_sim.devices.stepper_motor import GRAM_FORCE_N
-from ipmc_sim.rig import PLANT_NODE_SETTINGS
+from ipmc_sim.rig import device_part
 
 from ..studies.stepper_design import (
     checked_base,
@@ -45,13 +45,11 @@ PRELOAD = ('ipmc_control.studies.stepper_design', 'ipmc_sim.model.kernels:load_a
 
 def base_of(document) -> dict:
     """The motor's settings of a document's plant_sim section (device stepper_motor)."""
-    plant = dict(section(document, 'plant_sim') or {})
+    plant = device_part(section(document, 'plant_sim'))
     device = plant.pop('device', None)
     if device != 'stepper_motor':
         raise ConfigError(f"plant_sim 'device' must be stepper_motor for a stepper design "
                           f'study, got {device!r}')
-    for key in PLANT_NODE_SETTINGS:
-        plant.pop(key, None)
     return checked_base(plant)
 
 

@@ -8,9 +8,9 @@ from dataclasses import dataclass
 from typing import Callable, Dict, Mapping
 
 from ipmc_common.errors import ConfigError
-from ipmc_common.settings import Setting, check_settings
+from ipmc_common.settings import Setting
 
-from ..rig import PLANT_NODE_SETTINGS, RIG_SETTINGS, rig_from_settings
+from ..rig import RIG_SETTINGS, device_part, rig_from_settings
 from .device import Device
 from .first_order import FIRST_ORDER_SETTINGS, SHARED_SETTINGS, first_order_rig_from_settings
 from .rotary_joint import JOINT_SETTINGS, rotary_joint_from_settings
@@ -66,9 +66,6 @@ def device_settings(name=DEVICE_SETTING.default) -> Dict[str, Setting]:
 
 
 def device_from_plant_section(section: Mapping) -> Device:
-    """The device of a parameter file's plant_sim section (the node's own clock and frame
-    settings checked and set aside): what the device emulator runs."""
-    section = dict(section or {})
-    node_only = {k: section.pop(k) for k in list(section) if k in PLANT_NODE_SETTINGS}
-    check_settings(PLANT_NODE_SETTINGS, node_only, 'plant_sim')
-    return device_from_settings(section)
+    """The device of a parameter file's plant_sim section (rig.device_part): what the
+    device emulator runs."""
+    return device_from_settings(device_part(section))
