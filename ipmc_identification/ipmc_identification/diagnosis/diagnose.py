@@ -32,7 +32,7 @@ its finite-difference Jacobians. A fit takes the same path either way.
 from dataclasses import dataclass, field, replace
 import math
 import time
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -44,9 +44,11 @@ from ipmc_sim.model.parameters import MaterialParameters
 
 from ..calibration.fit import Calibration, Extension, calibrate, fit_statistics
 from ..calibration.predictions import RecordingModel, nrmse
+from .ambiguity import WEAK_Z, Comparison, held_blocks, rivals
 from .augmentations import LIBRARY, Augmentation
 from .nominal import NominalRun
 from .residual_tests import ChannelTest, Segment, test_channel
+from .suggestion import Suggestion, suggest
 
 BLOCK_S = 10.0
 SCORE_MIN = 25.0           # BIC units: far beyond "very strong" (10)
@@ -173,6 +175,17 @@ class Diagnosis:
     # 'initial'), its score with Table 2.2 held and refitted [BIC], its wall time [s] and
     # its model runs per calibration stage.
     refits: List[dict] = field(default_factory=list)
+    # Verdict `ambiguous`: the effects that explain the held-out data equally well, the
+    # best first (its comparison None), each with its comparison against the best
+    # (ambiguity.py), and each one's held-out NRMSE per channel.
+    ambiguous: List[Tuple[Candidate, Optional[Comparison]]] = field(default_factory=list)
+    ambiguous_nrmse_after: Dict[str, Dict[str, float]] = field(default_factory=dict)
+    # A kept effect with another that explains too, told apart by less than WEAK_Z
+    # standard errors: weakly decided.
+    weak_rivals: List[Tuple[Candidate, Comparison]] = field(default_factory=list)
+    # The recording that would decide (suggestion.py), for an ambiguous or weakly decided
+    # verdict; None otherwise.
+    suggestion: Optional[Suggestion] = None
 
 
 def voltage_that_drove(held_v: np.ndarray, index: np.ndarray, at_once: bool) -> np.ndarray:
@@ -444,7 +457,10 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         # 2.2, then ranked again: the nominal calibration may have absorbed part of an
         # effect, and held fixed it favours whichever candidate best mimics what is left
         # (a laser delay looks like a slow beam mode once the coupling has taken the lag).
-        leaders = [c for c in candidates if c.score > SCORE_MIN][:MAX_REFITS]
+        # One per effect: two forms of one effect refitted side by side (both electrode
+        # strain variants lead a strain-like loss alike) would leave the effect that the
+        # protocol confounds with it unfitted, and the verdict sure of the wrong one.
+        leaders = one_per_effect([c for c in candidates if c.score > SCORE_MIN])[:MAX_REFITS]
         diagnosis = Diagnosis('none', False, cal, noise, nominal, tests_before, {},
                               candidates, masks=train, models=models, runs=runs)
         for c in ('current_a', 'displacement_m', 'force_n'):
@@ -512,12 +528,32 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
             again = refitted_from(initial, hidden_candidates(candidates, tests_before),
                                   lambda refits: bool(refits) and only_noise_left(refits))
             _choose(diagnosis, _best_per_key(refitted + again), candidates)
+    if diagnosis.ambiguous:
+        contenders = [c for c, _ in diagnosis.ambiguous]
+    elif diagnosis.weak_rivals:
+        contenders = [diagnosis.chosen] + [c for c, _ in diagnosis.weak_rivals]
+    else:
+        contenders = []
+    if contenders:
+        progress.stage('the recording that would decide')
+        diagnosis.suggestion = suggest(contenders, models, offsets, cal.params, noise)
+        progress.done()
     if not diagnosis.mismatch_found and any(t.rms > NOISE_RATIO for t in tests_before.values()):
         diagnosis.verdict, diagnosis.mismatch_found = 'unexplained', True
     if diagnosis.chosen is None:
         diagnosis.tests_after = tests_before
         diagnosis.heldout_nrmse_after = dict(diagnosis.heldout_nrmse_before)
     return diagnosis
+
+
+def one_per_effect(candidates: Sequence[Candidate]) -> List[Candidate]:
+    """The first of `candidates` of each effect name, in their order."""
+    seen, out = set(), []
+    for c in candidates:
+        if c.augmentation.name not in seen:
+            seen.add(c.augmentation.name)
+            out.append(c)
+    return out
 
 
 def hidden_candidates(candidates: Sequence[Candidate],
@@ -549,25 +585,53 @@ def _best_per_key(refits: List[Candidate]) -> List[Candidate]:
 
 def _choose(diagnosis: Diagnosis, refitted: List[Candidate], candidates) -> bool:
     """Rank the refitted candidates first (then the others, by their held scores) and keep
-    the best when it is significant and explains the residual of every channel it changes."""
+    the best when it is significant and explains the residual of every channel it changes;
+    `ambiguous` instead when another effect explains the held-out data as well
+    (ambiguity.py)."""
     refitted = sorted(refitted, key=lambda c: -c.score)
     keys = {c.augmentation.key for c in refitted}
     diagnosis.candidates = refitted + [c for c in candidates if c.augmentation.key not in keys]
     held = {m.name: ~diagnosis.masks[m.name] for m in diagnosis.models}
+
+    def tests_of(candidate):
+        return _tests(diagnosis.models, diagnosis.runs, candidate.predictions, held,
+                      diagnosis.noise)
+
+    def explains(candidate, tests_after=None):
+        tests_after = tests_after if tests_after is not None else tests_of(candidate)
+        return candidate.score > SCORE_MIN and all(
+            _explained(diagnosis.tests_before[c].rms, tests_after[c].rms)
+            for c in candidate.augmentation.channels if c in tests_after)
+
     for best in refitted[:1]:
-        tests_after = _tests(diagnosis.models, diagnosis.runs, best.predictions, held,
-                             diagnosis.noise)
-        explained = all(_explained(diagnosis.tests_before[c].rms, tests_after[c].rms)
-                        for c in best.augmentation.channels if c in tests_after)
-        if best.score > SCORE_MIN and explained:
-            diagnosis.verdict, diagnosis.mismatch_found = best.augmentation.name, True
-            diagnosis.chosen, diagnosis.tests_after = best, tests_after
-            diagnosis.closest, diagnosis.closest_tests = None, {}
-            for c in diagnosis.heldout_nrmse_before:
-                diagnosis.heldout_nrmse_after[c] = _channel_nrmse(
-                    diagnosis.models, best.predictions, held, c)
+        tests_after = tests_of(best)
+        if not explains(best, tests_after):
+            diagnosis.closest, diagnosis.closest_tests = best, tests_after
+            return False
+        diagnosis.closest, diagnosis.closest_tests = None, {}
+        n_held = sum(int(np.sum(held[m.name] & np.isfinite(y))) for m in diagnosis.models
+                     for y in m.measured.values())
+        others = rivals(best, diagnosis.candidates[1:], explains, diagnosis.models,
+                        held_blocks(diagnosis.models, held), diagnosis.noise,
+                        math.log(max(n_held, 2)))
+        equal = [(c, cmp) for c, cmp in others if not cmp.told_apart]
+        diagnosis.weak_rivals = [(c, cmp) for c, cmp in others
+                                 if cmp.told_apart and cmp.z < WEAK_Z]
+        diagnosis.mismatch_found = True
+        if equal:
+            diagnosis.verdict = 'ambiguous'
+            diagnosis.ambiguous = [(best, None)] + equal
+            for c, _ in diagnosis.ambiguous:
+                diagnosis.ambiguous_nrmse_after[c.augmentation.key] = {
+                    ch: _channel_nrmse(diagnosis.models, c.predictions, held, ch)
+                    for ch in diagnosis.heldout_nrmse_before}
             return True
-        diagnosis.closest, diagnosis.closest_tests = best, tests_after
+        diagnosis.verdict, diagnosis.chosen, diagnosis.tests_after = \
+            best.augmentation.name, best, tests_after
+        for c in diagnosis.heldout_nrmse_before:
+            diagnosis.heldout_nrmse_after[c] = _channel_nrmse(
+                diagnosis.models, best.predictions, held, c)
+        return True
     return False
 
 

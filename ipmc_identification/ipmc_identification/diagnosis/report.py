@@ -8,6 +8,7 @@ import yaml
 from ipmc_sim.model.parameters import parameters_to_mapping
 
 from ..calibration.report import json_number
+from .ambiguity import AMBIGUITY_Z
 from .diagnose import Candidate, Diagnosis, why_not_kept
 from .residual_tests import window_list
 
@@ -44,11 +45,33 @@ def effect_entry(d: Diagnosis, c: Candidate, chosen: bool) -> dict:
             'heldout_nrmse_after': (d.heldout_nrmse_after if chosen else None)}
 
 
+def ambiguous_entries(d: Diagnosis) -> list:
+    """Verdict `ambiguous`: the effects that explain the held-out data equally well, the
+    best first, each with its parameters, its held-out NRMSE per channel and how far below
+    the best it scores (`delta_score` [BIC], its `std_error` and `z`; null for the best)."""
+    out = []
+    for c, comparison in d.ambiguous:
+        aug = c.augmentation
+        out.append({
+            'name': aug.name, 'variant': aug.variant, 'score': json_number(c.score),
+            'parameters': {name: {'value': float(v), 'std_error': json_number(s)}
+                           for name, v, s in zip(aug.parameters, c.values, c.std_error)},
+            'heldout_nrmse_after': d.ambiguous_nrmse_after.get(aug.key, {}),
+            'delta_score': None if comparison is None else json_number(comparison.delta),
+            'std_error': None if comparison is None else json_number(comparison.std_error),
+            'z': None if comparison is None else json_number(comparison.z),
+            'blocks': None if comparison is None else comparison.blocks})
+    return out
+
+
 def diagnosis_document(d: Diagnosis, model_file: str) -> dict:
     chosen = d.chosen
+    first = [c for c, _ in d.ambiguous]
     effects = ([effect_entry(d, chosen, True)] if chosen else []) + \
+        [effect_entry(d, c, False) for c in first] + \
         [effect_entry(d, c, False) for c in d.candidates
-         if chosen is None or c.augmentation.key != chosen.augmentation.key]
+         if (chosen is None or c.augmentation.key != chosen.augmentation.key)
+         and all(c.augmentation.key != f.augmentation.key for f in first)]
     cal = d.calibration
     return {
         'format': FORMAT,
@@ -64,6 +87,15 @@ def diagnosis_document(d: Diagnosis, model_file: str) -> dict:
         'noise': {f'{name}/{c}': json_number(v) for (name, c), v in d.noise.items()},
         'model_file': model_file,
         'closest': _closest(d),
+        'candidates': ambiguous_entries(d),
+        'suggested_recording': (dict(d.suggestion.as_dict(),
+                                     experiment_file='suggested_recording.yaml',
+                                     plan_file='suggested_recording.md')
+                                if d.suggestion is not None else None),
+        'ambiguity': {'z': AMBIGUITY_Z, 'rule': 'another effect is as good an explanation '
+                      'when it is significant, explains every channel it changes, and its '
+                      'BIC score is below the best one\'s by at most z standard errors of '
+                      'the difference, estimated from the held-out blocks'},
         'refits': [{'name': r['key'], 'start': r['start'],
                     'held_score': json_number(r['held_score']),
                     'score': json_number(r['score']), 'wall_s': round(r['wall_s'], 3),
@@ -197,7 +229,18 @@ def _fmt(x) -> str:
 def report_markdown(d: Diagnosis, document: dict, pictures: Dict[str, str]) -> str:
     lines = ['# Diagnosis', '', f"Verdict: **{d.verdict}** (mismatch found: "
              f"{'yes' if d.mismatch_found else 'no'}).", '']
-    if d.chosen is not None:
+    if d.ambiguous:
+        lines += ['These effects explain the held-out data equally well (within '
+                  f'{AMBIGUITY_Z:g} standard errors of the score difference); the '
+                  'recordings cannot tell them apart, and none is picked:', '',
+                  '| effect | score (BIC) | below the best [BIC] | std error | parameters |',
+                  '|---|---|---|---|---|']
+        for e in document['candidates']:
+            values = ', '.join(f"{k} {v['value']:.4g}" for k, v in e['parameters'].items())
+            lines.append(f"| {e['name']}{' / ' + e['variant'] if e['variant'] else ''} | "
+                         f"{e['score']:.4g} | {_fmt(e['delta_score'])} | "
+                         f"{_fmt(e['std_error'])} | {values} |")
+    elif d.chosen is not None:
         e = document['effects'][0]
         lines += [f"{e['description'].capitalize()}. Evidence: {e['evidence']}.", '',
                   f"Signature predicted: {e['signature']}.", '', '| parameter | value | '
@@ -259,6 +302,55 @@ def augmentation_entry(chosen) -> dict:
     return entry
 
 
+def suggested_experiment(d: Diagnosis) -> str:
+    """The suggested recording as an experiment file of `simulate` (ipmc_sim), on this
+    folder's model.yaml: the strip of the session, the plan's input and rate."""
+    plan = d.suggestion.plan
+    setup = next(m for m in d.models if m.recording.info.geometry is not None).recording.info
+    g = setup.geometry
+    v = plan.voltage
+    signal = ({'kind': 'sine', 'amplitude_v': v['amplitude_v'],
+               'frequency_hz': v['frequency_hz']} if v['kind'] == 'sine' else
+              {'kind': 'stairs', 'levels_v': list(v['levels_v']),
+               'step_duration_s': v['hold_s']})
+    top = {'parameters_file': 'model.yaml',
+           'geometry': {'length_total_m': g.length_total_m,
+                        'length_clamped_m': g.length_clamped_m,
+                        'width_m': g.width_m, 'thickness_m': g.thickness_m},
+           'duration_s': float(plan.voltage_v().size / plan.sample_rate_hz),
+           'output_rate_hz': plan.sample_rate_hz, 'input': signal,
+           'blocked_force': plan.condition == 'blocked'}
+    if plan.condition == 'free' and setup.laser_position_m:
+        top['laser'] = {'position_m': setup.laser_position_m}
+    head = (f'# The recording that would decide the diagnosis ({d.verdict}): '
+            f'{plan.words()}, made {plan.start_after_s:g} s of operation after the start of '
+            'the session.\n# Simulate: ros2_ws/run.sh ipmc_sim simulate --config THIS --out '
+            'DIR; on the rig, suggested_recording.md.\n')
+    return head + yaml.safe_dump({'simulate': {'ros__parameters': top}}, sort_keys=False)
+
+
+def suggested_plan(d: Diagnosis) -> str:
+    """The suggested recording as a plan a lab user follows by hand."""
+    s = d.suggestion
+    plan = s.plan
+    lines = ['# The recording that would decide', '',
+             f'Verdict: **{d.verdict}**. {s.reason[0].upper() + s.reason[1:]}.', '',
+             f'1. Set up the {plan.condition} strip'
+             + (' against the force cell at its tip.' if plan.condition == 'blocked'
+                else ' with the laser where the session had it.'),
+             f'2. Start {plan.start_after_s:g} s of operation after the first recording of the '
+             'session started (the strip kept as it was between recordings).',
+             f'3. Record {plan.words()}: the voltage at the strip, the current and the '
+             + ('force.' if plan.condition == 'blocked' else 'laser reading.'),
+             '4. Run diagnose again with every recording of the session and this one.', '',
+             '| candidates | predicted chi-square of the difference | RMS difference per '
+             'channel [noise units] |', '|---|---|---|']
+    for pair, sep in s.separation.items():
+        rms = ', '.join(f'{c} {v:.3g}' for c, v in sep['rms_difference_noise'].items())
+        lines.append(f"| {pair} | {sep['chi2_difference']:.4g} | {rms} |")
+    return '\n'.join(lines) + '\n'
+
+
 def write_diagnosis(d: Diagnosis, out) -> dict:
     """Every file into `out` (an ipmc_sim.report.OutputFolder)."""
     pictures = {}
@@ -277,6 +369,9 @@ def write_diagnosis(d: Diagnosis, out) -> dict:
     model['augmentations'] = [augmentation_entry(d.chosen)] if d.chosen is not None else []
     out.write_text('model.yaml', yaml.safe_dump(model, sort_keys=False))
     document = diagnosis_document(d, 'model.yaml')
+    if d.suggestion is not None:
+        out.write_text('suggested_recording.yaml', suggested_experiment(d))
+        out.write_text('suggested_recording.md', suggested_plan(d))
     out.write_json('diagnosis.json', document)
     out.write_text('report.md', report_markdown(d, document, pictures))
     return document
