@@ -78,6 +78,10 @@ def _main(argv) -> int:
     if result.chosen is not None:
         values = result.chosen.augmentation.parameters_of(result.chosen.values)
         found = ' (' + ', '.join(f'{k} {v:.4g}' for k, v in values.items()) + ')'
+    elif result.ambiguous:
+        found = ' (' + ' or '.join(c.augmentation.key for c, _ in result.ambiguous) + ')'
+    if result.suggestion is not None:
+        found += f'; the recording that would decide: {result.suggestion.plan.words()}'
     print(f'diagnose: verdict {result.verdict}{found} -> {out.path / "report.md"}')
     return 0
 
