@@ -46,6 +46,7 @@ from ..calibration.fit import Calibration, Extension, calibrate, fit_statistics
 from ..calibration.predictions import RecordingModel, nrmse
 from .ambiguity import WEAK_Z, Comparison, held_blocks, rivals
 from .augmentations import LIBRARY, Augmentation
+from .discrepancy import discrepancies
 from .nominal import NominalRun
 from .residual_tests import ChannelTest, Segment, test_channel
 from .suggestion import Suggestion, suggest
@@ -186,6 +187,9 @@ class Diagnosis:
     # The recording that would decide (suggestion.py), for an ambiguous or weakly decided
     # verdict; None otherwise.
     suggestion: Optional[Suggestion] = None
+    # Verdict `unexplained`: per channel the discrepancy term found from the data
+    # (discrepancy.py), as_dict; empty otherwise.
+    discrepancy: Dict[str, dict] = field(default_factory=dict)
 
 
 def voltage_that_drove(held_v: np.ndarray, index: np.ndarray, at_once: bool) -> np.ndarray:
@@ -540,6 +544,10 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         progress.done()
     if not diagnosis.mismatch_found and any(t.rms > NOISE_RATIO for t in tests_before.values()):
         diagnosis.verdict, diagnosis.mismatch_found = 'unexplained', True
+        diagnosis.discrepancy = discrepancies(
+            models, runs, nominal, train, held, noise, lambda m, run, c: voltage_that_drove(
+                run.voltage_v, run.index,
+                c == 'current_a' and m.recording.info.current_sampled == 'after_switch'))
     if diagnosis.chosen is None:
         diagnosis.tests_after = tests_before
         diagnosis.heldout_nrmse_after = dict(diagnosis.heldout_nrmse_before)

@@ -88,6 +88,7 @@ def diagnosis_document(d: Diagnosis, model_file: str) -> dict:
         'model_file': model_file,
         'closest': _closest(d),
         'candidates': ambiguous_entries(d),
+        'discrepancy': d.discrepancy or None,
         'suggested_recording': (dict(d.suggestion.as_dict(),
                                      experiment_file='suggested_recording.yaml',
                                      plan_file='suggested_recording.md')
@@ -261,6 +262,15 @@ def report_markdown(d: Diagnosis, document: dict, pictures: Dict[str, str]) -> s
         lines += [f"| {c} | {r['rms_before']:.3g} | {r['rms_after']:.3g} | "
                   f"{'yes' if r['passes_after'] else 'no'} | "
                   f"{'yes' if r['explained'] else 'no'} |" for c, r in why['channels'].items()]
+    if d.discrepancy:
+        lines += ['', '## Beyond the library: a term found from the data', '',
+                  'No form of the library explains the residual. Per channel, the terms of '
+                  'the measured and simulated signals that lower its held-out chi-square by '
+                  'more than a coefficient costs (forward selection, at most three):', '',
+                  '| channel | what it is | held-out RMS before | after [noise units] |',
+                  '|---|---|---|---|']
+        lines += [f"| {c} | {e['words'] or 'nothing found'} | {e['heldout_rms_before']:.3g} | "
+                  f"{e['heldout_rms_after']:.3g} |" for c, e in d.discrepancy.items()]
     lines += ['', '## Held-out NRMSE per channel', '', '| channel | nominal | after |',
               '|---|---|---|']
     for c, v in d.heldout_nrmse_before.items():
