@@ -19,7 +19,7 @@ def session():
 
 
 @pytest.mark.parametrize('made_by, words, name', [
-    (lambda t, v, y: -200.0 * y * np.abs(y),          # 4% at the largest reading
+    (lambda t, v, y: -200.0 * y * np.abs(y),          # 7% at the largest reading
      'a static compression of the displacement reading, growing with its size', 'y_abs_y'),
     (lambda t, v, y: 0.2e-6 * t,
      'an additive drift of the displacement reading, unrelated to the voltage', 'time'),
