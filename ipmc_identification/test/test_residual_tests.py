@@ -2,6 +2,7 @@
 of structure is caught by the test meant for it, and a closed loop's reaction to its own
 reading is not taken for a model error."""
 import numpy as np
+import pytest
 
 from ipmc_identification.diagnosis import residual_tests
 from ipmc_identification.diagnosis.diagnose import voltage_that_drove
@@ -73,3 +74,22 @@ def test_a_closed_loops_answer_to_its_own_reading_is_not_structure():
     assert drove[0] == 0.0 and np.array_equal(drove[1:], held[:-1])    # from rest
     before = residual_tests_of(_segments([e], [drove]), 1.0)
     assert before.passes
+
+
+@pytest.mark.parametrize('rate_hz', [50.0, 1000.0])
+def test_a_mismatch_brief_after_each_step_is_found_where_the_whole_rms_misses_it(rate_hz):
+    """A residual of 3 noise RMS for 0.2 s after each voltage change (a lag of a few
+    samples, a mode ringing), noise elsewhere: the whole RMS stays within 1.3 noise RMS,
+    the test after the changes fails; plain noise passes it, at 50 Hz and at 1 kHz."""
+    from ipmc_identification.diagnosis.residual_tests import TRANSIENT_S
+    rng = np.random.default_rng(4)
+    t = np.arange(int(40 * rate_hz)) / rate_hz
+    v = np.where((t // 5) % 2 == 0, 2.0, -2.0)
+    since = t % 5
+    noise = rng.normal(0, 1.0, t.size)
+    brief = noise + np.where(since < 0.2, 3.0 * np.sign(v), 0.0)
+    for residual, quiet in ((noise, True), (brief, False)):
+        test = residual_tests_of([Segment(t, residual, v)], 1.0)
+        assert test.transient_quiet is quiet
+        assert test.transient_samples == 7 * int(round(TRANSIENT_S * rate_hz))
+    assert np.sqrt(np.mean(brief ** 2)) < 1.3

@@ -518,7 +518,7 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
             # a later refit could then win only by what the noise holds.
             best = max(fits, key=lambda c: c.score)
             return best.score > SCORE_MIN and all(
-                t.rms <= NOISE_RATIO
+                is_noise(t)
                 for t in _tests(models, runs, best.predictions, held, noise).values())
         refitted = better_of(leaders, refitted_from(
             cal.params, leaders, lambda refits: len(refits) >= ALWAYS_REFITTED
@@ -542,7 +542,7 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         progress.stage('the recording that would decide')
         diagnosis.suggestion = suggest(contenders, models, offsets, cal.params, noise)
         progress.done()
-    if not diagnosis.mismatch_found and any(t.rms > NOISE_RATIO for t in tests_before.values()):
+    if not diagnosis.mismatch_found and not all(map(is_noise, tests_before.values())):
         diagnosis.verdict, diagnosis.mismatch_found = 'unexplained', True
         diagnosis.discrepancy = discrepancies(
             models, runs, nominal, train, held, noise, lambda m, run, c: voltage_that_drove(
@@ -572,7 +572,7 @@ def hidden_candidates(candidates: Sequence[Candidate],
     recorded and is noise. Their held scores say little (what the calibration took, it took
     whole: a dead band's is the lowest of all), so those that change more of the failing
     channels go first, in the order of `candidates` among equals."""
-    failing = {c for c, t in tests_before.items() if t.rms > NOISE_RATIO}
+    failing = {c for c, t in tests_before.items() if not is_noise(t)}
     passing = set(tests_before) - failing
     hidden = [replace(c, values=np.array(c.augmentation.initial, float))
               for c in candidates if c.augmentation.absorbed
@@ -608,7 +608,7 @@ def _choose(diagnosis: Diagnosis, refitted: List[Candidate], candidates) -> bool
     def explains(candidate, tests_after=None):
         tests_after = tests_after if tests_after is not None else tests_of(candidate)
         return candidate.score > SCORE_MIN and all(
-            _explained(diagnosis.tests_before[c].rms, tests_after[c].rms)
+            channel_explained(diagnosis.tests_before[c], tests_after[c])
             for c in candidate.augmentation.channels if c in tests_after)
 
     for best in refitted[:1]:
@@ -654,7 +654,7 @@ def why_not_kept(diagnosis: Diagnosis) -> Dict[str, object]:
             before, after = diagnosis.tests_before[c], diagnosis.closest_tests[c]
             channels[c] = {'rms_before': before.rms, 'rms_after': after.rms,
                            'passes_after': after.passes,
-                           'explained': _explained(before.rms, after.rms)}
+                           'explained': channel_explained(before, after)}
     return {'significant': best.score > SCORE_MIN, 'score_min': SCORE_MIN,
             'noise_ratio': NOISE_RATIO, 'excess_left': EXCESS_LEFT, 'channels': channels}
 
@@ -665,6 +665,19 @@ def better_of(held_fits, refits):
     held fit but can wander off (a drying rate run to its bound), and should not hide the
     name the held fit had found."""
     return [r if r.score >= h.score else h for h, r in zip(held_fits, refits)]
+
+
+def is_noise(test: ChannelTest) -> bool:
+    """A channel's held-out residual is noise: its RMS within NOISE_RATIO of the noise, and
+    the residual after the input changes quiet (residual_tests.transient_test)."""
+    return test.rms <= NOISE_RATIO and test.transient_quiet
+
+
+def channel_explained(before: ChannelTest, after: ChannelTest) -> bool:
+    """A candidate explains a channel's residual: over the whole held-out data and in the
+    windows after the input changes alike (_explained of each RMS)."""
+    transient = after.transient_quiet or _explained(before.transient_rms, after.transient_rms)
+    return _explained(before.rms, after.rms) and transient
 
 
 def _explained(rms_before: float, rms_after: float) -> bool:

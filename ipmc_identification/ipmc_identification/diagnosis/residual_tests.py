@@ -6,7 +6,11 @@ model that used the input well leaves nothing correlated with it), each with a
 portmanteau statistic (Ljung-Box) against its chi-square bound; then where: the residual's
 mean per operating regime (voltage sign and level, time since the start of operation,
 deflection size, current level) with its t statistic, and the time windows where the
-residual's RMS stands out from the noise.
+residual's RMS stands out from the noise. And where the evidence is brief: the residual in
+the TRANSIENT_S after each change of the input voltage, on its own (a beam mode or a
+sensor lag rings for a fraction of a second after each step, invisible in the RMS of a
+whole recording), its sum of squares in noise units against the chi-square bound of its
+sample count at CONFIDENCE.
 
 Residuals come in segments (the held-out blocks of each recording): lags never cross a
 segment's end.
@@ -22,6 +26,8 @@ MAX_LAG = 20
 CONFIDENCE = 0.999          # of the portmanteau tests: a false alarm once in 1000 channels
 T_LIMIT = 4.0               # |t| of a regime's mean residual that counts as structure
 WINDOW_RMS = 3.0            # a window whose RMS is this many noise RMS is located
+TRANSIENT_S = 0.5           # after each input change: where a mode or a lag shows [s]
+TRANSIENT_MIN = 3           # samples after a change, at least (a 50 Hz lab's 0.5 s is 25)
 
 
 @dataclass(frozen=True)
@@ -50,6 +56,14 @@ class ChannelTest:
     cross_box_limit: float
     regimes: Dict[str, List[dict]]       # regime -> [{bin, samples, mean, t}]
     windows: List[Tuple[str, float, float]]   # (recording, start, end [s]) located
+    transient_samples: int = 0           # samples within TRANSIENT_S after an input change
+    transient_rms: float = math.nan      # the residual's RMS there [noise units]
+    transient_limit: float = math.nan    # its largest RMS as noise, at CONFIDENCE
+
+    @property
+    def transient_quiet(self) -> bool:
+        """The residual after the input changes is noise (True where there is none)."""
+        return not self.transient_samples or self.transient_rms <= self.transient_limit
 
     @property
     def white(self) -> bool:
@@ -66,7 +80,8 @@ class ChannelTest:
 
     @property
     def passes(self) -> bool:
-        return self.white and self.uncorrelated_with_input and not self.structured_regimes
+        return (self.white and self.uncorrelated_with_input and not self.structured_regimes
+                and self.transient_quiet)
 
     def as_dict(self) -> dict:
         clean = (lambda x: None if not math.isfinite(x) else round(float(x), 6))
@@ -80,7 +95,11 @@ class ChannelTest:
                 'cross_correlation': [clean(x) for x in self.cross_correlation],
                 'structured_regimes': self.structured_regimes,
                 'regimes': self.regimes,
-                'windows': window_list(self.windows)}
+                'windows': window_list(self.windows),
+                'transient': {'samples': self.transient_samples,
+                              'rms': clean(self.transient_rms),
+                              'limit': clean(self.transient_limit),
+                              'quiet': self.transient_quiet}}
 
 
 def window_list(windows) -> List[dict]:
@@ -160,6 +179,33 @@ def _windows(segments: Sequence[Segment], noise_rms: float, window_s: float):
     return found
 
 
+def after_changes(segments: Sequence[Segment]) -> np.ndarray:
+    """The residual [noise units if the segments are] within TRANSIENT_S (at least
+    TRANSIENT_MIN samples) after each change of the input voltage, pooled."""
+    parts = []
+    for s in segments:
+        if s.time_s.size < 2:
+            continue
+        period = float(np.median(np.diff(s.time_s)))
+        width = max(TRANSIENT_MIN, int(round(TRANSIENT_S / period)))
+        inside = np.zeros(s.time_s.size, bool)
+        for k in np.flatnonzero(np.abs(np.diff(s.input_v)) > 1e-6) + 1:
+            inside[k:k + width] = True
+        parts.append(s.residual[inside])
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
+def transient_test(segments: Sequence[Segment], noise_rms: float) -> Tuple[int, float, float]:
+    """(samples after an input change, their residual's RMS and its bound as noise, both
+    in noise units): the bound sqrt(chi2_n(CONFIDENCE) / n)."""
+    r = after_changes(segments)
+    r = r[np.isfinite(r)]
+    if not r.size or noise_rms <= 0:
+        return 0, math.nan, math.nan
+    return (r.size, float(np.sqrt(np.mean(r ** 2))) / noise_rms,
+            float(math.sqrt(chdtri(r.size, 1.0 - CONFIDENCE) / r.size)))
+
+
 def test_channel(segments: Sequence[Segment], noise_rms: float, max_lag: int = MAX_LAG,
                  window_s: float = 2.0) -> ChannelTest:
     """Every test on the held-out residual of one channel. `noise_rms`: what the residual
@@ -176,4 +222,6 @@ def test_channel(segments: Sequence[Segment], noise_rms: float, max_lag: int = M
                        cross_correlation=list(map(float, cross)), bound=z / math.sqrt(n),
                        ljung_box=ljung, ljung_box_limit=limit_auto, cross_box=cross_box,
                        cross_box_limit=limit_cross, regimes=_regimes(segments, noise_rms),
-                       windows=_windows(segments, noise_rms, window_s))
+                       windows=_windows(segments, noise_rms, window_s),
+                       **dict(zip(('transient_samples', 'transient_rms', 'transient_limit'),
+                                  transient_test(segments, noise_rms))))
