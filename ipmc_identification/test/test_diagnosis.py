@@ -148,7 +148,8 @@ def test_the_second_round_takes_first_what_changes_every_failing_channel():
         key=lambda c: -c.score)
 
     def order(**rms):
-        tests = {channel: SimpleNamespace(rms=value) for channel, value in rms.items()}
+        tests = {channel: SimpleNamespace(rms=value, transient_quiet=True)
+                 for channel, value in rms.items()}
         return [c.augmentation.key for c in hidden_candidates(candidates, tests)]
 
     # Every channel fails: the band first (it changes all three), then those changing the

@@ -68,6 +68,7 @@ ALWAYS_REFITTED = 2
 # few hundred; one with an effect the model lacks wanders up to calibrate's 2000 (76 s of a
 # 108 s case with an electrolysis current) for a fit the refit redoes anyway.
 STAGE_EVALUATIONS = 800
+RESTARTS = 6               # more starts of a held fit that ended worse than no effect
 
 
 def noise_rms(values: np.ndarray, predicted: Optional[np.ndarray] = None) -> float:
@@ -150,6 +151,9 @@ class Candidate:
     predictions: Dict[str, Dict[str, np.ndarray]] = field(default_factory=dict)
     params: MaterialParameters = None          # Table 2.2 refitted with it (refit_with)
     evaluations: List[int] = field(default_factory=list)   # a refit's, per stage
+    # False: its fit with Table 2.2 held ended worse than the nominal model on the training
+    # blocks after RESTARTS more starts: the fit failed, which says nothing of the effect.
+    converged: bool = True
 
 
 @dataclass
@@ -311,6 +315,13 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
         r = np.concatenate(parts) if parts else np.zeros(0)
         return np.where(np.isfinite(r), r, 1e3)
 
+    def residuals_nominal():
+        parts = [(m.measured[c] - nominal[m.name][c])[train[m.name]] / noise[m.name, c]
+                 for m, _ in targets for c in aug.channels if c in m.measured]
+        r = np.concatenate(parts) if parts else np.zeros(0)
+        return r[np.isfinite(r)]
+
+    converged = True
     n_train = int(sum(np.sum(train[m.name] & np.isfinite(m.measured[c]))
                       for m, _ in targets for c in aug.channels if c in m.measured))
     if aug.held_fit:
@@ -319,12 +330,19 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
         best = None
         # A few starts across each parameter's range: these models are not convex in them.
         starts = [x0] + [low + (high - low) * f for f in (0.25, 0.5, 0.75)]
-        for start in starts:
+        # Ending worse than the nominal model, on data it could match, is the fit's
+        # failure (a local minimum): more starts, spread over the box, before saying so.
+        nominal_cost = 0.5 * float(np.sum(residuals_nominal() ** 2))
+        more = np.random.default_rng(0).uniform(size=(RESTARTS, x0.size))
+        for k, start in enumerate(starts + [low + (high - low) * f for f in more]):
+            if k >= len(starts) and best.cost <= nominal_cost:
+                break
             start = np.clip(start, low + 1e-9 * (high - low), high - 1e-9 * (high - low))
             fit = least_squares(residuals, start, bounds=(low, high), method='trf',
                                 max_nfev=60)
             if best is None or fit.cost < best.cost:
                 best = fit
+        converged = bool(best.cost <= nominal_cost * (1.0 + 1e-9))
         values = _from_x(aug, best.x)
         std = _physical_std(aug, values, fit_statistics(best.jac, best.fun)[0])
         predicted, chi2_train = predictions_at(values), float(2 * best.cost)
@@ -341,7 +359,8 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
     before = _chi2(models, nominal, held, noise)
     after = _chi2(models, predicted, held, noise)
     return Candidate(aug, values, std, chi2_train, after,
-                     before - after - k * math.log(max(n_held, 2)), predicted)
+                     before - after - k * math.log(max(n_held, 2)), predicted,
+                     converged=converged)
 
 
 def _fit_job(aug: Augmentation, models, params, offsets, train, held, noise) -> Candidate:

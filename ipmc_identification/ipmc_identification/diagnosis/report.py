@@ -40,7 +40,7 @@ def effect_entry(d: Diagnosis, c: Candidate, chosen: bool) -> dict:
             'evidence': _evidence(d, c), 'where': _where(d, c),
             'parameters': {name: {'value': float(v), 'std_error': json_number(s)}
                            for name, v, s in zip(aug.parameters, c.values, c.std_error)},
-            'score': json_number(c.score), 'chosen': chosen,
+            'score': json_number(c.score), 'chosen': chosen, 'converged': c.converged,
             'heldout_nrmse_before': d.heldout_nrmse_before,
             'heldout_nrmse_after': (d.heldout_nrmse_after if chosen else None)}
 
@@ -289,6 +289,9 @@ def report_markdown(d: Diagnosis, document: dict, pictures: Dict[str, str]) -> s
         values = ', '.join(f'{n} {v:.4g}' for n, v in zip(c.augmentation.parameters,
                                                           c.values))
         how = 'Table 2.2 refitted' if c.params is not None else 'Table 2.2 held'
+        if not c.converged:
+            how += (' (did not converge: it ended worse than no effect, which says nothing '
+                    'of the effect)')
         lines.append(f'| {c.augmentation.key} | {how} | {c.score:.4g} | {values} |')
     if d.refits:
         lines += ['', '## Refits with Table 2.2', '',

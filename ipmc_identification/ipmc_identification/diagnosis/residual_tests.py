@@ -63,7 +63,7 @@ class ChannelTest:
     @property
     def transient_quiet(self) -> bool:
         """The residual after the input changes is noise (True where there is none)."""
-        return not self.transient_samples or self.transient_rms <= self.transient_limit
+        return bool(not self.transient_samples or self.transient_rms <= self.transient_limit)
 
     @property
     def white(self) -> bool:
@@ -202,7 +202,7 @@ def transient_test(segments: Sequence[Segment], noise_rms: float) -> Tuple[int, 
     r = r[np.isfinite(r)]
     if not r.size or noise_rms <= 0:
         return 0, math.nan, math.nan
-    return (r.size, float(np.sqrt(np.mean(r ** 2))) / noise_rms,
+    return (int(r.size), float(np.sqrt(np.mean(r ** 2)) / noise_rms),
             float(math.sqrt(chdtri(r.size, 1.0 - CONFIDENCE) / r.size)))
 
 
