@@ -44,7 +44,8 @@ CASES = {   # library key -> parameter values
     'electrolysis_current/linear above its onset': (0.01, 1.5),
     'electrolysis_current/Tafel kinetics behind a resistance': (0.05, 0.12, 1e-4),
     'beam_inertia': (0.8, 0.3),
-    'sensor_delay': (0.25,),
+    'sensor_delay/transport delay': (0.25,),
+    'sensor_delay/first-order lag': (0.25,),
     'driver_current_limit': (0.2,),     # the stair's steps draw up to 0.5 A
     'driver_dead_band': (0.4, 0.1),     # width, knee [V]
 }
@@ -237,7 +238,7 @@ def test_a_model_file_drives_the_rig_and_only_the_rig(params, tmp_path):
     ([{'name': 'sensor_delay', 'parameters': {'delay_s': -0.1}}],
      r"augmentations\[0\].parameters.delay_s must be in \[0, 10\], got -0.1"),
     ([{'name': 'sensor_delay', 'parameters': {'delay': 0.1}}],
-     r"augmentations\[0\].parameters: sensor_delay takes exactly \['delay_s'\]"),
+     r"augmentations\[0\].parameters: sensor_delay takes exactly \['delay_s', 'lag_s'\]"),
     ([{'name': 'sensor_delay', 'parameters': {'delay_s': 0.1}}] * 2,
      r"\['sensor_delay'\] given more than once"),
     ({'name': 'sensor_delay'}, "'augmentations' must be a list"),

@@ -124,7 +124,8 @@ class SimulatedRig:
         # merges the settings' and the augmentations'); else the augmentations' alone
         # (none: the chapter's quasi-static reading).
         self.path = path or ReadingPath(self.augmentations.beam_mode or BeamMode(),
-                                        self.augmentations.sensor_delay_s, 0.0,
+                                        self.augmentations.sensor_delay_s,
+                                        self.augmentations.sensor_lag_s,
                                         self.sample_period_s)
         self.mechanism = mechanism
         self.sequence = 0
@@ -270,7 +271,14 @@ def rig_from_settings(settings: dict, params=None, mechanism=None) -> SimulatedR
             raise ConfigError(f"{s['parameters_file']}: its sensor_delay augmentation and "
                               "'sensor_delay_s' both set the laser delay: keep one")
         delay = extra.sensor_delay_s
-    return SimulatedRig(plant, period, ReadingPath(mode, delay, s['sensor_filter_s'], period),
+    lag = s['sensor_filter_s']
+    if extra.sensor_lag_s > 0:
+        if lag > 0:
+            raise ConfigError(f"{s['parameters_file']}: its sensor_delay augmentation (a "
+                              "first-order lag) and 'sensor_filter_s' both filter the laser: "
+                              'keep one')
+        lag = extra.sensor_lag_s
+    return SimulatedRig(plant, period, ReadingPath(mode, delay, lag, period),
                         extra, s['dead_band_v'], s['current_noise_a'], mechanism)
 
 

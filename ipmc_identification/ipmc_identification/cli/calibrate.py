@@ -44,7 +44,9 @@ HELD = ('driver_dead_band', 'sensor_delay')
 
 def _held(entries, path):
     """The initial file's augmentations, refused unless calibrate can hold them."""
-    others = sorted(e.name for e in entries if e.name not in HELD)
+    # (A laser's first-order lag is a filter calibrate does not run: diagnose's to fit.)
+    others = sorted(e.name for e in entries if e.name not in HELD
+                    or (e.name == 'sensor_delay' and e.variant == 'first-order lag'))
     if others:
         raise ConfigError(f'{path}: calibrate holds only {", ".join(HELD)}; {others} are '
                           "diagnose's to fit: start from the parameters.yaml beside the model "

@@ -4,9 +4,11 @@ tells the user). Each one acts on the calibrated model's run of a recording (Nom
 and returns the channels it changes; the calibrated physics stays as it is.
 """
 from dataclasses import dataclass
+import math
 from typing import Callable, Dict, Optional, Tuple
 
 import numpy as np
+from scipy.signal import lfilter
 
 from ipmc_sim.model.driver import current_limited_input, dead_band
 from ipmc_sim.model.dynamics import BeamMode
@@ -226,6 +228,18 @@ def _sensor_delay(run: NominalRun, p) -> Dict[str, np.ndarray]:
     return {'displacement_m': np.interp(t - d, t, y, left=y[0])}
 
 
+def _sensor_lag(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # The reading follows the displacement with a time constant tau, sample by sample as
+    # the rig's reading path filters (model/dynamics.py ReadingPath): y_k = a y_k-1 +
+    # (1 - a) x_k, a = exp(-h / tau), from rest at the first value.
+    if 'displacement_m' not in run.model.channels:
+        return {}
+    x = run.channels_from_stress(run.result.stress_pa)['displacement_m']
+    a = math.exp(-run.model.sample_period_s / p[0])
+    y, _ = lfilter([1.0 - a], [1.0, -a], x, zi=[a * x[0]])
+    return {'displacement_m': y}
+
+
 # The sensitivity beta to the strain, and the share of a free strip's strain a blocked
 # one's electrodes see (1: as much).
 STRAIN_PARAMETERS = ('strain_sensitivity', 'blocked_strain_ratio')
@@ -309,7 +323,16 @@ LIBRARY = {a.key: a for a in (
                  'displacement residual proportional to the response\'s rate of change, the '
                  'residual-input cross-correlation peaking at the lag of the delay',
                  ('delay_s',), (0.01,), (0.0,), (2.0,),
-                 ('displacement_m',), _sensor_delay),
+                 ('displacement_m',), _sensor_delay, variant='transport delay'),
+    Augmentation('sensor_delay',
+                 'a first-order lag in the displacement measurement (the sensor\'s own time '
+                 'constant, an averaging filter in its electronics)',
+                 'displacement residual after every fast change of the response, of the '
+                 'sign of the change and decaying with one time constant (no overshoot), '
+                 'the residual-input cross-correlation largest at short lags',
+                 ('lag_s',), (0.02,), (1e-4,), (5.0,),
+                 ('displacement_m',), _sensor_lag, variant='first-order lag',
+                 fixed=(('delay_s', 0.0),)),
     Augmentation('driver_current_limit',
                  'a driver that limits its current, so the voltage at the strip sags at the '
                  'current peaks (seen only where that voltage was not logged)',

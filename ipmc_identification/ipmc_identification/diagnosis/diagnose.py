@@ -1,7 +1,8 @@
 """Diagnose: calibrate, locate, name, keep only what held-out data support.
 
 1. Split every recording in time into blocks of BLOCK_S seconds: even blocks train, odd
-   blocks are held out (every regime the recordings visit is in both halves).
+   blocks are held out (every regime the recordings visit is in both halves); the half
+   second after each step of the input goes to either in turn (training_masks).
 2. Calibrate the nominal model on the training blocks (ipmc_identification.calibration): a
    strip whose parameters merely differ from the initial file's is not a mismatch.
 3. Test the held-out residual of each channel, in units of the channel's noise (estimated
@@ -48,7 +49,7 @@ from .ambiguity import WEAK_Z, Comparison, held_blocks, rivals
 from .augmentations import LIBRARY, Augmentation
 from .discrepancy import discrepancies
 from .nominal import NominalRun
-from .residual_tests import ChannelTest, Segment, test_channel
+from .residual_tests import TRANSIENT_MIN, TRANSIENT_S, ChannelTest, Segment, test_channel
 from .suggestion import Suggestion, suggest
 
 BLOCK_S = 10.0
@@ -117,6 +118,44 @@ def _second_difference_rms(values: np.ndarray) -> float:
 def block_mask(time_s: np.ndarray, block_s: float = BLOCK_S) -> np.ndarray:
     """True on training samples (even blocks of the recording's own time)."""
     return (np.floor((time_s - time_s[0]) / block_s).astype(int) % 2) == 0
+
+
+def input_steps(model: RecordingModel) -> np.ndarray:
+    """Sample indices where the recording's input steps (index 0 too when it starts at a
+    voltage: from rest, the recording starts at the switch)."""
+    v = model.input_v[model.grid_index]
+    steps = np.flatnonzero(np.abs(np.diff(v)) > 1e-6) + 1
+    return np.r_[0, steps] if abs(v[0]) > 1e-6 else steps
+
+
+def aftermath(model: RecordingModel, step: int) -> np.ndarray:
+    """True within TRANSIENT_S (at least TRANSIENT_MIN samples) after the step at `step`."""
+    t = model.recording.time_s
+    window = (t >= t[step]) & (t < t[step] + TRANSIENT_S)
+    window[step:step + TRANSIENT_MIN] = True
+    return window
+
+
+def training_masks(models: Sequence[RecordingModel], block_s: float = BLOCK_S
+                   ) -> Dict[str, np.ndarray]:
+    """True on each recording's training samples: its even blocks (block_mask), except
+    the aftermath of each step of the input, which goes to training and to held-out data
+    in turn over the session (the k-th step's held out when k is odd). A lab's steps from
+    rest change the input at the start of a recording, in block 0: with blocks alone every
+    aftermath would train and none be held out, and a mode or a lag that shows only there
+    would be seen by no test. Recordings whose input steps more often than once in
+    2 TRANSIENT_S (a closed loop, a sine) keep their blocks."""
+    out, k = {}, 0
+    for m in models:
+        train = block_mask(m.recording.time_s, block_s)
+        steps = input_steps(m)
+        t = m.recording.time_s
+        if steps.size and (steps.size == 1 or np.min(np.diff(t[steps])) >= 2 * TRANSIENT_S):
+            for i in steps:
+                train[aftermath(m, i)] = k % 2 == 0
+                k += 1
+        out[m.name] = train
+    return out
 
 
 def _masked(model: RecordingModel, keep: np.ndarray) -> RecordingModel:
@@ -219,13 +258,17 @@ def _segments(model, run, channel, residual, keep, noise) -> List[Segment]:
         regimes['deflection_abs_m'] = np.abs(run.channels['displacement_m'])
     if 'current_a' in run.channels:
         regimes['current_abs_a'] = np.abs(run.channels['current_a'])
+    after = np.zeros(t.size, bool)          # the aftermath of every step of the input
+    for step in input_steps(model):
+        after |= aftermath(model, step)
     out = []
     edges = np.flatnonzero(np.diff(keep.astype(int)) != 0) + 1
     for chunk in np.split(np.arange(t.size), edges):
         chunk = chunk[keep[chunk] & np.isfinite(residual[chunk])]
         if chunk.size > 2:
             out.append(Segment(t[chunk], residual[chunk] / noise, v[chunk],
-                               {k: r[chunk] for k, r in regimes.items()}, model.name))
+                               {k: r[chunk] for k, r in regimes.items()}, model.name,
+                               after[chunk]))
     return out
 
 
@@ -452,7 +495,7 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
     calibration stages)."""
     progress = progress or Progress.silent()
     models = list(models)
-    train = {m.name: block_mask(m.recording.time_s, block_s) for m in models}
+    train = training_masks(models, block_s)
     held = {m.name: ~train[m.name] for m in models}
     with Workers(workers, preload=(__name__, 'ipmc_sim.model.kernels:load_all')) as pool:
         cal = calibrate([_masked(m, train[m.name]) for m in models], initial,

@@ -17,7 +17,7 @@ segment's end.
 """
 from dataclasses import dataclass, field
 import math
-from typing import Dict, List, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.special import chdtri
@@ -39,6 +39,9 @@ class Segment:
     input_v: np.ndarray       # the voltage that drove each sample's reading [V]
     regimes: Dict[str, np.ndarray] = field(default_factory=dict)   # regime -> value per sample
     recording: str = ''       # its name, to say where a window lies
+    # True on samples within TRANSIENT_S after a step of the input, where the caller knows
+    # (a step at the segment's start, from rest, is not in its input); None: from input_v.
+    after_change: Optional[np.ndarray] = None
 
 
 @dataclass
@@ -184,6 +187,9 @@ def after_changes(segments: Sequence[Segment]) -> np.ndarray:
     TRANSIENT_MIN samples) after each change of the input voltage, pooled."""
     parts = []
     for s in segments:
+        if s.after_change is not None:
+            parts.append(s.residual[s.after_change])
+            continue
         if s.time_s.size < 2:
             continue
         period = float(np.median(np.diff(s.time_s)))

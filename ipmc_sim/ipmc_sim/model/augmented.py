@@ -20,7 +20,9 @@ recordings; tests hold the two equal):
   above its onset, G_F max(|V| - V_d, 0), with b = 0 (or left out). The variant says which
   form diagnose fitted; the equation is the same;
 * beam_inertia: the first bending mode (frequency, damping) before the laser;
-* sensor_delay: the laser reading delayed by delay_s;
+* sensor_delay: the laser reading delayed by delay_s (variant transport delay) or lagging
+  behind it with the time constant lag_s (variant first-order lag, the reading path's
+  filter);
 * driver_current_limit: over each sample the driver holds the command, or, when the
   current at the switch would exceed current_limit_a, the voltage at which it equals
   +-current_limit_a (the strip's circuit current; the Faradaic one of electrolysis_current
@@ -59,22 +61,25 @@ PARAMETERS = {
                              'tafel_slope_v': (0.0, 1.0),
                              'exchange_current_a': (1e-15, 10.0)},
     'beam_inertia': {'frequency_hz': (0.01, 1e4), 'damping_ratio': (1e-3, 10.0)},
-    'sensor_delay': {'delay_s': (0.0, 10.0)},
+    'sensor_delay': {'delay_s': (0.0, 10.0), 'lag_s': (0.0, 100.0)},
     'driver_current_limit': {'current_limit_a': (1e-9, 1e3)},
     'driver_dead_band': {'width_v': (0.0, 2.0), 'knee_v': (0.0, 2.0)},
 }
 # Parameters a model file may leave out (written before they existed), with the value that
 # keeps the physics as it was.
 OPTIONAL = {'electrode_resistance_strain': {'blocked_strain_ratio': 1.0},
+            'sensor_delay': {'lag_s': 0.0},
             'electrolysis_current': {'tafel_slope_v': 0.0, 'exchange_current_a': 1.0},
             'driver_dead_band': {'knee_v': 0.0}}
-VARIANTS = {'direction_asymmetry': ('by voltage sign', 'by bending direction'),
+VARIANTS = {'sensor_delay': ('transport delay', 'first-order lag'),
+            'direction_asymmetry': ('by voltage sign', 'by bending direction'),
             'electrode_resistance_strain': ('resistance in proportion to strain',
                                             'paths lost exponentially with strain'),
             'electrolysis_current': ('linear above its onset',
                                      'Tafel kinetics behind a resistance')}
 # The variant of an entry that leaves it out (written when its name had only one form).
-DEFAULT_VARIANT = {'electrolysis_current': 'linear above its onset'}
+DEFAULT_VARIANT = {'electrolysis_current': 'linear above its onset',
+                   'sensor_delay': 'transport delay'}
 
 
 @dataclass(frozen=True)
@@ -246,6 +251,12 @@ class SampleAugmentations:
         s = self._get('sensor_delay')
         return 0.0 if s is None else s['delay_s']
 
+    @property
+    def sensor_lag_s(self) -> float:
+        """Time constant of a first-order lag of the laser reading [s] (0: none)."""
+        s = self._get('sensor_delay')
+        return 0.0 if s is None else s['lag_s']
+
 
 def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
                        augmentations: SampleAugmentations,
@@ -271,7 +282,7 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
             result.time_s.shape)
     gain = stress_gain(False)
     path = ReadingPath(augmentations.beam_mode or BeamMode(), augmentations.sensor_delay_s,
-                       0.0, h)
+                       augmentations.sensor_lag_s, h)
     extra = np.broadcast_to(augmentations.extra_current_a(result.voltage_v),
                             result.time_s.shape)
     current = result.current_a + extra
