@@ -295,7 +295,8 @@ def test_a_laser_delay_of_the_initial_model_file_is_held_and_written_back(params
         missed = nrmse(measured, plain.predict(params)['displacement_m'])
         assert missed > 10 * floor, name
     _, held = load_model(out / 'parameters.yaml')
-    assert [(e.name, e.values) for e in held] == [('sensor_delay', {'delay_s': delay})]
+    assert [(e.name, e.values) for e in held] == [('sensor_delay', {'delay_s': delay,
+                                                                     'lag_s': 0.0})]
 
 
 def test_bad_input_stops_before_anything_is_written(params, tmp_path, capsys):

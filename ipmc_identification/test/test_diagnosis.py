@@ -194,19 +194,40 @@ def test_a_delayed_laser_is_named_and_its_delay_measured(params, strip):
         return np.concatenate([np.full(5, y[0]), y[:-5]])
     # Its rival: the beam's first mode, the other lag of the displacement.
     models = recordings(strip, np.random.default_rng(2), late)
-    library = candidates('sensor_delay', 'beam_inertia')
+    library = candidates('sensor_delay/transport delay', 'beam_inertia')
     d = diagnose(models, params, library=library, workers=1)
-    assert d.verdict == 'sensor_delay'
-    assert d.chosen.values[0] == pytest.approx(0.05, abs=0.005)
-    assert d.heldout_nrmse_after['displacement_m'] < 0.5 * d.heldout_nrmse_before[
-        'displacement_m']
+    # These recordings cannot tell a 50 ms delay from a 4.7 Hz mode damped 0.73 (held-out
+    # scores 54215 and 54148, the difference 1.5 standard errors, 2026-12-25): ambiguous,
+    # both listed with their fits, and the recording that would decide suggested.
+    assert d.verdict == 'ambiguous' and d.chosen is None
+    delay = next(c for c, _ in d.ambiguous if c.augmentation.name == 'sensor_delay')
+    assert {c.augmentation.name for c, _ in d.ambiguous} == {'sensor_delay', 'beam_inertia'}
+    assert delay.values[0] == pytest.approx(0.05, abs=0.005)
+    held = {m.name: ~d.masks[m.name] for m in d.models}
+    assert _channel_nrmse(d.models, delay.predictions, held, 'displacement_m') < \
+        0.5 * d.heldout_nrmse_before['displacement_m']
     # On two processes both leaders are refitted at once, each in a worker: the same
     # fits, model run for model run, and the same scores.
     assert len(d.refits) == 2
     shared = diagnose(models, params, library=library, workers=2)
     assert [(r['key'], r['evaluations'], r['score']) for r in shared.refits] == \
         [(r['key'], r['evaluations'], r['score']) for r in d.refits]
-    assert shared.verdict == d.verdict and list(shared.chosen.values) == list(d.chosen.values)
+    assert shared.verdict == d.verdict
+    # The suggested recording, made on the same strip with the same late laser, decides.
+    plan = d.suggestion.plan
+    v = plan.voltage_v()
+    clean = synthetic_recording(strip, SAMPLE, LASER_M, v, plan.sample_rate_hz,
+                                plan.condition, np.random.default_rng(9),
+                                noise=RigNoise(0.0, 0.0, 0.0, 0.0))
+    rng = np.random.default_rng(10)
+    reading = late('suggested', clean.time_s, clean.displacement_m)
+    made = Recording.of(clean.time_s, clean.info, voltage_v=v,
+                        current_a=clean.current_a + rng.normal(0, 2e-4, v.size),
+                        displacement_m=np.round((reading + rng.normal(0, 1e-6, v.size))
+                                                / 3e-6) * 3e-6)
+    decided = diagnose(models + [RecordingModel.of('suggested', made)], params,
+                       library=library, workers=2)
+    assert decided.verdict == 'sensor_delay'
 
 
 def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path, capsys):
@@ -373,7 +394,9 @@ def test_a_faradaic_current_the_calibration_took_is_found_again(params, strip):
     assert d.chosen.values[0] == pytest.approx(conductance, rel=0.1)
     assert d.chosen.values[1] == pytest.approx(onset, abs=0.1)
     assert d.chosen.augmentation.variant == 'linear above its onset'
-    assert [r['start'] for r in d.refits if r['key'] == LINEAR] == ['initial']
+    # Refitted once: from the nominal result where its held fit still scores (with the
+    # steps' aftermath held out in turn it does, 2026-12-25), else from the initial file.
+    assert [r['start'] for r in d.refits if r['key'] == LINEAR] in (['nominal'], ['initial'])
     assert d.heldout_nrmse_after['current_a'] < 0.5 * d.heldout_nrmse_before['current_a']
 
 

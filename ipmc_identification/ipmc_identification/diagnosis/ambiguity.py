@@ -7,12 +7,14 @@ the held-out blocks by the difference of their BIC scores,
 
 chi2 the held-out residual's in noise units summed over every channel, k the number of
 parameters, N the held-out samples. What the noise lets that comparison tell apart: the
-held-out blocks (BLOCK_S seconds each, much longer than the residual's memory) are
-independent stretches of the recordings, so with d_b the chi-square difference of block b
-(of B blocks) Delta's standard error is sqrt(B) times the standard deviation of the d_b:
-a paired comparison of two non-nested models on held-out data (Vuong's test, with blocks
-as the independent units). B is as good an explanation as A when it explains the residual
-itself (significant, every channel it changes explained) and
+held-out blocks (BLOCK_S seconds each, or the half second after a step, longer than the
+residual's memory) are independent stretches of the recordings, so with d_b the
+chi-square difference of block b (n_b samples, B blocks) Delta's variance is the sum over
+the blocks of (d_b - n_b dbar)^2, dbar = sum d_b / sum n_b the difference per sample, times
+B / (B - 1): a paired comparison of two non-nested models on held-out data (Vuong's test,
+with blocks of unequal length as the independent units). B is as good an explanation as
+A when it explains the residual itself (significant, every channel it changes explained)
+and
 
     Delta <= AMBIGUITY_Z * SE.
 
@@ -57,6 +59,14 @@ def block_chi2(models, predictions, blocks, noise) -> np.ndarray:
     return out
 
 
+def block_sizes(models, blocks) -> np.ndarray:
+    """Compared values per held-out block (samples times the channels measured there)."""
+    by_name = {m.name: m for m in models}
+    return np.array([sum(int(np.sum(np.isfinite(y[index])))
+                         for y in by_name[name].measured.values())
+                     for name, index in blocks], float)
+
+
 @dataclass(frozen=True)
 class Comparison:
     """Another candidate against the best, on the held-out blocks."""
@@ -78,13 +88,17 @@ class Comparison:
 
 
 def compare(best_chi2: np.ndarray, other_chi2: np.ndarray, best_k: int, other_k: int,
-            log_n: float) -> Comparison:
-    """`best_chi2`, `other_chi2`: block_chi2 of the two candidates' predictions."""
+            log_n: float, sizes: np.ndarray = None) -> Comparison:
+    """`best_chi2`, `other_chi2`: block_chi2 of the two candidates' predictions; `sizes`:
+    the blocks' values compared (block_sizes; None: all alike)."""
     d = other_chi2 - best_chi2
     delta = float(np.sum(d)) + (other_k - best_k) * log_n
-    n = d.size
-    se = float(math.sqrt(n) * np.std(d, ddof=1)) if n > 1 else math.inf
-    return Comparison(delta, se, n)
+    b = d.size
+    if b < 2:
+        return Comparison(delta, math.inf, b)
+    n = np.ones(b) if sizes is None else np.asarray(sizes, float)
+    spread = d - n * (np.sum(d) / np.sum(n))
+    return Comparison(delta, float(math.sqrt(np.sum(spread ** 2) * b / (b - 1))), b)
 
 
 def rivals(best, others: Sequence, explains, models, blocks, noise, log_n) -> List[tuple]:
@@ -92,6 +106,7 @@ def rivals(best, others: Sequence, explains, models, blocks, noise, log_n) -> Li
     explaining the residual itself (`explains(candidate)`), best scoring first; one per
     effect (its best scoring form). Those not told_apart make the verdict ambiguous."""
     best_chi2 = block_chi2(models, best.predictions, blocks, noise)
+    sizes = block_sizes(models, blocks)
     out, seen = [], {best.augmentation.name}
     for c in sorted(others, key=lambda c: -c.score):
         name = c.augmentation.name
@@ -100,7 +115,7 @@ def rivals(best, others: Sequence, explains, models, blocks, noise, log_n) -> Li
         seen.add(name)
         comparison = compare(best_chi2, block_chi2(models, c.predictions, blocks, noise),
                              len(best.augmentation.parameters),
-                             len(c.augmentation.parameters), log_n)
+                             len(c.augmentation.parameters), log_n, sizes)
         if explains(c):
             out.append((c, comparison))
     return out
