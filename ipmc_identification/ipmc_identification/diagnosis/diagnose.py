@@ -49,7 +49,14 @@ from .ambiguity import WEAK_Z, Comparison, held_blocks, rivals
 from .augmentations import LIBRARY, Augmentation
 from .discrepancy import discrepancies
 from .nominal import NominalRun
-from .residual_tests import TRANSIENT_MIN, TRANSIENT_S, ChannelTest, Segment, test_channel
+from .residual_tests import (
+    TRANSIENT_S,
+    ChannelTest,
+    Segment,
+    aftermath_of,
+    input_steps,
+    test_channel,
+)
 from .suggestion import Suggestion, suggest
 
 BLOCK_S = 10.0
@@ -120,20 +127,11 @@ def block_mask(time_s: np.ndarray, block_s: float = BLOCK_S) -> np.ndarray:
     return (np.floor((time_s - time_s[0]) / block_s).astype(int) % 2) == 0
 
 
-def input_steps(model: RecordingModel) -> np.ndarray:
+def input_steps_of(model: RecordingModel) -> np.ndarray:
     """Sample indices where the recording's input steps (index 0 too when it starts at a
     voltage: from rest, the recording starts at the switch)."""
     v = model.input_v[model.grid_index]
-    steps = np.flatnonzero(np.abs(np.diff(v)) > 1e-6) + 1
-    return np.r_[0, steps] if abs(v[0]) > 1e-6 else steps
-
-
-def aftermath(model: RecordingModel, step: int) -> np.ndarray:
-    """True within TRANSIENT_S (at least TRANSIENT_MIN samples) after the step at `step`."""
-    t = model.recording.time_s
-    window = (t >= t[step]) & (t < t[step] + TRANSIENT_S)
-    window[step:step + TRANSIENT_MIN] = True
-    return window
+    return input_steps(v, abs(v[0]) > 1e-6)
 
 
 def training_masks(models: Sequence[RecordingModel], block_s: float = BLOCK_S
@@ -148,12 +146,13 @@ def training_masks(models: Sequence[RecordingModel], block_s: float = BLOCK_S
     out, k = {}, 0
     for m in models:
         train = block_mask(m.recording.time_s, block_s)
-        steps = input_steps(m)
+        steps = input_steps_of(m)
         t = m.recording.time_s
         if steps.size and (steps.size == 1 or np.min(np.diff(t[steps])) >= 2 * TRANSIENT_S):
-            for i in steps:
-                train[aftermath(m, i)] = k % 2 == 0
-                k += 1
+            which = aftermath_of(t, steps)
+            inside = which >= 0
+            train[inside] = (k + which[inside]) % 2 == 0
+            k += steps.size
         out[m.name] = train
     return out
 
@@ -247,20 +246,25 @@ def voltage_that_drove(held_v: np.ndarray, index: np.ndarray, at_once: bool) -> 
     return held_v[index] if at_once else np.concatenate([[0.0], held_v])[index]
 
 
+def channel_voltage(model: RecordingModel, run: NominalRun, channel: str) -> np.ndarray:
+    """voltage_that_drove each sample of `channel` in this recording: a current read
+    after the switch follows the voltage held from it, every other reading the one held
+    up to it."""
+    at_once = channel == 'current_a' and model.recording.info.current_sampled == 'after_switch'
+    return voltage_that_drove(run.voltage_v, run.index, at_once)
+
+
 def _segments(model, run, channel, residual, keep, noise) -> List[Segment]:
     """Held-out stretches of one recording's residual, in noise units, with regimes."""
     t = model.recording.time_s - model.recording.time_s[0]
-    at_once = channel == 'current_a' and model.recording.info.current_sampled == 'after_switch'
-    v = voltage_that_drove(run.voltage_v, run.index, at_once)
+    v = channel_voltage(model, run, channel)
     regimes = {'voltage_sign': np.sign(v), 'voltage_abs_v': np.abs(v),
                'operating_time_s': run.operating_offset_s + t}
     if 'displacement_m' in run.channels:
         regimes['deflection_abs_m'] = np.abs(run.channels['displacement_m'])
     if 'current_a' in run.channels:
         regimes['current_abs_a'] = np.abs(run.channels['current_a'])
-    after = np.zeros(t.size, bool)          # the aftermath of every step of the input
-    for step in input_steps(model):
-        after |= aftermath(model, step)
+    after = aftermath_of(t, input_steps_of(model)) >= 0     # after every step of the input
     out = []
     edges = np.flatnonzero(np.diff(keep.astype(int)) != 0) + 1
     for chunk in np.split(np.arange(t.size), edges):
@@ -343,11 +347,8 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
                                     if c in m.measured})
         return out
 
-    def residuals(x):
-        try:
-            pred = predictions_at(_from_x(aug, x))
-        except (ModelError, ValueError, FloatingPointError):
-            return np.full(n_train, 1e3)
+    def train_residuals(pred):
+        # In noise units, over the training samples of the channels it changes.
         parts = []
         for m, _ in targets:
             for c in aug.channels:
@@ -355,14 +356,15 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
                     y = m.measured[c]
                     ok = train[m.name] & np.isfinite(y)
                     parts.append((y[ok] - pred[m.name][c][ok]) / noise[m.name, c])
-        r = np.concatenate(parts) if parts else np.zeros(0)
-        return np.where(np.isfinite(r), r, 1e3)
+        return np.concatenate(parts) if parts else np.zeros(0)
 
-    def residuals_nominal():
-        parts = [(m.measured[c] - nominal[m.name][c])[train[m.name]] / noise[m.name, c]
-                 for m, _ in targets for c in aug.channels if c in m.measured]
-        r = np.concatenate(parts) if parts else np.zeros(0)
-        return r[np.isfinite(r)]
+    def residuals(x):
+        try:
+            pred = predictions_at(_from_x(aug, x))
+        except (ModelError, ValueError, FloatingPointError):
+            return np.full(n_train, 1e3)
+        r = train_residuals(pred)
+        return np.where(np.isfinite(r), r, 1e3)
 
     converged = True
     n_train = int(sum(np.sum(train[m.name] & np.isfinite(m.measured[c]))
@@ -375,7 +377,8 @@ def fit_candidate(aug: Augmentation, models, runs, nominal, train, held, noise) 
         starts = [x0] + [low + (high - low) * f for f in (0.25, 0.5, 0.75)]
         # Ending worse than the nominal model, on data it could match, is the fit's
         # failure (a local minimum): more starts, spread over the box, before saying so.
-        nominal_cost = 0.5 * float(np.sum(residuals_nominal() ** 2))
+        r_nominal = train_residuals(nominal)
+        nominal_cost = 0.5 * float(np.sum(r_nominal[np.isfinite(r_nominal)] ** 2))
         more = np.random.default_rng(0).uniform(size=(RESTARTS, x0.size))
         for k, start in enumerate(starts + [low + (high - low) * f for f in more]):
             if k >= len(starts) and best.cost <= nominal_cost:
@@ -606,10 +609,8 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         progress.done()
     if not diagnosis.mismatch_found and not all(map(is_noise, tests_before.values())):
         diagnosis.verdict, diagnosis.mismatch_found = 'unexplained', True
-        diagnosis.discrepancy = discrepancies(
-            models, runs, nominal, train, held, noise, lambda m, run, c: voltage_that_drove(
-                run.voltage_v, run.index,
-                c == 'current_a' and m.recording.info.current_sampled == 'after_switch'))
+        diagnosis.discrepancy = discrepancies(models, runs, nominal, train, held, noise,
+                                              channel_voltage)
     if diagnosis.chosen is None:
         diagnosis.tests_after = tests_before
         diagnosis.heldout_nrmse_after = dict(diagnosis.heldout_nrmse_before)

@@ -136,7 +136,8 @@ def find_term(residual, signals, train, held, noise, what: str = 'channel'
 
 def discrepancies(models, runs, nominal, train, held, noise, voltage_of) -> Dict[str, dict]:
     """Per channel whose nominal residual the library left: the term found (as_dict).
-    `voltage_of(model, run, channel)`: the voltage that drove each sample."""
+    `voltage_of(model, run, channel)`: the voltage that drove each sample
+    (diagnose.channel_voltage)."""
     out = {}
     for channel, what in WHAT.items():
         parts = [(m, run) for m, run in zip(models, runs) if channel in m.measured]

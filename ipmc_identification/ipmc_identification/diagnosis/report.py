@@ -33,13 +33,18 @@ def _evidence(d: Diagnosis, candidate: Candidate) -> str:
     return '; '.join(parts) + f'; held-out chi-square falls by {candidate.score:.4g} (BIC)'
 
 
+def _parameters(c: Candidate) -> dict:
+    """A candidate's fitted parameters for JSON: value and standard error each."""
+    return {name: {'value': float(v), 'std_error': json_number(s)}
+            for name, v, s in zip(c.augmentation.parameters, c.values, c.std_error)}
+
+
 def effect_entry(d: Diagnosis, c: Candidate, chosen: bool) -> dict:
     aug = c.augmentation
     return {'name': aug.name, 'variant': aug.variant, 'description': aug.description,
             'signature': aug.signature,
             'evidence': _evidence(d, c), 'where': _where(d, c),
-            'parameters': {name: {'value': float(v), 'std_error': json_number(s)}
-                           for name, v, s in zip(aug.parameters, c.values, c.std_error)},
+            'parameters': _parameters(c),
             'score': json_number(c.score), 'chosen': chosen, 'converged': c.converged,
             'heldout_nrmse_before': d.heldout_nrmse_before,
             'heldout_nrmse_after': (d.heldout_nrmse_after if chosen else None)}
@@ -54,8 +59,7 @@ def ambiguous_entries(d: Diagnosis) -> list:
         aug = c.augmentation
         out.append({
             'name': aug.name, 'variant': aug.variant, 'score': json_number(c.score),
-            'parameters': {name: {'value': float(v), 'std_error': json_number(s)}
-                           for name, v, s in zip(aug.parameters, c.values, c.std_error)},
+            'parameters': _parameters(c),
             'heldout_nrmse_after': d.ambiguous_nrmse_after.get(aug.key, {}),
             'delta_score': None if comparison is None else json_number(comparison.delta),
             'std_error': None if comparison is None else json_number(comparison.std_error),

@@ -182,21 +182,38 @@ def _windows(segments: Sequence[Segment], noise_rms: float, window_s: float):
     return found
 
 
+def input_steps(input_v: np.ndarray, starts_with_step: bool = False) -> np.ndarray:
+    """Sample indices where the input voltage steps (index 0 too with `starts_with_step`:
+    a recording from rest that starts at the switch)."""
+    steps = np.flatnonzero(np.abs(np.diff(input_v)) > 1e-6) + 1
+    return np.r_[0, steps] if starts_with_step else steps
+
+
+def aftermath_of(time_s: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """Per sample, the ordinal (0, 1, ...) of the step whose aftermath it lies in (the
+    latest: TRANSIENT_S of samples after it, at least TRANSIENT_MIN), -1 outside every
+    one."""
+    n = time_s.size
+    out = np.full(n, -1)
+    if not steps.size or n < 2:
+        return out
+    width = max(TRANSIENT_MIN, int(round(TRANSIENT_S / float(np.median(np.diff(time_s))))))
+    latest = np.full(n, -1)
+    latest[steps] = np.arange(steps.size)
+    latest = np.maximum.accumulate(latest)
+    since = np.arange(n) - steps[np.maximum(latest, 0)]
+    inside = (latest >= 0) & (since < width)
+    out[inside] = latest[inside]
+    return out
+
+
 def after_changes(segments: Sequence[Segment]) -> np.ndarray:
     """The residual [noise units if the segments are] within TRANSIENT_S (at least
     TRANSIENT_MIN samples) after each change of the input voltage, pooled."""
     parts = []
     for s in segments:
-        if s.after_change is not None:
-            parts.append(s.residual[s.after_change])
-            continue
-        if s.time_s.size < 2:
-            continue
-        period = float(np.median(np.diff(s.time_s)))
-        width = max(TRANSIENT_MIN, int(round(TRANSIENT_S / period)))
-        inside = np.zeros(s.time_s.size, bool)
-        for k in np.flatnonzero(np.abs(np.diff(s.input_v)) > 1e-6) + 1:
-            inside[k:k + width] = True
+        inside = (s.after_change if s.after_change is not None
+                  else aftermath_of(s.time_s, input_steps(s.input_v)) >= 0)
         parts.append(s.residual[inside])
     return np.concatenate(parts) if parts else np.zeros(0)
 

@@ -155,8 +155,9 @@ def suggest(candidates: Sequence, models: Sequence[RecordingModel], offsets: Seq
     """The plan of `menu` whose smallest predicted separation of two `candidates` is the
     largest."""
     sigma = channel_noise(noise)
+    plans = menu(models, offsets)
     best, best_value = None, -1.0
-    for plan in menu(models, offsets):
+    for plan in plans:
         model = plan_model(plan, template_for(models, plan.condition))
         predictions = [predict(c, model, params, plan.start_after_s) for c in candidates]
         pairs = {}
@@ -171,5 +172,5 @@ def suggest(candidates: Sequence, models: Sequence[RecordingModel], offsets: Seq
     best.reason = (f'separates {names} by a predicted chi-square of at least '
                    f'{best_value:.3g} (noise units; its standard error about '
                    f'{2 * math.sqrt(max(best_value, 0.0)):.3g}), the most of '
-                   f'{len(menu(models, offsets))} recordings considered')
+                   f'{len(plans)} recordings considered')
     return best
