@@ -188,14 +188,24 @@ def test_nothing_is_named_where_nothing_is_left_out(params, strip):
     assert np.isnan(band.std_error).all()
 
 
-def test_a_delayed_laser_is_named_and_its_delay_measured(params, strip):
-    # The laser reading 5 samples (50 ms) late, shifted sample by sample.
-    def late(name, t, y):
-        return np.concatenate([np.full(5, y[0]), y[:-5]])
-    # Its rival: the beam's first mode, the other lag of the displacement.
-    models = recordings(strip, np.random.default_rng(2), late)
-    library = candidates('sensor_delay/transport delay', 'beam_inertia')
-    d = diagnose(models, params, library=library, workers=1)
+def _late(name, t, y):
+    """The laser reading 5 samples (50 ms) late, shifted sample by sample."""
+    return np.concatenate([np.full(5, y[0]), y[:-5]])
+
+
+# Its rival: the beam's first mode, the other lag of the displacement.
+DELAY_LIBRARY = ('sensor_delay/transport delay', 'beam_inertia')
+
+
+@pytest.fixture(scope='module')
+def delayed(params, strip):
+    """(the recordings of a strip with a late laser, its diagnosis on one process)."""
+    models = recordings(strip, np.random.default_rng(2), _late)
+    return models, diagnose(models, params, library=candidates(*DELAY_LIBRARY), workers=1)
+
+
+def test_a_delayed_laser_is_named_and_its_delay_measured(params, delayed):
+    models, d = delayed
     # These recordings cannot tell a 50 ms delay from a 4.7 Hz mode damped 0.73 (held-out
     # scores 54215 and 54148, the difference 1.5 standard errors, 2026-12-25): ambiguous,
     # both listed with their fits, and the recording that would decide suggested.
@@ -209,24 +219,28 @@ def test_a_delayed_laser_is_named_and_its_delay_measured(params, strip):
     # On two processes both leaders are refitted at once, each in a worker: the same
     # fits, model run for model run, and the same scores.
     assert len(d.refits) == 2
-    shared = diagnose(models, params, library=library, workers=2)
+    shared = diagnose(models, params, library=candidates(*DELAY_LIBRARY), workers=2)
     assert [(r['key'], r['evaluations'], r['score']) for r in shared.refits] == \
         [(r['key'], r['evaluations'], r['score']) for r in d.refits]
     assert shared.verdict == d.verdict
+
+
+def test_the_suggested_recording_decides_the_delayed_laser(params, strip, delayed):
     # The suggested recording, made on the same strip with the same late laser, decides.
+    models, d = delayed
     plan = d.suggestion.plan
     v = plan.voltage_v()
     clean = synthetic_recording(strip, SAMPLE, LASER_M, v, plan.sample_rate_hz,
                                 plan.condition, np.random.default_rng(9),
                                 noise=RigNoise(0.0, 0.0, 0.0, 0.0))
     rng = np.random.default_rng(10)
-    reading = late('suggested', clean.time_s, clean.displacement_m)
+    reading = _late('suggested', clean.time_s, clean.displacement_m)
     made = Recording.of(clean.time_s, clean.info, voltage_v=v,
                         current_a=clean.current_a + rng.normal(0, 2e-4, v.size),
                         displacement_m=np.round((reading + rng.normal(0, 1e-6, v.size))
                                                 / 3e-6) * 3e-6)
     decided = diagnose(models + [RecordingModel.of('suggested', made)], params,
-                       library=library, workers=2)
+                       library=candidates(*DELAY_LIBRARY), workers=2)
     assert decided.verdict == 'sensor_delay'
 
 
