@@ -76,6 +76,22 @@ def _dehydration(run: NominalRun, p) -> Dict[str, np.ndarray]:
     return run.channels_from_stress(run.result.stress_pa * gain)
 
 
+def _drying_polymer(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # The same loss of solvent seen in the polymer as a whole: the ions' mobility and the
+    # double layers' capacitance fall with the water, so the current the strip draws falls
+    # too, by a share s of the actuation's loss (s = 0: the actuation alone, s = 1: the
+    # current as much), over the whole strip (the clamped part dries as well).
+    rate, tau, g0, share = p
+    gain = g0 - rate * tau * -np.expm1(-run.operating_time_s / tau)
+    out = run.channels_from_stress(run.result.stress_pa * gain)
+    if 'current_a' in run.model.channels:
+        fall = share * (1.0 - gain / g0)
+        if run.model.recording.info.current_sampled == 'before_switch':
+            fall = np.concatenate([[fall[0]], fall[:-1]])
+        out['current_a'] = (run.current_a * (1.0 - fall))[run.index]
+    return out
+
+
 def _asymmetry(run: NominalRun, p) -> Dict[str, np.ndarray]:
     # Electrodes that differ: the same current bends the strip more one way than the other;
     # the coupling input carries a gain g+ under positive and g- under negative voltage
@@ -107,20 +123,41 @@ def _electrode_strain_of(run: NominalRun, blocked_ratio: float) -> np.ndarray:
     return strain * blocked_ratio if run.model.recording.info.condition == 'blocked' else strain
 
 
+def _through_the_electrodes(run: NominalRun, factor: np.ndarray) -> Dict[str, np.ndarray]:
+    """The channels when the free section's electrodes pass `factor` (per grid sample) of
+    the current they passed: the beam section's current, and the stress it induces, scaled
+    by it; the clamped section's current (its electrodes under the clamp do not bend) as
+    it was. A current read before the switch takes the factor of the sample before."""
+    out = run.channels_from_stress(run.result.stress_pa * factor)
+    if 'current_a' in run.model.channels:
+        beam = run.result.current_beam_a
+        if run.model.recording.info.current_sampled == 'before_switch':
+            # (The beam current just before a switch is, within a sample, the one after
+            # the previous switch decayed; its share of the total is taken as that one's.)
+            share = np.divide(beam, run.result.current_a, out=np.zeros_like(beam),
+                              where=run.result.current_a != 0)
+            lost = np.concatenate([[0.0], (share * (1.0 - factor))[:-1]])
+            current = run.current_a * (1.0 - lost)
+        else:
+            current = run.result.current_a - beam * (1.0 - factor)
+        out['current_a'] = current[run.index]
+    return out
+
+
 def _electrode_strain(run: NominalRun, p) -> Dict[str, np.ndarray]:
     # Platinum electrodes crack as the strip bends: their sheet resistance rises with the
     # surface strain, less of the current reaches the strip's far part, and the stress
     # falls. Resistance rising in proportion to the strain, R (1 + beta |eps|), passes a
-    # current (so a stress) divided by the same factor.
-    return run.channels_from_stress(
-        run.result.stress_pa / (1.0 + p[0] * _electrode_strain_of(run, p[1])))
+    # current (so a stress) divided by the same factor: the beam section's current falls
+    # with it, and the current at the driver too.
+    return _through_the_electrodes(run, 1.0 / (1.0 + p[0] * _electrode_strain_of(run, p[1])))
 
 
 def _electrode_cracks(run: NominalRun, p) -> Dict[str, np.ndarray]:
     # The same physics when each increment of strain opens cracks across a fixed share of
-    # the conducting paths left (a film breaking up): the stress times exp(-beta |eps|).
-    return run.channels_from_stress(
-        run.result.stress_pa * np.exp(-p[0] * _electrode_strain_of(run, p[1])))
+    # the conducting paths left (a film breaking up): the current and the stress times
+    # exp(-beta |eps|).
+    return _through_the_electrodes(run, np.exp(-p[0] * _electrode_strain_of(run, p[1])))
 
 
 # The equilibrium voltage of water splitting at 25 C [V]: where a Tafel overpotential counts
@@ -231,8 +268,8 @@ def _sensor_delay(run: NominalRun, p) -> Dict[str, np.ndarray]:
 STRAIN_PARAMETERS = ('strain_sensitivity', 'blocked_strain_ratio')
 STRAIN_SIGNATURE = ('displacement and force residual against the response, growing faster '
                     'than its size and the same both ways (largest at the largest '
-                    'deflection, whatever the voltage that made it); current nearly '
-                    'unaffected')
+                    'deflection, whatever the voltage that made it); the current a little '
+                    'lower at large deflection (the free section\'s share of it)')
 
 ELECTROLYSIS_SIGNATURE = ('current residual of the sign of V, only above a decomposition '
                           'voltage of 1.23 V or more, following the voltage at once '
@@ -247,6 +284,15 @@ LIBRARY = {a.key: a for a in (
                  (1e-9, 10.0, 0.2), (0.1, 1e6, 5.0),
                  ('displacement_m', 'force_n'), _dehydration, gains=(0, 2),
                  overall_gain=2, absorbed=True),
+    Augmentation('dehydration_drift',
+                 'the polymer losing solvent with operating time (in air): actuation and '
+                 'current both falling, the current by a share of the actuation\'s loss',
+                 'displacement and force residual of the sign of the response, growing in '
+                 'magnitude with operating time; the current falling with them',
+                 ('rate_per_s', 'time_constant_s', 'gain_at_start', 'current_share'),
+                 (1e-4, 3600.0, 1.0, 0.5), (1e-9, 10.0, 0.2, 0.0), (0.1, 1e6, 5.0, 2.0),
+                 ('displacement_m', 'force_n', 'current_a'), _drying_polymer, gains=(0, 2),
+                 overall_gain=2, absorbed=True, variant='through the polymer'),
     Augmentation('direction_asymmetry',
                  'different actuation gain for positive and negative voltage (the two '
                  'electrodes differ)',
@@ -268,13 +314,13 @@ LIBRARY = {a.key: a for a in (
                  'electrode resistance rising with curvature (cracking platinum), so less '
                  'actuation at large deflection',
                  STRAIN_SIGNATURE, STRAIN_PARAMETERS, (30.0, 1.0), (1e-2, 0.1), (1e5, 3.0),
-                 ('displacement_m', 'force_n'), _electrode_strain,
+                 ('displacement_m', 'force_n', 'current_a'), _electrode_strain,
                  variant='resistance in proportion to strain', absorbed=True),
     Augmentation('electrode_resistance_strain',
                  'electrode resistance rising with curvature (cracks opening across the '
                  'platinum film), so less actuation at large deflection',
                  STRAIN_SIGNATURE, STRAIN_PARAMETERS, (30.0, 1.0), (1e-2, 0.1), (1e5, 3.0),
-                 ('displacement_m', 'force_n'), _electrode_cracks,
+                 ('displacement_m', 'force_n', 'current_a'), _electrode_cracks,
                  variant='paths lost exponentially with strain', absorbed=True),
     Augmentation('electrolysis_current',
                  'extra Faradaic current above about 1.23 V (water splitting) that makes no '
@@ -339,6 +385,4 @@ LIBRARY = {a.key: a for a in (
 )}
 
 # In the library's list, not yet in code: mechanism_friction (needs the stepper and joint).
-# electrode_resistance_strain acts on the stress, not yet through the circuit (the current
-# it lowers).
 PLANNED = ('mechanism_friction',)
