@@ -37,6 +37,7 @@ GEOMETRY = Geometry(0.024, 0.005, 0.010, 0.0007)
 LASER_M, PERIOD = 0.017, 0.1
 CASES = {   # library key -> parameter values
     'dehydration_drift': (2e-3, 20.0, 1.1),
+    'dehydration_drift/through the polymer': (2e-3, 20.0, 1.1, 0.8),
     'direction_asymmetry/by voltage sign': (1.0, 0.6),
     'direction_asymmetry/by bending direction': (1.2, 0.7),
     'electrode_resistance_strain/resistance in proportion to strain': (300.0, 0.5),

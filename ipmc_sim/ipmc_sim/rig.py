@@ -235,7 +235,10 @@ class SimulatedRig:
         else:
             seen = self.path.advance(quasi_static)
         reading = self.plant.sensor.observe(np.array([seen]), self._rng)
-        current = held.current_a + self.augmentations.extra_current_a(held.voltage_v)
+        current = self.augmentations.current_of(
+            held.current_a, held.beam_current_a, held.stress_pa,
+            self.sequence * self.sample_period_s, self.plant.params.youngs_modulus_pa) \
+            + self.augmentations.extra_current_a(held.voltage_v)
         if self.current_noise_a > 0:
             current += self._current_rng.normal(0.0, self.current_noise_a)
         applied = held.voltage_v if applied_v is None else applied_v

@@ -85,10 +85,7 @@ def _drying_polymer(run: NominalRun, p) -> Dict[str, np.ndarray]:
     gain = g0 - rate * tau * -np.expm1(-run.operating_time_s / tau)
     out = run.channels_from_stress(run.result.stress_pa * gain)
     if 'current_a' in run.model.channels:
-        fall = share * (1.0 - gain / g0)
-        if run.model.recording.info.current_sampled == 'before_switch':
-            fall = np.concatenate([[fall[0]], fall[:-1]])
-        out['current_a'] = (run.current_a * (1.0 - fall))[run.index]
+        out['current_a'] = (run.current_a * (1.0 - share * (1.0 - gain / g0)))[run.index]
     return out
 
 
@@ -127,20 +124,13 @@ def _through_the_electrodes(run: NominalRun, factor: np.ndarray) -> Dict[str, np
     """The channels when the free section's electrodes pass `factor` (per grid sample) of
     the current they passed: the beam section's current, and the stress it induces, scaled
     by it; the clamped section's current (its electrodes under the clamp do not bend) as
-    it was. A current read before the switch takes the factor of the sample before."""
+    it was."""
     out = run.channels_from_stress(run.result.stress_pa * factor)
     if 'current_a' in run.model.channels:
-        beam = run.result.current_beam_a
-        if run.model.recording.info.current_sampled == 'before_switch':
-            # (The beam current just before a switch is, within a sample, the one after
-            # the previous switch decayed; its share of the total is taken as that one's.)
-            share = np.divide(beam, run.result.current_a, out=np.zeros_like(beam),
-                              where=run.result.current_a != 0)
-            lost = np.concatenate([[0.0], (share * (1.0 - factor))[:-1]])
-            current = run.current_a * (1.0 - lost)
-        else:
-            current = run.result.current_a - beam * (1.0 - factor)
-        out['current_a'] = current[run.index]
+        before = run.model.recording.info.current_sampled == 'before_switch'
+        beam = (run.result.current_beam_before_switch_a if before
+                else run.result.current_beam_a)
+        out['current_a'] = (run.current_a - beam * (1.0 - factor))[run.index]
     return out
 
 

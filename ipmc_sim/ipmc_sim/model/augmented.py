@@ -7,13 +7,14 @@ diagnosis library fits (ipmc_identification/diagnosis/augmentations.py, on whole
 recordings; tests hold the two equal):
 
 * dehydration_drift: the stress times g(t) = g0 - r tau (1 - exp(-t / tau)), t the rig's
-  operating time since it was made (it keeps running across resets);
+  operating time since it was made (it keeps running across resets); through the polymer,
+  the current as well times 1 - s (1 - g / g0) (s: current_share);
 * direction_asymmetry, by voltage sign: the coupling input times g+ (V >= 0) or g-;
   by bending direction: the stress times g+ (stress >= 0) or g-;
-* electrode_resistance_strain, resistance in proportion to strain: the stress divided by
-  1 + beta eps (cracking electrodes at the surface strain eps = |sigma / E| of a free
-  strip, r |sigma / E| of a blocked one); paths lost exponentially with strain: the
-  stress times exp(-beta eps);
+* electrode_resistance_strain, resistance in proportion to strain: the stress and the
+  free section's current divided by 1 + beta eps (cracking electrodes at the surface
+  strain eps = |sigma / E| of a free strip, r |sigma / E| of a blocked one); paths lost
+  exponentially with strain: both times exp(-beta eps);
 * electrolysis_current: the current plus a Faradaic one of the sign of V from the
   decomposition voltage V_d on, bending nothing: through the branch's conductance G_F
   behind Tafel kinetics of slope b and exchange current i0 (model/electrolysis.py); linear
@@ -50,7 +51,7 @@ from .plant import Plant, SimulationResult
 # diagnosis library fits within them).
 PARAMETERS = {
     'dehydration_drift': {'rate_per_s': (0.0, 10.0), 'time_constant_s': (0.1, 1e9),
-                          'gain_at_start': (0.0, 10.0)},
+                          'gain_at_start': (0.0, 10.0), 'current_share': (0.0, 2.0)},
     'direction_asymmetry': {'gain_positive': (0.0, 10.0), 'gain_negative': (0.0, 10.0)},
     'electrode_resistance_strain': {'strain_sensitivity': (0.0, 1e6),
                                     'blocked_strain_ratio': (0.0, 10.0)},
@@ -66,9 +67,11 @@ PARAMETERS = {
 # Parameters a model file may leave out (written before they existed), with the value that
 # keeps the physics as it was.
 OPTIONAL = {'electrode_resistance_strain': {'blocked_strain_ratio': 1.0},
+            'dehydration_drift': {'current_share': 0.0},
             'electrolysis_current': {'tafel_slope_v': 0.0, 'exchange_current_a': 1.0},
             'driver_dead_band': {'knee_v': 0.0}}
-VARIANTS = {'direction_asymmetry': ('by voltage sign', 'by bending direction'),
+VARIANTS = {'dehydration_drift': ('', 'through the polymer'),
+            'direction_asymmetry': ('by voltage sign', 'by bending direction'),
             'electrode_resistance_strain': ('resistance in proportion to strain',
                                             'paths lost exponentially with strain'),
             'electrolysis_current': ('linear above its onset',
@@ -188,21 +191,44 @@ class SampleAugmentations:
         if a is not None and a.variant == 'by bending direction':
             gain = gain * np.where(np.asarray(stress_pa) >= 0, a['gain_positive'],
                                    a['gain_negative'])
+        gain = gain * self.electrode_factor(stress_pa, youngs_modulus_pa, blocked)
+        return gain * self.drying_gain(operating_time_s)
+
+    def electrode_factor(self, stress_pa, youngs_modulus_pa: float, blocked: bool = False):
+        """The share of the free section's current (so of its stress) that cracked
+        electrodes still pass at `stress_pa` (1: none cracked)."""
         c = self._get('electrode_resistance_strain')
-        if c is not None:
-            strain = np.abs(stress_pa) / youngs_modulus_pa
-            if blocked:
-                strain = strain * c['blocked_strain_ratio']
-            if c.variant == 'paths lost exponentially with strain':
-                gain = gain * np.exp(-c['strain_sensitivity'] * strain)
-            else:
-                gain = gain / (1.0 + c['strain_sensitivity'] * strain)
+        if c is None:
+            return 1.0
+        strain = np.abs(stress_pa) / youngs_modulus_pa
+        if blocked:
+            strain = strain * c['blocked_strain_ratio']
+        if c.variant == 'paths lost exponentially with strain':
+            return np.exp(-c['strain_sensitivity'] * strain)
+        return 1.0 / (1.0 + c['strain_sensitivity'] * strain)
+
+    def drying_gain(self, operating_time_s):
+        """g(t) = g0 - r tau (1 - exp(-t / tau)) of a drying strip (1: none)."""
         d = self._get('dehydration_drift')
-        if d is not None:
-            tau = d['time_constant_s']
-            gain = gain * (d['gain_at_start'] - d['rate_per_s'] * tau * -np.expm1(
-                -np.asarray(operating_time_s) / tau))
-        return gain
+        if d is None:
+            return 1.0
+        tau = d['time_constant_s']
+        return d['gain_at_start'] - d['rate_per_s'] * tau * -np.expm1(
+            -np.asarray(operating_time_s) / tau)
+
+    def current_of(self, total_a, beam_a, stress_pa, operating_time_s,
+                   youngs_modulus_pa: float):
+        """The strip's current [A] from the model's (total and its free section's part)
+        with the physics that lowers it: cracked electrodes pass less of the free section's
+        current; a polymer drying through ('through the polymer') draws less by a share s
+        of the actuation's loss, 1 - s (1 - g / g0). (The Faradaic branch is extra.)"""
+        current = total_a - beam_a * (1.0 - self.electrode_factor(stress_pa,
+                                                                 youngs_modulus_pa))
+        d = self._get('dehydration_drift')
+        if d is not None and d.variant == 'through the polymer':
+            g = self.drying_gain(operating_time_s) / d['gain_at_start']
+            current = current * (1.0 - d['current_share'] * (1.0 - g))
+        return current
 
     def extra_current_a(self, voltage_v):
         """Faradaic current at the held voltage [A]."""
@@ -274,12 +300,17 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
                        0.0, h)
     extra = np.broadcast_to(augmentations.extra_current_a(result.voltage_v),
                             result.time_s.shape)
-    current = result.current_a + extra
+    E = plant.params.youngs_modulus_pa
+    current = augmentations.current_of(result.current_a, result.current_beam_a,
+                                       result.stress_pa, result.time_s, E) + extra
+    before = augmentations.current_of(result.current_before_switch_a,
+                                      result.current_beam_before_switch_a, result.stress_pa,
+                                      result.time_s, E)
     return replace(
         result, command_v=command_v, clipped=clipped | (voltage != applied),
         voltage_v=voltage, current_a=current,
         # The Faradaic current follows the voltage at once: before a switch, the last one's.
-        current_before_switch_a=result.current_before_switch_a + np.append(0.0, extra[:-1]),
+        current_before_switch_a=before + np.append(0.0, extra[:-1]),
         # At the driver's output, as the rig reports it; the energy is the strip's (behind a
         # dead band, what the band takes is not in it).
         power_w=voltage * current,

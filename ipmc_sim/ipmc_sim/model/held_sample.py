@@ -30,6 +30,7 @@ class HeldSample:
     current_a: float     # total current [A]
     stress_pa: float     # induced stress [Pa]
     moment_nm: float     # EIM [N m]
+    beam_current_a: float = 0.0   # the free (beam) section's share of current_a [A]
 
 
 def _modes(a00, a01, a10, a11, what):
@@ -148,4 +149,4 @@ def hold_sample(plant: Plant, state: PlantState, command_v: float, h: float,
     q, stress = _coupling(plant.coupling, v, u, state.coupling, h)
     moment = float(plant.beam.moment_from_stress(stress))
     return HeldSample(PlantState(np.array(xc), np.array(xb), np.array(q)), v,
-                      float(ic + ib), float(stress), moment)
+                      float(ic + ib), float(stress), moment, float(ib))

@@ -54,6 +54,7 @@ class SimulationResult:
                                      # 0 at k = 0 from rest, NaN from another state
     current_clamped_a: np.ndarray    # clamped-section current I_C [A]
     current_beam_a: np.ndarray       # beam-section current I_B [A]
+    current_beam_before_switch_a: np.ndarray   # I_B just before each switch [A]
     beam_voltage_v: np.ndarray       # V_B, polymer voltage of the beam section [V]
     power_w: np.ndarray              # electrical input power V I [W]
     energy_j: float                  # exact integral of V I over the run [J]
@@ -166,12 +167,17 @@ class Plant:
         charge = (circuit.clamped.current_segments.integral(runs.duration_s)
                   + circuit.beam.current_segments.integral(runs.duration_s))
         current = circuit.current
-        before = current.copy()
-        ends = (circuit.clamped.current_segments.at_end(runs.duration_s)
-                + circuit.beam.current_segments.at_end(runs.duration_s))
-        before[np.cumsum(runs.length)[:-1]] = ends[:-1]
         at_rest = not any(np.any(x) for x in (state.clamped_v, state.beam_v, state.coupling))
-        before[0] = 0.0 if at_rest else np.nan
+
+        def before_switch(after, ends):
+            # Within a run the current is continuous; at a switch, the previous run's end.
+            out = after.copy()
+            out[np.cumsum(runs.length)[:-1]] = ends[:-1]
+            out[0] = 0.0 if at_rest else np.nan
+            return out
+        beam_ends = circuit.beam.current_segments.at_end(runs.duration_s)
+        before = before_switch(current, circuit.clamped.current_segments.at_end(
+            runs.duration_s) + beam_ends)
         return SimulationResult(
             time_s=np.arange(voltage.size) * h,
             command_v=command_v,
@@ -182,6 +188,7 @@ class Plant:
             current_before_switch_a=before,
             current_clamped_a=circuit.clamped.current,
             current_beam_a=circuit.beam.current,
+            current_beam_before_switch_a=before_switch(circuit.beam.current, beam_ends),
             beam_voltage_v=circuit.beam.section_voltage,
             power_w=voltage * current,
             energy_j=float(np.sum(runs.voltage * charge)),
