@@ -465,8 +465,12 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
                  for c, y in m.measured.items()}
         tests_before = _tests(models, runs, nominal, held, noise)
         have = {c for m in models for c in m.measured}
-        augmentations = [a for a in library.values() if set(a.channels) & have
-                         and (a.shows_in is None or any(map(a.shows_in, models)))]
+        # What each form changes is worked out through the model on these recordings, not
+        # taken from its declaration (a form may reach a channel its signature omits).
+        augmentations = [replace(a, channels=channels_changed(a, runs) or a.channels)
+                         for a in library.values()
+                         if a.shows_in is None or any(map(a.shows_in, models))]
+        augmentations = [a for a in augmentations if set(a.channels) & have]
         progress.stage('candidates fitted', total=len(augmentations))
         candidates = []
         for fit in pool.imap(_fit_job, augmentations,
@@ -571,6 +575,28 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         diagnosis.tests_after = tests_before
         diagnosis.heldout_nrmse_after = dict(diagnosis.heldout_nrmse_before)
     return diagnosis
+
+
+def channels_changed(aug: Augmentation, runs: Sequence[NominalRun]) -> Tuple[str, ...]:
+    """The recorded channels the form changes on these runs, through the model: applied at
+    its initial values and at both ends of its range (a current limit at its initial 1 A
+    changes nothing a small strip draws), each channel it returns compared with the nominal
+    run's; in the library's channel order."""
+    probes = [np.array(aug.initial, float), np.array(aug.low, float),
+              np.array(aug.high, float)]
+    changed = set()
+    for run in runs:
+        for values in probes:
+            try:
+                out = aug.apply(run, values)
+            except (ModelError, ValueError, FloatingPointError):
+                continue
+            for c, v in out.items():
+                nominal = run.channels.get(c)
+                if nominal is not None and not np.allclose(v, nominal, rtol=1e-9, atol=0.0,
+                                                           equal_nan=True):
+                    changed.add(c)
+    return tuple(c for c in ('current_a', 'displacement_m', 'force_n') if c in changed)
 
 
 def one_per_effect(candidates: Sequence[Candidate]) -> List[Candidate]:
