@@ -43,14 +43,16 @@ RATE_HZ, N = 100.0, 4000
 
 
 def recordings(params, rng, effect=lambda name, t, y: y, on_force=lambda name, t, f: f,
-               driver=None, strip_sees=None, on_current=lambda v, i: i):
+               driver=None, strip_sees=None, on_current=lambda v, i: i, beam_share=None):
     """Free and blocked steps at 1-3 V, a +-3 V sine and a -2 V to +2 V step, 40 s each;
     `effect` changes the clean laser reading of free recordings before the noise,
     `on_force` the clean force of blocked ones, `on_current` (the voltage held from each
     sample, the current read just after its switch) the clean current of every
-    recording. With `driver` (the command -> the voltage
-    at the strip) the recordings log the command only; with `strip_sees` (the voltage
-    logged -> the one at the strip) they log the voltage as ever."""
+    recording. With `driver` (the command -> the voltage at the strip) the recordings log
+    the command only; with `strip_sees` (the voltage logged -> the one at the strip) they
+    log the voltage as ever. With `beam_share` ((name, condition, the clean recording) ->
+    the share of the free section's current that still flows, per sample) that section's
+    current, as the model splits it, is lowered by what it no longer passes."""
     t = np.arange(N) / RATE_HZ
     inputs = {f'{c}_{v:g}V': (c, np.full(N, v)) for c in ('free', 'blocked')
               for v in (1.0, 2.0, 3.0)}
@@ -67,7 +69,12 @@ def recordings(params, rng, effect=lambda name, t, y: y, on_force=lambda name, t
         y = clean.displacement_m if condition == 'blocked' else \
             effect(name, t, clean.displacement_m)
         laser = np.round((y + rng.normal(0, noise.laser_std_m, N)) / 3e-6) * 3e-6
-        signals = dict(voltage_v=v, current_a=on_current(v, clean.current_a)
+        current = on_current(v, clean.current_a)
+        if beam_share is not None:
+            beam = Plant(SAMPLE, params, allow_extrapolation=True).simulate(
+                applied, 1.0 / RATE_HZ).current_beam_a
+            current = current - beam * (1.0 - beam_share(name, condition, clean))
+        signals = dict(voltage_v=v, current_a=current
                        + rng.normal(0, noise.current_std_a, N), displacement_m=laser)
         if condition == 'blocked':
             signals['force_n'] = on_force(name, t, clean.force_n) + rng.normal(
@@ -152,12 +159,15 @@ def test_the_second_round_takes_first_what_changes_every_failing_channel():
                  for channel, value in rms.items()}
         return [c.augmentation.key for c in hidden_candidates(candidates, tests)]
 
-    # Every channel fails: the band first (it changes all three), then those changing the
+    # Every channel fails: the band first (it changes all three and shows first in the
+    # current), then the other forms changing all three (the strain forms through the
+    # free section's current, drying through the polymer), then those changing the
     # displacement and the force, then the current alone, each group by its held score.
     assert order(current_a=24.0, displacement_m=8.9, force_n=6.7) == [
         'driver_dead_band',
         'electrode_resistance_strain/resistance in proportion to strain',
         'electrode_resistance_strain/paths lost exponentially with strain',
+        'dehydration_drift/through the polymer',
         'dehydration_drift',
         'electrolysis_current/linear above its onset',
         'electrolysis_current/Tafel kinetics behind a resistance']
@@ -166,7 +176,8 @@ def test_the_second_round_takes_first_what_changes_every_failing_channel():
     assert order(current_a=1.1, displacement_m=8.9, force_n=6.7) == [
         'electrode_resistance_strain/resistance in proportion to strain',
         'electrode_resistance_strain/paths lost exponentially with strain',
-        'dehydration_drift']
+        'dehydration_drift',
+        'dehydration_drift/through the polymer']
     # No current recorded: the band may still be what the displacement lacks (last here:
     # it changes no more of the failing channels than the others, and its held score is
     # the lowest).
@@ -360,14 +371,21 @@ def test_cracking_electrodes_hidden_by_the_calibration_are_found_again(params, s
     half, critical = SAMPLE.thickness_m / 2.0, 0.02
     rigidity = strip.youngs_modulus_pa * SAMPLE.second_moment_m4
 
-    def free(name, t, y):
-        return y * np.exp(-half * 2.0 * np.abs(y) / (LASER_M ** 2 + y ** 2) / critical)
+    def passed_free(y):
+        return np.exp(-half * 2.0 * np.abs(y) / (LASER_M ** 2 + y ** 2) / critical)
 
-    def blocked(name, t, f):
+    def passed_blocked(f):
         moment = 2.0 * np.abs(f) * SAMPLE.length_beam_m / 3.0
-        return f * np.exp(-half * moment / rigidity / critical)
-    d = diagnose(recordings(strip, np.random.default_rng(5), free, blocked), params,
-                 library=candidates(STRAIN, STRAIN_EXP))
+        return np.exp(-half * moment / rigidity / critical)
+
+    def passed(name, condition, clean):
+        # The electrodes pass that share of the free section's current as well.
+        return (passed_blocked(clean.force_n) if condition == 'blocked'
+                else passed_free(clean.displacement_m))
+    d = diagnose(recordings(strip, np.random.default_rng(5),
+                            lambda name, t, y: y * passed_free(y),
+                            lambda name, t, f: f * passed_blocked(f), beam_share=passed),
+                 params, library=candidates(STRAIN, STRAIN_EXP))
     best = d.candidates[0]
     assert best.augmentation.key == STRAIN_EXP
     assert best.params is not None and best.values[0] == pytest.approx(1.0 / critical, rel=0.1)
