@@ -47,7 +47,8 @@ CASES = {   # library key -> parameter values
     'beam_inertia': (0.8, 0.3),
     'sensor_delay/transport delay': (0.25,),
     'sensor_delay/first-order lag': (0.25,),
-    'driver_current_limit': (0.2,),     # the stair's steps draw up to 0.5 A
+    'driver_current_limit/hard limit': (0.2,),    # the stair's steps draw up to 0.5 A
+    'driver_current_limit/output resistance': (2.0,),   # 0.5 A: 1 V less at the strip
     'driver_dead_band': (0.4, 0.1),     # width, knee [V]
 }
 

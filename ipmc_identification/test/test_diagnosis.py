@@ -276,7 +276,8 @@ def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path, capsy
     assert 'diagnose: nominal calibration: circuit, ' in lines[0]
     fitted = [line for line in lines if line.startswith('diagnose: candidates fitted, ')]
     assert len(fitted) == 1 and ' done in ' in fitted[0]
-    m = len(LIBRARY) - 1            # all but the current limit (the voltage was logged)
+    # All but the two current-driven forms (the voltage at the strip was logged).
+    m = len(LIBRARY) - sum(a.name == 'driver_current_limit' for a in LIBRARY.values())
     assert f', {m} of {m}, ' in fitted[0]
     assert any(line.startswith('diagnose: refit 1 of at most ') for line in lines)
     document = json.loads((out / 'diagnosis.json').read_text())
@@ -465,15 +466,62 @@ def test_a_driver_that_limits_its_current_is_named_where_only_the_command_was_lo
     assert max(peaks) < limit + 0.005 and min(peaks) < 0.9 * limit   # held, and not everywhere
     # Its rival: the other driver effect that changes every channel (a dead band, hidden
     # by the calibration, refitted only if the limit does not explain the data).
-    d = diagnose(models, params, library=candidates('driver_current_limit', 'driver_dead_band'))
+    d = diagnose(models, params,
+                 library=candidates('driver_current_limit/hard limit', 'driver_dead_band'))
     assert d.verdict == 'driver_current_limit'
     assert d.chosen.values[0] == pytest.approx(limit, rel=0.02)
     assert d.heldout_nrmse_after['current_a'] < 0.5 * d.heldout_nrmse_before['current_a']
     # With the voltage at the strip logged, the sag is in the input: nothing for it to do.
     first = models[0].recording
     logged = RecordingModel.of('logged', replace(first, voltage_v=first.voltage_command_v))
-    assert LIBRARY['driver_current_limit'].shows_in(models[0])
-    assert not LIBRARY['driver_current_limit'].shows_in(logged)
+    assert LIBRARY['driver_current_limit/hard limit'].shows_in(models[0])
+    assert not LIBRARY['driver_current_limit/hard limit'].shows_in(logged)
+
+
+def _behind_resistance(params, resistance_ohm):
+    """A driver with an output resistance: over each sample the strip sees v with
+    f(v) = v + R I(v) - command = 0, I its current just after the switch to v, by the
+    secant method from the command and command - R I(command) (I is nearly linear in v:
+    two or three steps) to 1e-10 V, stepped sample by sample here; a free and a blocked
+    recording of one command see the same voltage (the circuit does not know the stop)."""
+    plant = Plant(SAMPLE, params, allow_extrapolation=True)
+    seen = {}
+
+    def driver(condition, command):
+        if command.tobytes() not in seen:
+            state, out = PlantState(), np.empty_like(command)
+            for k, c in enumerate(command):
+                def f(u, s=state, c=c):
+                    return u + resistance_ohm * hold_sample(plant, s, u, 0.0).current_a - c
+                u0, f0 = c, f(c)
+                u1 = c - f0
+                for _ in range(30):
+                    f1 = f(u1)
+                    if f1 == f0 or abs(u1 - u0) < 1e-10:
+                        break
+                    u0, u1, f0 = u1, u1 - f1 * (u1 - u0) / (f1 - f0), f1
+                out[k] = u1
+                state = hold_sample(plant, state, u1, 1.0 / RATE_HZ).state
+            seen[command.tobytes()] = out
+        return seen[command.tobytes()]
+    return driver
+
+
+@pytest.mark.long
+def test_a_driver_with_an_output_resistance_is_told_from_a_limit(params, strip):
+    # 0.8 ohm: the current peaks after the steps (up to about 0.3 A) lose a quarter of a
+    # volt at the strip, the current with it and in proportion (not cut to one level, as
+    # a limit's); only the command is in the recordings. The two forms of a driver that
+    # sags compete: the resistance is named, its value measured.
+    resistance = 0.8
+    models = recordings(strip, np.random.default_rng(16),
+                        driver=_behind_resistance(strip, resistance))
+    d = diagnose(models, params, library=candidates('driver_current_limit/hard limit',
+                                                    'driver_current_limit/output resistance'))
+    assert d.verdict == 'driver_current_limit'
+    assert d.chosen.augmentation.variant == 'output resistance'
+    assert d.chosen.values[0] == pytest.approx(resistance, rel=0.05)
+    assert d.heldout_nrmse_after['current_a'] < 0.5 * d.heldout_nrmse_before['current_a']
 
 
 @pytest.mark.long

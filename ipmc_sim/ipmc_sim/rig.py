@@ -17,7 +17,12 @@ from ipmc_common.settings import Setting, check_settings, defaults
 
 from .devices.device import ActuatorReading, DeviceSample, Mechanism, checked_voltages
 from .model.augmented import SampleAugmentations, load_model
-from .model.driver import VoltageDriver, current_limited_voltage, dead_band
+from .model.driver import (
+    VoltageDriver,
+    current_limited_voltage,
+    dead_band,
+    output_resistance_voltage,
+)
 from .model.dynamics import MEDIA, BeamMode, ReadingPath, first_mode
 from .model.held_sample import hold_sample
 from .model.plant import Plant, PlantState
@@ -110,7 +115,8 @@ class SimulatedRig:
         if not 0.0 <= dead_band_v < plant.driver.limit_v:
             raise ConfigError(f"'dead_band_v' must be in [0, {plant.driver.limit_v:g}) V (below "
                               f"the driver limit), got {dead_band_v!r}")
-        if dead_band_v > 0 and self.augmentations.current_limit_a is not None:
+        if dead_band_v > 0 and (self.augmentations.current_limit_a is not None
+                                or self.augmentations.output_resistance_ohm > 0):
             # (a file with both is refused by SampleAugmentations itself)
             raise ConfigError("driver_current_limit and a dead band ('dead_band_v') together "
                               'are not modelled: keep one')
@@ -174,6 +180,9 @@ class SimulatedRig:
         limit = self.augmentations.current_limit_a
         if limit is not None:
             voltage_v = self._within_current_limit(voltage_v, limit)
+        resistance = self.augmentations.output_resistance_ohm
+        if resistance > 0:
+            voltage_v = self._behind_output_resistance(voltage_v, resistance)
         output_v = None              # the driver's output: the voltage held, unless a band
         if self.dead_band_v > 0.0 or self.dead_band_knee_v > 0.0:
             output_v = float(self.plant.driver.apply(np.array([voltage_v]))[0][0])
@@ -198,13 +207,22 @@ class SimulatedRig:
     def _within_current_limit(self, command_v: float, limit_a: float) -> float:
         """The voltage a driver limiting its current to limit_a [A] holds from here
         (model/driver.py), from the capacitor voltages now."""
-        plant, state = self.plant, self._state
-        command = plant.driver.apply(np.array([command_v]))[0]
+        command = self.plant.driver.apply(np.array([command_v]))[0]
+        return float(current_limited_voltage(command, self._switch_current, limit_a,
+                                             self.plant.rail_v)[0])
 
-        def at_switch(voltage, index):
-            return plant.circuit.switch_current(voltage, state.clamped_v[:, None],
-                                                state.beam_v[:, None])
-        return float(current_limited_voltage(command, at_switch, limit_a, plant.rail_v)[0])
+    def _behind_output_resistance(self, command_v: float, resistance_ohm: float) -> float:
+        """The voltage at the strip behind the driver's output resistance [ohm] from here
+        (model/driver.py), from the capacitor voltages now."""
+        command = self.plant.driver.apply(np.array([command_v]))[0]
+        return float(output_resistance_voltage(command, self._switch_current,
+                                               resistance_ohm)[0])
+
+    def _switch_current(self, voltage, index):
+        # The strip's current just after switching to `voltage` from the state now.
+        state = self._state
+        return self.plant.circuit.switch_current(voltage, state.clamped_v[:, None],
+                                                 state.beam_v[:, None])
 
     def _reading(self, held, at_rest=False, applied_v=None) -> DeviceSample:
         moment = self.strip_moment(held)

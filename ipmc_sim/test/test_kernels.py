@@ -91,7 +91,7 @@ def test_the_second_order_filter_is_scipys_lfilter():
 
 
 def test_a_section_at_one_voltage_has_the_circuits_element_values(params):
-    # The compiled element values (what a run's levels and current_limited_run's solved
+    # The compiled element values (what a run's levels and driver_run's solved
     # voltages use) are the same numbers as the circuit's elements, steady conductivity
     # and node equation written as array operations (what the rig's switch current uses),
     # to the last bit.

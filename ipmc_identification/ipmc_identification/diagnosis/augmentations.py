@@ -10,7 +10,7 @@ from typing import Callable, Dict, Optional, Tuple
 import numpy as np
 from scipy.signal import lfilter
 
-from ipmc_sim.model.driver import current_limited_input, dead_band
+from ipmc_sim.model.driver import current_driven_input, dead_band
 from ipmc_sim.model.dynamics import BeamMode
 from ipmc_sim.model.electrolysis import faradaic_current
 from ipmc_sim.model.kernels import second_order_filter
@@ -184,11 +184,13 @@ def _tafel_electrolysis(run: NominalRun, p) -> Dict[str, np.ndarray]:
                                                 slope, exchange))
 
 
-def current_limited_voltage_of(run: NominalRun, limit_a: float):
-    """(voltage [V] held on the grid, its simulation) of a driver that limits its current
-    to limit_a [A] (model/driver.py), where the recording logged only the command."""
-    voltage = current_limited_input(run.plant, run.voltage_v, run.model.sample_period_s,
-                                    limit_a, np.flatnonzero(run.command_only))
+def current_driven_voltage_of(run: NominalRun, limit_a: float = math.inf,
+                              resistance_ohm: float = 0.0):
+    """(voltage [V] held on the grid, its simulation) of a driver whose output depends on
+    its current (a limit limit_a [A], an output resistance resistance_ohm [ohm];
+    model/driver.py), where the recording logged only the command."""
+    voltage = current_driven_input(run.plant, run.voltage_v, run.model.sample_period_s,
+                                   limit_a, resistance_ohm, np.flatnonzero(run.command_only))
     if np.array_equal(voltage, run.voltage_v):
         return voltage, run.result
     return voltage, run.plant.simulate(voltage, run.model.sample_period_s)
@@ -202,7 +204,17 @@ def _current_limit(run: NominalRun, p) -> Dict[str, np.ndarray]:
     if not run.command_only.any() or np.max(np.abs(run.electrical.current_a[run.command_only])) \
             <= limit:
         return {}
-    return run.channels_of(current_limited_voltage_of(run, limit)[1])
+    return run.channels_of(current_driven_voltage_of(run, limit_a=limit)[1])
+
+
+def _output_resistance(run: NominalRun, p) -> Dict[str, np.ndarray]:
+    # A driver with an output resistance (a sense resistor, an amplifier's output stage,
+    # the leads): the strip sees the command less R times its current, so most after a
+    # step, while its capacitances charge; the current falls with it, and the response
+    # lags. As the limit's, seen only where the voltage at the strip was not logged.
+    if not run.command_only.any():
+        return {}
+    return run.channels_of(current_driven_voltage_of(run, resistance_ohm=p[0])[1])
 
 
 def _dead_band(run: NominalRun, p) -> Dict[str, np.ndarray]:
@@ -379,7 +391,21 @@ LIBRARY = {a.key: a for a in (
                  'command and not the voltage at the strip',
                  ('current_limit_a',), (1.0,), (1e-4,), (100.0,),
                  ('current_a', 'displacement_m', 'force_n'), _current_limit,
-                 shows_in=logs_command_only),
+                 shows_in=logs_command_only, variant='hard limit',
+                 fixed=(('output_resistance_ohm', 0.0),)),
+    Augmentation('driver_current_limit',
+                 'a driver with an output resistance (a sense resistor, an amplifier\'s '
+                 'output stage), so the voltage at the strip falls by R I (seen only where '
+                 'that voltage was not logged)',
+                 "current residual after every voltage step, of the sign of the model's "
+                 'current and in proportion to it (the model\'s current peaks cut by a '
+                 'share, not to one level), decaying as the strip charges; the displacement '
+                 'and force lag there; only in recordings that logged the command and not the '
+                 'voltage at the strip',
+                 ('output_resistance_ohm',), (1.0,), (1e-3,), (1e4,),
+                 ('current_a', 'displacement_m', 'force_n'), _output_resistance,
+                 shows_in=logs_command_only, variant='output resistance',
+                 fixed=(('current_limit_a', 1e3),)),
     Augmentation('driver_dead_band',
                  'a dead band between the driver and the strip (a driver stage with a '
                  'threshold, an overpotential at the clamp contacts): 0 V at the strip while '

@@ -24,10 +24,12 @@ recordings; tests hold the two equal):
 * sensor_delay: the laser reading delayed by delay_s (variant transport delay) or lagging
   behind it with the time constant lag_s (variant first-order lag, the reading path's
   filter);
-* driver_current_limit: over each sample the driver holds the command, or, when the
-  current at the switch would exceed current_limit_a, the voltage at which it equals
-  +-current_limit_a (the strip's circuit current; the Faradaic one of electrolysis_current
-  is not counted);
+* driver_current_limit, hard limit: over each sample the driver holds the command, or,
+  when the current at the switch would exceed current_limit_a, the voltage at which it
+  equals +-current_limit_a (the strip's circuit current; the Faradaic one of
+  electrolysis_current is not counted); output resistance: the strip sees v = command -
+  R I(v) over each sample, I its current at the switch to v, R output_resistance_ohm
+  (current_limit_a then unused);
 * driver_dead_band: the strip sees the driver's output through a dead band of +-width_v,
   0 V within it and |V| - width_v beyond, its knee rounded over about +-knee_v
   (model/driver.py: dead_band; knee_v 0, or left out: sharp); the applied voltage
@@ -42,7 +44,7 @@ import numpy as np
 
 from ipmc_common.parameter_files import read_yaml_file
 
-from .driver import current_limited_input, dead_band
+from .driver import current_driven_input, dead_band
 from .dynamics import BeamMode, ReadingPath
 from .electrolysis import faradaic_current
 from .errors import ConfigError
@@ -63,17 +65,20 @@ PARAMETERS = {
                              'exchange_current_a': (1e-15, 10.0)},
     'beam_inertia': {'frequency_hz': (0.01, 1e4), 'damping_ratio': (1e-3, 10.0)},
     'sensor_delay': {'delay_s': (0.0, 10.0), 'lag_s': (0.0, 100.0)},
-    'driver_current_limit': {'current_limit_a': (1e-9, 1e3)},
+    'driver_current_limit': {'current_limit_a': (1e-9, 1e3),
+                             'output_resistance_ohm': (0.0, 1e4)},
     'driver_dead_band': {'width_v': (0.0, 2.0), 'knee_v': (0.0, 2.0)},
 }
 # Parameters a model file may leave out (written before they existed), with the value that
 # keeps the physics as it was.
 OPTIONAL = {'electrode_resistance_strain': {'blocked_strain_ratio': 1.0},
             'sensor_delay': {'lag_s': 0.0},
+            'driver_current_limit': {'output_resistance_ohm': 0.0},
             'dehydration_drift': {'current_share': 0.0},
             'electrolysis_current': {'tafel_slope_v': 0.0, 'exchange_current_a': 1.0},
             'driver_dead_band': {'knee_v': 0.0}}
 VARIANTS = {'sensor_delay': ('transport delay', 'first-order lag'),
+            'driver_current_limit': ('hard limit', 'output resistance'),
             'dehydration_drift': ('', 'through the polymer'),
             'direction_asymmetry': ('by voltage sign', 'by bending direction'),
             'electrode_resistance_strain': ('resistance in proportion to strain',
@@ -82,7 +87,8 @@ VARIANTS = {'sensor_delay': ('transport delay', 'first-order lag'),
                                      'Tafel kinetics behind a resistance')}
 # The variant of an entry that leaves it out (written when its name had only one form).
 DEFAULT_VARIANT = {'electrolysis_current': 'linear above its onset',
-                   'sensor_delay': 'transport delay'}
+                   'sensor_delay': 'transport delay',
+                   'driver_current_limit': 'hard limit'}
 
 
 @dataclass(frozen=True)
@@ -252,7 +258,14 @@ class SampleAugmentations:
     def current_limit_a(self) -> Optional[float]:
         """The driver's current limit [A] (None: it has none)."""
         c = self._get('driver_current_limit')
-        return None if c is None else c['current_limit_a']
+        return None if c is None or c.variant == 'output resistance' else c['current_limit_a']
+
+    @property
+    def output_resistance_ohm(self) -> float:
+        """The driver's output resistance [ohm] (0: none)."""
+        c = self._get('driver_current_limit')
+        return 0.0 if c is None or c.variant != 'output resistance' \
+            else c['output_resistance_ohm']
 
     @property
     def dead_band_v(self) -> float:
@@ -296,8 +309,10 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
     command_v = np.atleast_1d(np.asarray(command_v, dtype=float))
     applied, clipped = plant.driver.apply(command_v)
     voltage = applied
-    if augmentations.current_limit_a is not None:
-        voltage = current_limited_input(plant, applied, h, augmentations.current_limit_a)
+    limit, resistance = augmentations.current_limit_a, augmentations.output_resistance_ohm
+    if limit is not None or resistance > 0:
+        voltage = current_driven_input(plant, applied, h, math.inf if limit is None else limit,
+                                       resistance)
     # The beam's outputs are worked out below from the augmented moment: the blocked force
     # (a solve per sample) is not asked of the plain run.
     result = plant.simulate(augmentations.through_dead_band(voltage), h,

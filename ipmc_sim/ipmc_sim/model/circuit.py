@@ -74,7 +74,7 @@ class ElectrodeSection:
         """(g [m], R_series [ohm], then slope [unit/V] and intercept [unit] of rho_f, rho_s,
         eps_f, eps_s): what the compiled element values (kernels._section_at) are worked
         out from, at a run's levels (respond) and at the voltages a current-limited driver
-        solves for (kernels.current_limited_run)."""
+        solves for (kernels.driver_run)."""
         p = self.params
         return np.array([self.shape_factor_m, self.series_resistance_ohm,
                          *(x for f in (p.rho_f_ohm_m, p.rho_s_ohm_m, p.eps_f_f_per_m,

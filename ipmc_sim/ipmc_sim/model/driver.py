@@ -65,7 +65,7 @@ def current_limited_voltage(command_v: np.ndarray, switch_current, limit_a: floa
     voltage within +-rail_v at which it is +-limit_a. `switch_current(voltage, index)`
     gives the strip's current at the switch of the samples `index` for those voltages.
     It rises with the voltage, so the answer lies between the command and the rail on the
-    far side; found there by regula falsi with the Illinois step (bracketed, superlinear)."""
+    far side (increasing_root)."""
     command = np.atleast_1d(np.asarray(command_v, dtype=float))
     out = command.copy()
     current = switch_current(command, np.arange(command.size))
@@ -74,53 +74,81 @@ def current_limited_voltage(command_v: np.ndarray, switch_current, limit_a: floa
         return out
     rising = current[over] > 0
     target = np.where(rising, limit_a, -limit_a)
-    # f = I - target: f(low) <= 0 <= f(high).
-    low = np.where(rising, -rail_v, command[over])
-    high = np.where(rising, command[over], rail_v)
-    f_low = switch_current(low, over) - target
-    f_high = switch_current(high, over) - target
-    f_low, f_high = np.minimum(f_low, 0.0), np.maximum(f_high, 0.0)   # a rail it cannot pass
-    side = np.zeros(over.size)                       # +1: high moved last, -1: low
+    out[over] = increasing_root(lambda v: switch_current(v, over) - target,
+                                np.where(rising, -rail_v, command[over]),
+                                np.where(rising, command[over], rail_v), limit_a)
+    return out
+
+
+def output_resistance_voltage(command_v: np.ndarray, switch_current,
+                              resistance_ohm: float) -> np.ndarray:
+    """The voltage [V] at the strip over each sample behind a driver's output resistance
+    resistance_ohm [ohm] (a sense resistor, an amplifier's output stage): v with
+    v = command - R I(v), I the strip's current at the switch to v
+    (`switch_current(voltage, index)`, as current_limited_voltage's). v + R I(v) rises
+    with v, so v lies between command - R I(command) and the command."""
+    command = np.atleast_1d(np.asarray(command_v, dtype=float))
+    out = command.copy()
+    current = switch_current(command, np.arange(command.size))
+    some = np.flatnonzero(current != 0.0)
+    if resistance_ohm <= 0.0 or some.size == 0:
+        return out
+    end = command[some] - resistance_ohm * current[some]
+    rising = current[some] > 0
+    out[some] = increasing_root(
+        lambda v: v + resistance_ohm * switch_current(v, some) - command[some],
+        np.where(rising, end, command[some]), np.where(rising, command[some], end), 1.0)
+    return out
+
+
+def increasing_root(f, low: np.ndarray, high: np.ndarray, scale: float) -> np.ndarray:
+    """Where the rising function f (vectorised) is 0 in [low, high], f(low) <= 0 <= f(high)
+    (an end f cannot cross is taken as the answer): regula falsi with the Illinois step
+    (bracketed, superlinear), to CURRENT_TOLERANCE of `scale` [f's unit]."""
+    f_low, f_high = np.minimum(f(low), 0.0), np.maximum(f(high), 0.0)
+    side = np.zeros(np.shape(low))                   # +1: high moved last, -1: low
     x = high
     for _ in range(ITERATIONS):
         span = f_high - f_low
         x = np.where(span > 0, (low * f_high - high * f_low) / np.where(span > 0, span, 1.0),
                      0.5 * (low + high))
-        f = switch_current(x, over) - target
-        if np.all(np.abs(f) <= CURRENT_TOLERANCE * limit_a):
+        fx = f(x)
+        if np.all(np.abs(fx) <= CURRENT_TOLERANCE * scale):
             break
-        up = f > 0
+        up = fx > 0
         # Illinois: when the same end moves twice, halve the other end's f.
         f_low = np.where(up & (side > 0), 0.5 * f_low, f_low)
         f_high = np.where(~up & (side < 0), 0.5 * f_high, f_high)
-        high, f_high = np.where(up, x, high), np.where(up, f, f_high)
-        low, f_low = np.where(up, low, x), np.where(up, f_low, f)
+        high, f_high = np.where(up, x, high), np.where(up, fx, f_high)
+        low, f_low = np.where(up, low, x), np.where(up, f_low, fx)
         side = np.where(up, 1.0, -1.0)
-    out[over] = x
-    return out
+    return x
 
 
-def current_limited_input(plant, voltage_v: np.ndarray, sample_period_s: float,
-                          limit_a: float, where=None) -> np.ndarray:
-    """The voltage [V] held over each sample of a run from rest by a driver that limits its
-    current to limit_a [A] (current_limited_voltage), at the samples `where` (all when
-    None; elsewhere `voltage_v` is held as it is).
+def current_driven_input(plant, voltage_v: np.ndarray, sample_period_s: float,
+                         limit_a: float = math.inf, resistance_ohm: float = 0.0,
+                         where=None) -> np.ndarray:
+    """The voltage [V] held over each sample of a run from rest by a driver whose output
+    depends on its current: behind an output resistance resistance_ohm [ohm]
+    (output_resistance_voltage), then within a current limit limit_a [A]
+    (current_limited_voltage), at the samples `where` (all when None; elsewhere
+    `voltage_v` is held as it is).
 
     The voltage held at a sample depends on the capacitor voltages there, which depend on
-    the voltages held before: one compiled pass (kernels.current_limited_run) solves each
-    sample from the capacitor voltages the samples before left, then carries the circuit
-    over the sample at the voltage found (the rest of the plant is not needed for that).
-    Raises ModelError where a section's eigenvalues at a voltage held are not real."""
+    the voltages held before: one compiled pass (kernels.driver_run) solves each sample
+    from the capacitor voltages the samples before left, then carries the circuit over the
+    sample at the voltage found (the rest of the plant is not needed for that). Raises
+    ModelError where a section's eigenvalues at a voltage held are not real."""
     command = np.asarray(voltage_v, dtype=float)
     limited = np.ones(command.size, bool) if where is None else np.zeros(command.size, bool)
     if where is not None:
         limited[np.asarray(where, dtype=int)] = True
     circuit = plant.circuit
-    bad, voltage = kernels.current_limited_run(
+    bad, voltage = kernels.driver_run(
         command, limited, np.stack([circuit.clamped.coefficients(), circuit.beam.coefficients()]),
-        steady_conductivity_constants(plant.params), float(limit_a), float(plant.rail_v),
-        float(sample_period_s), CURRENT_TOLERANCE, ITERATIONS)
+        steady_conductivity_constants(plant.params), float(limit_a), float(resistance_ohm),
+        float(plant.rail_v), float(sample_period_s), CURRENT_TOLERANCE, ITERATIONS)
     if bad >= 0:
         raise ModelError(f'electrode section: eigenvalues not real and distinct at '
-                         f'|V| = {abs(voltage[bad]):g} V (sample {bad}, current-limited)')
+                         f'|V| = {abs(voltage[bad]):g} V (sample {bad}, current-driven)')
     return voltage

@@ -172,45 +172,65 @@ def _switch_current(v, x, sections, steady):
 
 
 @njit(cache=True)
-def current_limited_run(command, limited, sections, steady, limit, rail, h, tolerance,
-                        iterations):
-    """The voltage [V] a driver that limits its current to `limit` [A] holds over each
-    sample of a run from rest (driver.current_limited_input): sample by sample, the command
-    where the current at its switch stays within the limit or the sample is not `limited`,
-    else the voltage within +-rail at which it is +-limit (regula falsi with the Illinois
-    step, as driver.current_limited_voltage, to `tolerance` of the limit in at most
-    `iterations`), then both sections carried over h at that voltage exactly.
-    sections (2, 10): ElectrodeSection.coefficients of the clamped and the beam section;
-    steady (4,): steady_conductivity_constants. Returns (bad, voltage (n,)): bad is -1, or
-    the sample at whose voltage a section's eigenvalues are not real and distinct."""
+def _increasing_root(a, b, c, low, high, scale, x, sections, steady, tolerance, iterations):
+    """The voltage v in [low, high] where f(v) = a I(v) + b v - c is 0, I the current at
+    the switch to v (_switch_current, rising with v; a, b >= 0): regula falsi with the
+    Illinois step, bracketed (f(low) <= 0 <= f(high), a bound f cannot cross taken as its
+    end), to `tolerance` of `scale` [the unit of f] in at most `iterations`."""
+    f_low = min(a * _switch_current(low, x, sections, steady) + b * low - c, 0.0)
+    f_high = max(a * _switch_current(high, x, sections, steady) + b * high - c, 0.0)
+    side = 0.0                      # +1: high moved last, -1: low
+    v = high
+    for _ in range(iterations):
+        span = f_high - f_low
+        v = (low * f_high - high * f_low) / span if span > 0 else 0.5 * (low + high)
+        f = a * _switch_current(v, x, sections, steady) + b * v - c
+        if abs(f) <= tolerance * scale:
+            break
+        if f > 0:
+            if side > 0:
+                f_low *= 0.5
+            high, f_high, side = v, f, 1.0
+        else:
+            if side < 0:
+                f_high *= 0.5
+            low, f_low, side = v, f, -1.0
+    return v
+
+
+@njit(cache=True)
+def driver_run(command, limited, sections, steady, limit, resistance, rail, h, tolerance,
+               iterations):
+    """The voltage [V] a driver whose output depends on its current holds over each
+    sample of a run from rest (driver.current_driven_input), sample by sample where
+    `limited` (elsewhere the command): behind an output resistance [ohm] (> 0), the v with
+    v = command - resistance I(v); then, where the current at the switch exceeds `limit`
+    [A] (inf: none), the voltage within +-rail at which it is +-limit (both to `tolerance`
+    of 1 V or of the limit, _increasing_root); then both sections carried over h at that
+    voltage exactly. sections (2, 10): ElectrodeSection.coefficients of the clamped and
+    the beam section; steady (4,): steady_conductivity_constants. Returns (bad, voltage
+    (n,)): bad is -1, or the sample at whose voltage a section's eigenvalues are not real
+    and distinct."""
     n = command.size
     out = np.empty(n)
     x = np.zeros((2, 2))
     for k in range(n):
         v = command[k]
         if limited[k]:
+            if resistance > 0:
+                current = _switch_current(v, x, sections, steady)
+                # v + R I(v) rises with v: the root lies between v - R I(v) and v.
+                end = min(max(v - resistance * current, -rail), rail)
+                low, high = (end, v) if current > 0 else (v, end)
+                if current != 0:
+                    v = _increasing_root(resistance, 1.0, v, low, high, 1.0, x, sections,
+                                         steady, tolerance, iterations)
             current = _switch_current(v, x, sections, steady)
             if abs(current) > limit:
                 target = limit if current > 0 else -limit
                 low, high = (-rail, v) if current > 0 else (v, rail)
-                f_low = min(_switch_current(low, x, sections, steady) - target, 0.0)
-                f_high = max(_switch_current(high, x, sections, steady) - target, 0.0)
-                side = 0.0                      # +1: high moved last, -1: low
-                v = high
-                for _ in range(iterations):
-                    span = f_high - f_low
-                    v = (low * f_high - high * f_low) / span if span > 0 else 0.5 * (low + high)
-                    f = _switch_current(v, x, sections, steady) - target
-                    if abs(f) <= tolerance * limit:
-                        break
-                    if f > 0:
-                        if side > 0:
-                            f_low *= 0.5
-                        high, f_high, side = v, f, 1.0
-                    else:
-                        if side < 0:
-                            f_high *= 0.5
-                        low, f_low, side = v, f, -1.0
+                v = _increasing_root(1.0, 0.0, target, low, high, limit, x, sections,
+                                     steady, tolerance, iterations)
         out[k] = v
         for s in range(2):
             gain = _section_at(sections[s], steady, abs(v))
@@ -452,8 +472,8 @@ def load_all() -> None:
     coupling_response(-np.ones((2, 1)), np.ones((2, 1)), one, np.ones((2, 1)),
                       -np.ones((2, 1)), ones, ones * 0, 0.1, np.zeros(2))
     displacement_at_x(one * 1e-9, 1e-3, 3, 1.0, 1e-3)
-    current_limited_run(one, np.ones(1, dtype=np.bool_), np.ones((2, 10)), np.ones(4), 1.0,
-                        1.0, 0.1, 1e-9, 1)
+    driver_run(one, np.ones(1, dtype=np.bool_), np.ones((2, 10)), np.ones(4), 1.0, 1.0, 1.0,
+               0.1, 1e-9, 1)
     section_gains(np.ones(10), np.ones(4), one)
     second_order_filter(np.ones(3), np.ones(3), one)
     nodes = np.linspace(0.0, 0.01, 3)
