@@ -32,6 +32,7 @@ from ipmc_identification.diagnosis.diagnose import (
     diagnose,
     hidden_candidates,
     noise_rms,
+    other_forms,
     why_not_kept,
 )
 from ipmc_sim.model.held_sample import hold_sample
@@ -141,6 +142,26 @@ def test_a_refit_that_scores_worse_held_out_gives_way_to_the_held_fit():
     held = [Fit('drying held', 80.0), Fit('delay held', 40.0)]
     refits = [Fit('drying refit', -5e10), Fit('delay refit', 60.0)]   # the first wandered off
     assert [f.name for f in better_of(held, refits)] == ['drying held', 'delay refit']
+
+
+def test_the_other_forms_of_the_two_best_effects_are_refitted_too():
+    # As on a laser lagging 0.1 s: a beam mode's refit first, the transport delay's
+    # second; the lag (the delay's other form) scored well below it with Table 2.2 held.
+    def candidate(key, score):
+        aug = LIBRARY[key]
+        return Candidate(aug, np.zeros(len(aug.parameters)), np.zeros(len(aug.parameters)),
+                         0.0, 0.0, score)
+    held = [candidate('beam_inertia', 3.7e4), candidate('sensor_delay/transport delay', 3.3e4),
+            candidate('sensor_delay/first-order lag', 3.1e4),
+            candidate('direction_asymmetry/by voltage sign', 20.0),
+            candidate('direction_asymmetry/by bending direction', 10.0)]
+    refitted = [replace(held[0], score=1.42e5), replace(held[1], score=1.37e5),
+                replace(held[3], score=30.0)]
+    assert [c.augmentation.key for c in other_forms(refitted, held)] == [
+        'sensor_delay/first-order lag']
+    # A third effect's other forms are left, and so are forms that do not score.
+    assert other_forms(refitted, held, effects=1) == []
+    assert other_forms([replace(held[3], score=1e4)], held) == []
 
 
 def test_the_second_round_takes_first_what_changes_every_failing_channel():

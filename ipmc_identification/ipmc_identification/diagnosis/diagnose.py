@@ -72,6 +72,8 @@ MAX_REFITS = 3             # the best this many (scoring above SCORE_MIN) are re
 # two; a later leader could only win by what the first two left, and once one of them
 # leaves every channel as noise that is the noise's.
 ALWAYS_REFITTED = 2
+# The best this many refitted effects have their other significant forms refitted as well.
+SIBLING_EFFECTS = 2
 # Model evaluations per calibration stage. A strip the nominal model fits converges in a
 # few hundred; one with an effect the model lacks wanders up to calibrate's 2000 (76 s of a
 # 108 s case with an electrolysis current) for a fit the refit redoes anyway.
@@ -592,6 +594,14 @@ def diagnose(models: Sequence[RecordingModel], initial: MaterialParameters,
         refitted = better_of(leaders, refitted_from(
             cal.params, leaders, lambda refits: len(refits) >= ALWAYS_REFITTED
             and only_noise_left(better_of(leaders, refits)), together=ALWAYS_REFITTED))
+        # The other forms of the two best effects are refitted too: a form's held fit
+        # can lead its effect and still be the wrong one, the calibration having taken
+        # part of the true one (a laser's 0.1 s lag held to 18 ms once the coupling slowed
+        # for it, so the transport delay led the effect, and lost to a beam mode).
+        siblings = other_forms(refitted, candidates)
+        if siblings:
+            refitted += better_of(siblings, refitted_from(cal.params, siblings,
+                                                          together=len(siblings)))
         if not _choose(diagnosis, refitted, candidates):
             # None of the leaders explains it: the candidates a calibration can hide (the
             # nominal entries took part or all of their effect, so their held fits score
@@ -641,6 +651,17 @@ def channels_changed(aug: Augmentation, runs: Sequence[NominalRun]) -> Tuple[str
                                                            equal_nan=True):
                     changed.add(c)
     return tuple(c for c in ('current_a', 'displacement_m', 'force_n') if c in changed)
+
+
+def other_forms(refitted: Sequence[Candidate], candidates: Sequence[Candidate],
+                effects: int = SIBLING_EFFECTS) -> List[Candidate]:
+    """The candidates of the `effects` best-scoring refitted effects (significant) that were
+    not refitted themselves, significant with Table 2.2 held, in the order of `candidates`."""
+    best = sorted((c for c in refitted if c.score > SCORE_MIN), key=lambda c: -c.score)
+    names = [c.augmentation.name for c in one_per_effect(best)][:effects]
+    done = {c.augmentation.key for c in refitted}
+    return [c for c in candidates if c.augmentation.name in names
+            and c.augmentation.key not in done and c.score > SCORE_MIN]
 
 
 def one_per_effect(candidates: Sequence[Candidate]) -> List[Candidate]:
