@@ -40,8 +40,8 @@ CASES = {   # library key -> parameter values
     'dehydration_drift/through the polymer': (2e-3, 20.0, 1.1, 0.8),
     'direction_asymmetry/by voltage sign': (1.0, 0.6),
     'direction_asymmetry/by bending direction': (1.2, 0.7),
-    'electrode_resistance_strain/resistance in proportion to strain': (300.0, 0.5),
-    'electrode_resistance_strain/paths lost exponentially with strain': (300.0, 0.5),
+    'electrode_resistance_strain/resistance in proportion to strain': (300.0, 0.5, 0.7),
+    'electrode_resistance_strain/paths lost exponentially with strain': (300.0, 0.5, 0.7),
     'electrolysis_current/linear above its onset': (0.01, 1.5),
     'electrolysis_current/Tafel kinetics behind a resistance': (0.05, 0.12, 1e-4),
     'beam_inertia': (0.8, 0.3),
@@ -153,7 +153,7 @@ def test_a_blocked_strip_cracks_by_its_own_strain_in_the_library_and_in_simulate
     plant = Plant(GEOMETRY, params, sensor=LaserSensor(LASER_M, 0.0), allow_extrapolation=True)
     forces, readings = {}, {}
     for ratio in (1.0, 0.4):
-        values = (300.0, ratio)
+        values = (300.0, ratio, 0.7)
         extra = SampleAugmentations((AugmentationEntry(aug.name, aug.parameters_of(values),
                                                        aug.variant),))
         whole = simulate_augmented(plant, v, PERIOD, extra, blocked_force=True)
@@ -167,10 +167,12 @@ def test_a_blocked_strip_cracks_by_its_own_strain_in_the_library_and_in_simulate
 
 
 def test_a_model_file_from_before_the_blocked_ratio_loads_with_ratio_one():
+    # ... and from before the current share, with the stress alone lowered (share 0).
     entry = augmentation_from_mapping({'name': 'electrode_resistance_strain',
                                        'variant': 'resistance in proportion to strain',
                                        'parameters': {'strain_sensitivity': 50.0}}, 'old')
-    assert entry.values == {'strain_sensitivity': 50.0, 'blocked_strain_ratio': 1.0}
+    assert entry.values == {'strain_sensitivity': 50.0, 'blocked_strain_ratio': 1.0,
+                            'current_share': 0.0}
 
 
 def test_a_model_file_from_before_the_tafel_form_loads_as_the_linear_branch():

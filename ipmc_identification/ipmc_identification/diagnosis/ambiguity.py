@@ -104,18 +104,17 @@ def compare(best_chi2: np.ndarray, other_chi2: np.ndarray, best_k: int, other_k:
 def rivals(best, others: Sequence, explains, models, blocks, noise, log_n) -> List[tuple]:
     """(candidate, Comparison) of each of `others` naming another effect than `best` and
     explaining the residual itself (`explains(candidate)`), best scoring first; one per
-    effect (its best scoring form). Those not told_apart make the verdict ambiguous."""
+    effect (its best scoring form that explains). Those not told_apart make the verdict
+    ambiguous."""
     best_chi2 = block_chi2(models, best.predictions, blocks, noise)
     sizes = block_sizes(models, blocks)
     out, seen = [], {best.augmentation.name}
     for c in sorted(others, key=lambda c: -c.score):
         name = c.augmentation.name
-        if name in seen or not c.predictions:
+        if name in seen or not c.predictions or not explains(c):
             continue
         seen.add(name)
-        comparison = compare(best_chi2, block_chi2(models, c.predictions, blocks, noise),
-                             len(best.augmentation.parameters),
-                             len(c.augmentation.parameters), log_n, sizes)
-        if explains(c):
-            out.append((c, comparison))
+        out.append((c, compare(best_chi2, block_chi2(models, c.predictions, blocks, noise),
+                               len(best.augmentation.parameters),
+                               len(c.augmentation.parameters), log_n, sizes)))
     return out

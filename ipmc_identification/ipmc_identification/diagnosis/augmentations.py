@@ -122,17 +122,20 @@ def _electrode_strain_of(run: NominalRun, blocked_ratio: float) -> np.ndarray:
     return strain * blocked_ratio if run.model.recording.info.condition == 'blocked' else strain
 
 
-def _through_the_electrodes(run: NominalRun, factor: np.ndarray) -> Dict[str, np.ndarray]:
+def _through_the_electrodes(run: NominalRun, factor: np.ndarray,
+                            current_share: float) -> Dict[str, np.ndarray]:
     """The channels when the free section's electrodes pass `factor` (per grid sample) of
-    the current they passed: the beam section's current, and the stress it induces, scaled
-    by it; the clamped section's current (its electrodes under the clamp do not bend) as
-    it was."""
+    the current that bends the strip: the stress scaled by it, and the beam section's
+    current lowered by the share s of that loss, times 1 - s (1 - factor) (s = 1: the
+    current falls as the stress does; s = 0: the current finds its way round the cracks,
+    through the other face or the uncracked film, and only the actuation is lost); the
+    clamped section's current (its electrodes under the clamp do not bend) as it was."""
     out = run.channels_from_stress(run.result.stress_pa * factor)
     if 'current_a' in run.model.channels:
         before = run.model.recording.info.current_sampled == 'before_switch'
         beam = (run.result.current_beam_before_switch_a if before
                 else run.result.current_beam_a)
-        out['current_a'] = (run.current_a - beam * (1.0 - factor))[run.index]
+        out['current_a'] = (run.current_a - beam * current_share * (1.0 - factor))[run.index]
     return out
 
 
@@ -142,14 +145,15 @@ def _electrode_strain(run: NominalRun, p) -> Dict[str, np.ndarray]:
     # falls. Resistance rising in proportion to the strain, R (1 + beta |eps|), passes a
     # current (so a stress) divided by the same factor: the beam section's current falls
     # with it, and the current at the driver too.
-    return _through_the_electrodes(run, 1.0 / (1.0 + p[0] * _electrode_strain_of(run, p[1])))
+    return _through_the_electrodes(run, 1.0 / (1.0 + p[0] * _electrode_strain_of(run, p[1])),
+                                   p[2])
 
 
 def _electrode_cracks(run: NominalRun, p) -> Dict[str, np.ndarray]:
     # The same physics when each increment of strain opens cracks across a fixed share of
     # the conducting paths left (a film breaking up): the current and the stress times
     # exp(-beta |eps|).
-    return _through_the_electrodes(run, np.exp(-p[0] * _electrode_strain_of(run, p[1])))
+    return _through_the_electrodes(run, np.exp(-p[0] * _electrode_strain_of(run, p[1])), p[2])
 
 
 # The equilibrium voltage of water splitting at 25 C [V]: where a Tafel overpotential counts
@@ -281,7 +285,7 @@ def _sensor_lag(run: NominalRun, p) -> Dict[str, np.ndarray]:
 
 # The sensitivity beta to the strain, and the share of a free strip's strain a blocked
 # one's electrodes see (1: as much).
-STRAIN_PARAMETERS = ('strain_sensitivity', 'blocked_strain_ratio')
+STRAIN_PARAMETERS = ('strain_sensitivity', 'blocked_strain_ratio', 'current_share')
 STRAIN_SIGNATURE = ('displacement and force residual against the response, growing faster '
                     'than its size and the same both ways (largest at the largest '
                     'deflection, whatever the voltage that made it); the current a little '
@@ -329,13 +333,15 @@ LIBRARY = {a.key: a for a in (
     Augmentation('electrode_resistance_strain',
                  'electrode resistance rising with curvature (cracking platinum), so less '
                  'actuation at large deflection',
-                 STRAIN_SIGNATURE, STRAIN_PARAMETERS, (30.0, 1.0), (1e-2, 0.1), (1e5, 3.0),
+                 STRAIN_SIGNATURE, STRAIN_PARAMETERS, (30.0, 1.0, 0.5), (1e-2, 0.1, 0.0),
+                 (1e5, 3.0, 1.0),
                  ('displacement_m', 'force_n', 'current_a'), _electrode_strain,
                  variant='resistance in proportion to strain', absorbed=True),
     Augmentation('electrode_resistance_strain',
                  'electrode resistance rising with curvature (cracks opening across the '
                  'platinum film), so less actuation at large deflection',
-                 STRAIN_SIGNATURE, STRAIN_PARAMETERS, (30.0, 1.0), (1e-2, 0.1), (1e5, 3.0),
+                 STRAIN_SIGNATURE, STRAIN_PARAMETERS, (30.0, 1.0, 0.5), (1e-2, 0.1, 0.0),
+                 (1e5, 3.0, 1.0),
                  ('displacement_m', 'force_n', 'current_a'), _electrode_cracks,
                  variant='paths lost exponentially with strain', absorbed=True),
     Augmentation('electrolysis_current',

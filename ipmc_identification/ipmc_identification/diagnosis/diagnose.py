@@ -730,8 +730,16 @@ def _choose(diagnosis: Diagnosis, refitted: List[Candidate], candidates) -> bool
     for best in refitted[:1]:
         tests_after = tests_of(best)
         if not explains(best, tests_after):
-            diagnosis.closest, diagnosis.closest_tests = best, tests_after
-            return False
+            # The effect is named by its best scoring form that explains every channel
+            # it changes: a fuller form (drying that lowers the current as well) can score
+            # best and still leave a channel's transient unexplained that a plainer one
+            # does not claim.
+            form = next((c for c in refitted[1:] if c.augmentation.name
+                         == best.augmentation.name and explains(c)), None)
+            if form is None:
+                diagnosis.closest, diagnosis.closest_tests = best, tests_after
+                return False
+            best, tests_after = form, tests_of(form)
         diagnosis.closest, diagnosis.closest_tests = None, {}
         n_held = sum(int(np.sum(held[m.name] & np.isfinite(y))) for m in diagnosis.models
                      for y in m.measured.values())

@@ -11,10 +11,11 @@ recordings; tests hold the two equal):
   the current as well times 1 - s (1 - g / g0) (s: current_share);
 * direction_asymmetry, by voltage sign: the coupling input times g+ (V >= 0) or g-;
   by bending direction: the stress times g+ (stress >= 0) or g-;
-* electrode_resistance_strain, resistance in proportion to strain: the stress and the
-  free section's current divided by 1 + beta eps (cracking electrodes at the surface
-  strain eps = |sigma / E| of a free strip, r |sigma / E| of a blocked one); paths lost
-  exponentially with strain: both times exp(-beta eps);
+* electrode_resistance_strain, resistance in proportion to strain: the stress divided by
+  f = 1 + beta eps (cracking electrodes at the surface strain eps = |sigma / E| of a free
+  strip, r |sigma / E| of a blocked one); paths lost exponentially with strain: times
+  f = exp(-beta eps); the free section's current times 1 - s (1 - f), s the
+  current_share (0, or left out: the stress alone);
 * electrolysis_current: the current plus a Faradaic one of the sign of V from the
   decomposition voltage V_d on, bending nothing: through the branch's conductance G_F
   behind Tafel kinetics of slope b and exchange current i0 (model/electrolysis.py); linear
@@ -58,7 +59,8 @@ PARAMETERS = {
                           'gain_at_start': (0.0, 10.0), 'current_share': (0.0, 2.0)},
     'direction_asymmetry': {'gain_positive': (0.0, 10.0), 'gain_negative': (0.0, 10.0)},
     'electrode_resistance_strain': {'strain_sensitivity': (0.0, 1e6),
-                                    'blocked_strain_ratio': (0.0, 10.0)},
+                                    'blocked_strain_ratio': (0.0, 10.0),
+                                    'current_share': (0.0, 1.0)},
     'electrolysis_current': {'conductance_s': (0.0, 10.0),
                              'decomposition_voltage_v': (0.0, 10.0),
                              'tafel_slope_v': (0.0, 1.0),
@@ -71,7 +73,7 @@ PARAMETERS = {
 }
 # Parameters a model file may leave out (written before they existed), with the value that
 # keeps the physics as it was.
-OPTIONAL = {'electrode_resistance_strain': {'blocked_strain_ratio': 1.0},
+OPTIONAL = {'electrode_resistance_strain': {'blocked_strain_ratio': 1.0, 'current_share': 0.0},
             'sensor_delay': {'lag_s': 0.0},
             'driver_current_limit': {'output_resistance_ohm': 0.0},
             'dehydration_drift': {'current_share': 0.0},
@@ -231,10 +233,14 @@ class SampleAugmentations:
                    youngs_modulus_pa: float):
         """The strip's current [A] from the model's (total and its free section's part)
         with the physics that lowers it: cracked electrodes pass less of the free section's
-        current; a polymer drying through ('through the polymer') draws less by a share s
-        of the actuation's loss, 1 - s (1 - g / g0). (The Faradaic branch is extra.)"""
-        current = total_a - beam_a * (1.0 - self.electrode_factor(stress_pa,
-                                                                 youngs_modulus_pa))
+        current, by a share s of the actuation's loss, 1 - s (1 - f); a polymer drying
+        through ('through the polymer') draws less by a share s of the actuation's loss,
+        1 - s (1 - g / g0). (The Faradaic branch is extra.)"""
+        current = total_a
+        c = self._get('electrode_resistance_strain')
+        if c is not None:
+            current = current - beam_a * c['current_share'] * (
+                1.0 - self.electrode_factor(stress_pa, youngs_modulus_pa))
         d = self._get('dehydration_drift')
         if d is not None and d.variant == 'through the polymer':
             g = self.drying_gain(operating_time_s) / d['gain_at_start']
