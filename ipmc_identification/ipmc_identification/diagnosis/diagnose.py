@@ -793,8 +793,13 @@ def better_of(held_fits, refits):
 
 def is_noise(test: ChannelTest) -> bool:
     """A channel's held-out residual is noise: its RMS within NOISE_RATIO of the noise, and
-    the residual after the input changes quiet (residual_tests.transient_test)."""
-    return test.rms <= NOISE_RATIO and test.transient_quiet
+    the residual after the input changes quiet (residual_tests.transient_test) or within
+    NOISE_RATIO as well. (Where the input changes often, the windows after the changes are
+    most of the residual, and the bound of chance on a thousand samples, 1.07, would hold
+    them to less than the whole residual is held to: a null session with pulses was called
+    unexplained at 1.14.)"""
+    return test.rms <= NOISE_RATIO and (test.transient_quiet
+                                        or test.transient_rms <= NOISE_RATIO)
 
 
 def channel_explained(before: ChannelTest, after: ChannelTest) -> bool:
