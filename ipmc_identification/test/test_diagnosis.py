@@ -159,9 +159,12 @@ def test_the_other_forms_of_the_two_best_effects_are_refitted_too():
                 replace(held[3], score=30.0)]
     assert [c.augmentation.key for c in other_forms(refitted, held)] == [
         'sensor_delay/first-order lag']
-    # A third effect's other forms are left, and so are forms that do not score.
+    # A third effect's other forms are left, and so are forms that do not score, or
+    # score less than half their effect's best held score.
     assert other_forms(refitted, held, effects=1) == []
     assert other_forms([replace(held[3], score=1e4)], held) == []
+    far = held[:2] + [replace(held[2], score=1.6e4)]
+    assert other_forms(refitted[:2], far) == []
 
 
 def test_the_second_round_takes_first_what_changes_every_failing_channel():
@@ -321,8 +324,9 @@ def test_a_weaker_bend_one_way_is_named_asymmetry(params, strip, tmp_path, capsy
     # The kept effect leaves every channel as noise, so the leaders after the first two
     # were not refitted (what they could score more would be the noise's), though a
     # third was there: a candidate not refitted scoring above SCORE_MIN with Table 2.2 held.
+    # (After them, the other forms of those two effects close to their held scores.)
     assert all(c['after']['rms'] <= NOISE_RATIO for c in document['channels'].values())
-    assert len(first) == ALWAYS_REFITTED < MAX_REFITS
+    assert len({r['name'].split('/')[0] for r in first}) == ALWAYS_REFITTED < MAX_REFITS
     refitted = {r['name'] for r in first}
     assert any(e['score'] > SCORE_MIN for e in document['effects']
                if key_of(e) not in refitted)

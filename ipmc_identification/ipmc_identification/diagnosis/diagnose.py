@@ -72,8 +72,10 @@ MAX_REFITS = 3             # the best this many (scoring above SCORE_MIN) are re
 # two; a later leader could only win by what the first two left, and once one of them
 # leaves every channel as noise that is the noise's.
 ALWAYS_REFITTED = 2
-# The best this many refitted effects have their other significant forms refitted as well.
+# The best this many refitted effects have their other significant forms refitted as well,
+# those whose held score is at least this share of their effect's best.
 SIBLING_EFFECTS = 2
+SIBLING_SHARE = 0.5
 # Model evaluations per calibration stage. A strip the nominal model fits converges in a
 # few hundred; one with an effect the model lacks wanders up to calibrate's 2000 (76 s of a
 # 108 s case with an electrolysis current) for a fit the refit redoes anyway.
@@ -656,12 +658,19 @@ def channels_changed(aug: Augmentation, runs: Sequence[NominalRun]) -> Tuple[str
 def other_forms(refitted: Sequence[Candidate], candidates: Sequence[Candidate],
                 effects: int = SIBLING_EFFECTS) -> List[Candidate]:
     """The candidates of the `effects` best-scoring refitted effects (significant) that were
-    not refitted themselves, significant with Table 2.2 held, in the order of `candidates`."""
+    not refitted themselves and scored, with Table 2.2 held, at least SIBLING_SHARE of
+    their effect's best held score: close enough that the refit may reverse the two, in
+    the order of `candidates`."""
     best = sorted((c for c in refitted if c.score > SCORE_MIN), key=lambda c: -c.score)
     names = [c.augmentation.name for c in one_per_effect(best)][:effects]
     done = {c.augmentation.key for c in refitted}
+    leading = {}
+    for c in candidates:
+        leading[c.augmentation.name] = max(leading.get(c.augmentation.name, -math.inf),
+                                           c.score)
     return [c for c in candidates if c.augmentation.name in names
-            and c.augmentation.key not in done and c.score > SCORE_MIN]
+            and c.augmentation.key not in done and c.score > SCORE_MIN
+            and c.score >= SIBLING_SHARE * leading[c.augmentation.name]]
 
 
 def one_per_effect(candidates: Sequence[Candidate]) -> List[Candidate]:
