@@ -183,11 +183,14 @@ def test_the_second_round_takes_first_what_changes_every_failing_channel():
                  for channel, value in rms.items()}
         return [c.augmentation.key for c in hidden_candidates(candidates, tests)]
 
-    # Every channel fails: the band first (it changes all three and shows first in the
-    # current), then the other forms changing all three (the strain forms through the
-    # free section's current, drying through the polymer), then those changing the
-    # displacement and the force, then the current alone, each group by its held score.
+    # Every channel fails: the driver's forms first (they change all three and show first
+    # in the current; an output resistance only where the command alone was logged: the
+    # caller leaves it out elsewhere), then the other forms changing all three (the strain
+    # forms through the free section's current, drying through the polymer), then those
+    # changing the displacement and the force, then the current alone, each group by its
+    # held score.
     assert order(current_a=24.0, displacement_m=8.9, force_n=6.7) == [
+        'driver_current_limit/output resistance',
         'driver_dead_band',
         'electrode_resistance_strain/resistance in proportion to strain',
         'electrode_resistance_strain/paths lost exponentially with strain',

@@ -43,7 +43,9 @@ class Augmentation:
     # scores little or nothing, so diagnose also calibrates it with Table 2.2 from the
     # initial parameters when no leader explains the residual. A dead band, too: the
     # calibration lowers the strip's conductances and K for its shortfall, and with them
-    # held the band only adds to what they took (its held fit runs to a zero width).
+    # held the band only adds to what they took (its held fit runs to a zero width). A
+    # driver's output resistance as well: the strip's series resistance and conductances
+    # take its sag (on a 4.85 ohm driver its held fit ran to 3.5 milliohm).
     absorbed: bool = False
     # The channel it always changes, when it has one (a band at the driver changes the
     # current first): where the nominal residual there is noise, it is not calibrated again.
@@ -411,7 +413,8 @@ LIBRARY = {a.key: a for a in (
                  ('output_resistance_ohm',), (1.0,), (1e-3,), (1e4,),
                  ('current_a', 'displacement_m', 'force_n'), _output_resistance,
                  shows_in=logs_command_only, variant='output resistance',
-                 fixed=(('current_limit_a', 1e3),)),
+                 fixed=(('current_limit_a', 1e3),), absorbed=True,
+                 shows_first_in='current_a'),
     Augmentation('driver_dead_band',
                  'a dead band between the driver and the strip (a driver stage with a '
                  'threshold, an overpotential at the clamp contacts): 0 V at the strip while '
