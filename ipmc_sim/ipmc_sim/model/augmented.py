@@ -310,7 +310,9 @@ def simulate_augmented(plant: Plant, command_v, sample_period_s: float,
     does sample by sample (rig.py), over a whole run at once (`simulate` runs this). The
     beam mode and the laser delay act on the laser reading only, as on the rig; the tip
     and the blocked force stay quasi-static (the blocked force with a blocked strip's
-    electrode strain). Operating time (drying) starts at 0."""
+    electrode strain; the current stays the free strip's: a blocked one's cracked
+    electrodes, at their own strain, lower it by another share, as the diagnosis library
+    has it on a blocked recording). Operating time (drying) starts at 0."""
     h = sample_period_s
     command_v = np.atleast_1d(np.asarray(command_v, dtype=float))
     applied, clipped = plant.driver.apply(command_v)
