@@ -736,19 +736,21 @@ def _choose(diagnosis: Diagnosis, refitted: List[Candidate], candidates) -> bool
             channel_explained(diagnosis.tests_before[c], tests_after[c])
             for c in candidate.augmentation.channels if c in tests_after)
 
-    for best in refitted[:1]:
-        tests_after = tests_of(best)
-        if not explains(best, tests_after):
-            # The effect is named by its best scoring form that explains every channel
-            # it changes: a fuller form (drying that lowers the current as well) can score
-            # best and still leave a channel's transient unexplained that a plainer one
-            # does not claim.
-            form = next((c for c in refitted[1:] if c.augmentation.name
-                         == best.augmentation.name and explains(c)), None)
-            if form is None:
-                diagnosis.closest, diagnosis.closest_tests = best, tests_after
-                return False
-            best, tests_after = form, tests_of(form)
+    for first in refitted[:1]:
+        # The effect is named by its best scoring form that explains every channel it
+        # changes: a fuller form (drying that lowers the current as well) can score best
+        # and still leave a channel's transient unexplained that a plainer one does not
+        # claim. Each form's tests are worked out once.
+        forms = ((c, tests_of(c)) for c in refitted
+                 if c.augmentation.name == first.augmentation.name)
+        tested = []
+        for best, tests_after in forms:
+            tested.append(tests_after)
+            if explains(best, tests_after):
+                break
+        else:
+            diagnosis.closest, diagnosis.closest_tests = first, tested[0]
+            return False
         diagnosis.closest, diagnosis.closest_tests = None, {}
         n_held = sum(int(np.sum(held[m.name] & np.isfinite(y))) for m in diagnosis.models
                      for y in m.measured.values())
