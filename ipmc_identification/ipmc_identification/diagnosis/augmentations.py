@@ -403,8 +403,8 @@ LIBRARY = {a.key: a for a in (
                  fixed=(('output_resistance_ohm', 0.0),)),
     Augmentation('driver_current_limit',
                  'a driver with an output resistance (a sense resistor, an amplifier\'s '
-                 'output stage), so the voltage at the strip falls by R I (seen only where '
-                 'that voltage was not logged)',
+                 'output stage), so the voltage at the strip falls by its resistance times '
+                 'the current (seen only where that voltage was not logged)',
                  "current residual after every voltage step, of the sign of the model's "
                  'current and in proportion to it (the model\'s current peaks cut by a '
                  'share, not to one level), decaying as the strip charges; the displacement '
